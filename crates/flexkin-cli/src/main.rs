@@ -1,0 +1,2 @@
+//! The `flexkin` command line.
+fn main() {}

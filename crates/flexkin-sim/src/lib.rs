@@ -1,0 +1,1 @@
+//! Reference simulator of a flexible Delta robot (rapier multibodies). Knows nothing of the estimator.

@@ -1,0 +1,1 @@
+//! Encoder model, online differentiator and encoder-resolution requirements.

@@ -1,0 +1,1 @@
+//! The kinematic virtual sensor (paper §2, eq. 3–4, 39).

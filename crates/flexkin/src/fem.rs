@@ -1,0 +1,1 @@
+//! Euler–Bernoulli finite-element model of a flexible link (paper §2.2, DESIGN.md §2).

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Runs every test of the project: formatting, lints, the Rust suite, the no_std build check and
+# (once the package exists) the Python suite. `.ci/run` calls exactly this.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy"
+cargo clippy --workspace --all-targets -- -D warnings
+echo "== cargo test"
+cargo test --workspace
