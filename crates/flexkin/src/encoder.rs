@@ -1,1 +1,635 @@
-//! Encoder model, online differentiator and encoder-resolution requirements.
+//! Encoder quantisation model, an online differentiator from counts, and encoder-resolution
+//! requirements — the "real sensing" questions the paper leaves open (paper §4, DESIGN.md §6).
+//!
+//! Everything here is `no_std` and allocation-free.
+//!
+//! - [`Encoder`]: an ideal incremental encoder (counts per revolution, sample rate) with optional
+//!   deterministic, seeded Gaussian noise ([`SplitMix64`]) added before quantisation.
+//! - [`SavitzkyGolay`]: a fixed-window least-squares polynomial (Savitzky–Golay) differentiator
+//!   on the last `N` counts, giving angle, rate and acceleration at a chosen lag; `3N`
+//!   multiply-adds per sample. Its delay, noise gains and accuracy bandwidth are computed from its
+//!   coefficients ([`SavitzkyGolay::delay`], [`SavitzkyGolay::noise_gains`],
+//!   [`SavitzkyGolay::response_error`], [`SavitzkyGolay::bandwidth`]).
+//! - [`required_resolution`]: the paper's open question — for a required tip-deflection,
+//!   -velocity or -acceleration accuracy, with the virtual sensor's gain and the differentiator's
+//!   noise gains (which encode its bandwidth and the sample rate), the encoder resolution needed.
+//!
+//! # Derivation of the resolution requirement
+//! Rounding to a quantum `q = 2π / counts_per_rev` leaves an error `e` with `|e| ≤ q/2`; when the
+//! angle moves many counts per sample it is close to white with standard deviation `q/√12`. A
+//! linear differentiator `ŷ⁽ᵈ⁾ = Σ cᵢ yᵢ` (coefficients including `1/hᵈ`) turns it into an output
+//! error bounded by `(q/2)·‖c‖₁` (always) with RMS `(q/√12)·‖c‖₂` (white-noise model). The
+//! virtual sensor multiplies by its gain `g` (m/rad). Requiring `g·(q/2)·‖c‖₁ ≤ tol`
+//! (worst case) or `g·(q/√12)·‖c‖₂ ≤ tol` (RMS) gives the largest admissible `q`, hence the
+//! counts per revolution and bits. The differentiator's own bias (finite bandwidth, see
+//! [`SavitzkyGolay::response_error`]) is separate and does not shrink with resolution.
+//!
+//! # Differentiator accuracy
+//! Measured by the test `encoder_accuracy.rs` on `θ(t) = 1e-2 sin(2π·15.4 t) +
+//! 1e-3 sin(2π·96.6 t + 0.7)` rad (the platen's f1, f2; DESIGN.md §2), 1 s, quantised by
+//! rounding; errors against the analytic derivatives at the estimate's time stamp (newest sample
+//! time minus [`SavitzkyGolay::delay`]). Filters: 1 kHz — `N = 9`, order 4, centred (delay 4 ms);
+//! 10 kHz — `N = 41`, order 4, centred (delay 2 ms). "bound" is the derived worst case
+//! `bias + (q/2)‖c‖₁`; "rms pred" is `(q/√12)‖c‖₂` (quantisation only; the bias adds to it).
+//! Rate amplitude of the signal: ≈ 0.97 + 0.61 rad/s; acceleration ≈ 94 + 368 rad/s².
+//!
+//! TABLE_PLACEHOLDER
+
+use core::fmt;
+
+use crate::math;
+
+/// Errors of the encoder tools.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EncoderError {
+    /// Counts per revolution must be ≥ 1.
+    InvalidCountsPerRev,
+    /// A parameter that must be finite and > 0 was not (sample rate, quantum, tolerance, gain);
+    /// the text names it.
+    InvalidParameter(&'static str),
+    /// Noise standard deviation must be finite and ≥ 0.
+    InvalidNoise,
+    /// The angle was NaN or infinite; the encoder state (noise generator) was left unchanged.
+    NonFiniteAngle,
+    /// The angle is too large to count in an `i64` exactly (|angle / q| ≥ 2^52).
+    AngleOutOfRange,
+    /// Polynomial order must be 2..=4 (acceleration needs ≥ 2) and the window must hold at least
+    /// `order + 1` samples.
+    InvalidWindow {
+        /// Window length `N`.
+        window: usize,
+        /// Polynomial order requested.
+        order: usize,
+    },
+    /// The lag must be < the window length.
+    InvalidLag {
+        /// Lag requested, in samples.
+        lag: usize,
+        /// Window length `N`.
+        window: usize,
+    },
+    /// No accuracy was requested.
+    EmptySpec,
+    /// The requirement needs more than 62 bits per revolution.
+    Unreachable,
+}
+
+impl fmt::Display for EncoderError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidCountsPerRev => write!(f, "counts per revolution must be >= 1"),
+            Self::InvalidParameter(name) => write!(f, "{name} must be finite and > 0"),
+            Self::InvalidNoise => write!(f, "noise standard deviation must be finite and >= 0"),
+            Self::NonFiniteAngle => write!(f, "angle is not finite"),
+            Self::AngleOutOfRange => write!(f, "angle too large to count exactly"),
+            Self::InvalidWindow { window, order } => write!(
+                f,
+                "Savitzky-Golay order {order} with window {window}: need 2 <= order <= 4 and window >= order + 1"
+            ),
+            Self::InvalidLag { lag, window } => {
+                write!(f, "lag {lag} samples must be < window {window}")
+            }
+            Self::EmptySpec => write!(f, "no accuracy requirement given"),
+            Self::Unreachable => write!(f, "requirement needs more than 62 bits per revolution"),
+        }
+    }
+}
+
+impl core::error::Error for EncoderError {}
+
+/// SplitMix64 pseudo-random generator (Steele, Lea & Flood 2014): deterministic from its seed,
+/// `no_std`, 64-bit state. Good enough for simulated sensor noise, not for cryptography.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    /// A generator with the given seed.
+    pub const fn new(seed: u64) -> Self {
+        Self { state: seed }
+    }
+
+    /// Next 64 uniformly distributed bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)` with 53 random bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Standard normal deviate (Box–Muller; one of the pair is discarded to keep the state
+    /// simple).
+    pub fn next_gaussian(&mut self) -> f64 {
+        let u1 = 1.0 - self.next_f64(); // (0, 1]: ln is finite
+        let u2 = self.next_f64();
+        math::sqrt(-2.0 * math::ln(u1)) * math::cos(2.0 * core::f64::consts::PI * u2)
+    }
+}
+
+/// An incremental encoder read at a fixed sample rate: angle → integer counts.
+///
+/// `counts = round(angle / q + n)`, `q = 2π / counts_per_rev` rad, `n` optional Gaussian noise in
+/// counts (standard deviation `noise_counts`, seeded). Rounding (not truncation) makes the error
+/// zero-mean, `|e| ≤ q/2` without noise; a real encoder's floor behaviour differs by the constant
+/// `q/2`, which no derivative sees. Counts are multi-turn (no wrap). The angle's sign follows the
+/// caller's convention.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Encoder {
+    counts_per_rev: u64,
+    sample_rate: f64,
+    noise_counts: f64,
+    rng: SplitMix64,
+}
+
+impl Encoder {
+    /// A noiseless encoder with `counts_per_rev ≥ 1` and sample rate in Hz (finite, > 0).
+    pub fn new(counts_per_rev: u64, sample_rate: f64) -> Result<Self, EncoderError> {
+        if counts_per_rev == 0 {
+            return Err(EncoderError::InvalidCountsPerRev);
+        }
+        if !(sample_rate.is_finite() && sample_rate > 0.0) {
+            return Err(EncoderError::InvalidParameter("sample rate"));
+        }
+        Ok(Self {
+            counts_per_rev,
+            sample_rate,
+            noise_counts: 0.0,
+            rng: SplitMix64::new(0),
+        })
+    }
+
+    /// Adds Gaussian noise of standard deviation `noise_counts` (in counts, finite, ≥ 0) before
+    /// quantisation, drawn from a [`SplitMix64`] seeded with `seed`.
+    pub fn with_noise(mut self, noise_counts: f64, seed: u64) -> Result<Self, EncoderError> {
+        if !(noise_counts.is_finite() && noise_counts >= 0.0) {
+            return Err(EncoderError::InvalidNoise);
+        }
+        self.noise_counts = noise_counts;
+        self.rng = SplitMix64::new(seed);
+        Ok(self)
+    }
+
+    /// Counts per revolution.
+    pub fn counts_per_rev(&self) -> u64 {
+        self.counts_per_rev
+    }
+
+    /// Quantum `q = 2π / counts_per_rev` in rad per count.
+    pub fn quantum(&self) -> f64 {
+        2.0 * core::f64::consts::PI / self.counts_per_rev as f64
+    }
+
+    /// Sample rate in Hz.
+    pub fn sample_rate(&self) -> f64 {
+        self.sample_rate
+    }
+
+    /// Sample period in s.
+    pub fn sample_period(&self) -> f64 {
+        1.0 / self.sample_rate
+    }
+
+    /// Reads the encoder at the true angle `angle` (rad): quantised counts.
+    pub fn read(&mut self, angle: f64) -> Result<i64, EncoderError> {
+        if !angle.is_finite() {
+            return Err(EncoderError::NonFiniteAngle);
+        }
+        let x = angle / self.quantum();
+        if math::abs(x) >= (1u64 << 52) as f64 {
+            return Err(EncoderError::AngleOutOfRange);
+        }
+        let n = if self.noise_counts > 0.0 {
+            self.noise_counts * self.rng.next_gaussian()
+        } else {
+            0.0
+        };
+        Ok(math::round(x + n) as i64)
+    }
+
+    /// The angle (rad) that `counts` stand for.
+    pub fn angle(&self, counts: i64) -> f64 {
+        counts as f64 * self.quantum()
+    }
+}
+
+/// Output of the differentiator: angle, rate and acceleration at the time stamp
+/// `t_newest − delay`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Derivatives {
+    /// Smoothed angle in rad.
+    pub angle: f64,
+    /// Angular rate in rad/s.
+    pub rate: f64,
+    /// Angular acceleration in rad/s².
+    pub acceleration: f64,
+    /// Age of the estimate relative to the newest sample, in s ([`SavitzkyGolay::delay`]).
+    pub delay: f64,
+}
+
+/// How quantisation noise is propagated: RMS (white-noise model, `σ = q/√12`) or worst case
+/// (`|e| ≤ q/2`, always valid).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoiseCriterion {
+    /// Root-mean-square error; assumes the quantisation error is white (angle moves several
+    /// counts per sample).
+    Rms,
+    /// Deterministic worst case.
+    WorstCase,
+}
+
+/// Output noise per unit input noise of a linear estimator, for angle, rate and acceleration
+/// (units 1, 1/s, 1/s²): the 2-norm (RMS criterion) or 1-norm (worst case) of its coefficients.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseGains {
+    /// Gain for the angle used for the deflection (1 for the raw reading).
+    pub position: f64,
+    /// Gain for the rate, in 1/s.
+    pub rate: f64,
+    /// Gain for the acceleration, in 1/s².
+    pub acceleration: f64,
+}
+
+/// Largest polynomial order supported by [`SavitzkyGolay`].
+pub const MAX_ORDER: usize = 4;
+
+/// Fixed-window Savitzky–Golay differentiator on the last `N` encoder counts (`no_std`, `3N`
+/// multiply-adds per sample).
+///
+/// A polynomial of order `p` (2..=4) is least-squares fitted to the last `N` samples and its
+/// value, first and second derivatives are evaluated `lag` samples before the newest
+/// (`lag = (N−1)/2` is the centred, linear-phase filter with the lowest noise; `lag = 0` is causal
+/// with no delay but a larger noise gain and bias). The outputs are exact for any polynomial
+/// signal of order ≤ `p`.
+///
+/// - **Delay**: `lag / f_s` s (the time stamp of the output, [`Self::delay`]).
+/// - **Bandwidth**: the filter passes a sinusoid of frequency `f` with the error
+///   [`Self::response_error`]; [`Self::bandwidth`] returns the frequency up to which the error
+///   stays below a relative tolerance. For `N = 9, p = 4` at 1 kHz the 1% acceleration bandwidth
+///   is ≈ 0.06 f_s; for the centred filter it grows roughly as `f_s / N`.
+/// - **Noise**: [`Self::noise_gains`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SavitzkyGolay<const N: usize> {
+    /// `coef[d][i]`: weight of sample `i` (0 = oldest) for derivative `d`, including `1/hᵈ` and
+    /// the quantum (input in counts, output in rad, rad/s, rad/s²).
+    coef: [[f64; N]; 3],
+    buf: [i64; N],
+    head: usize,
+    filled: usize,
+    lag: usize,
+    order: usize,
+    sample_rate: f64,
+    quantum: f64,
+}
+
+impl<const N: usize> SavitzkyGolay<N> {
+    /// A differentiator for counts of quantum `quantum` rad/count sampled at `sample_rate` Hz,
+    /// polynomial order `order` (2..=4), output `lag` samples before the newest (`lag < N`).
+    pub fn new(
+        quantum: f64,
+        sample_rate: f64,
+        order: usize,
+        lag: usize,
+    ) -> Result<Self, EncoderError> {
+        if !(quantum.is_finite() && quantum > 0.0) {
+            return Err(EncoderError::InvalidParameter("quantum"));
+        }
+        if !(sample_rate.is_finite() && sample_rate > 0.0) {
+            return Err(EncoderError::InvalidParameter("sample rate"));
+        }
+        if !(2..=MAX_ORDER).contains(&order) || N < order + 1 {
+            return Err(EncoderError::InvalidWindow { window: N, order });
+        }
+        if lag >= N {
+            return Err(EncoderError::InvalidLag { lag, window: N });
+        }
+        let h = 1.0 / sample_rate;
+        let p1 = order + 1;
+        // Sample offsets from the evaluation instant, in units of `m` samples (conditioning).
+        let m = if N > 2 { (N - 1) as f64 / 2.0 } else { 1.0 };
+        let s = |i: usize| (i as f64 - (N - 1) as f64 + lag as f64) / m;
+        // Normal equations (VᵀV) Z = Vᵀ, V[i][j] = s_iʲ; Z row d gives the d-th coefficient.
+        let mut a = [[0.0f64; MAX_ORDER + 1]; MAX_ORDER + 1];
+        let mut z = [[0.0f64; N]; MAX_ORDER + 1];
+        for i in 0..N {
+            let si = s(i);
+            let mut pw = [1.0f64; 2 * MAX_ORDER + 1];
+            for k in 1..2 * p1 - 1 {
+                pw[k] = pw[k - 1] * si;
+            }
+            for r in 0..p1 {
+                for c in 0..p1 {
+                    a[r][c] += pw[r + c];
+                }
+                z[r][i] = pw[r];
+            }
+        }
+        // Gauss–Jordan with partial pivoting (VᵀV is SPD for N ≥ p+1 distinct points).
+        for col in 0..p1 {
+            let piv = (col..p1)
+                .max_by(|&x, &y| math::abs(a[x][col]).total_cmp(&math::abs(a[y][col])))
+                .unwrap_or(col);
+            a.swap(col, piv);
+            z.swap(col, piv);
+            let d = a[col][col];
+            if !(math::abs(d) > 0.0) {
+                return Err(EncoderError::InvalidWindow { window: N, order });
+            }
+            for c in 0..p1 {
+                a[col][c] /= d;
+            }
+            for i in 0..N {
+                z[col][i] /= d;
+            }
+            for r in 0..p1 {
+                if r != col {
+                    let f = a[r][col];
+                    for c in 0..p1 {
+                        a[r][c] -= f * a[col][c];
+                    }
+                    for i in 0..N {
+                        z[r][i] -= f * z[col][i];
+                    }
+                }
+            }
+        }
+        let mut coef = [[0.0; N]; 3];
+        // d-th derivative at s = 0 is d!·a_d, per (m·h)ᵈ seconds.
+        let scale = [quantum, quantum / (m * h), 2.0 * quantum / (m * h * m * h)];
+        for d in 0..3 {
+            for i in 0..N {
+                coef[d][i] = z[d][i] * scale[d];
+            }
+        }
+        Ok(Self {
+            coef,
+            buf: [0; N],
+            head: 0,
+            filled: 0,
+            lag,
+            order,
+            sample_rate,
+            quantum,
+        })
+    }
+
+    /// A differentiator matched to `encoder`'s quantum and sample rate.
+    pub fn for_encoder(encoder: &Encoder, order: usize, lag: usize) -> Result<Self, EncoderError> {
+        Self::new(encoder.quantum(), encoder.sample_rate(), order, lag)
+    }
+
+    /// Polynomial order.
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// Lag of the output in samples.
+    pub fn lag(&self) -> usize {
+        self.lag
+    }
+
+    /// Delay of the output (age of its time stamp relative to the newest sample) in s.
+    pub fn delay(&self) -> f64 {
+        self.lag as f64 / self.sample_rate
+    }
+
+    /// Forgets all samples.
+    pub fn reset(&mut self) {
+        self.filled = 0;
+        self.head = 0;
+    }
+
+    /// Pushes the newest count; returns the derivatives once `N` samples have arrived.
+    pub fn push(&mut self, counts: i64) -> Option<Derivatives> {
+        self.buf[self.head] = counts;
+        self.head = (self.head + 1) % N;
+        if self.filled < N {
+            self.filled += 1;
+        }
+        if self.filled < N {
+            return None;
+        }
+        // Work relative to the newest count: exact in f64 and keeps the sums small.
+        let newest = counts;
+        let mut out = [0.0f64; 3];
+        for i in 0..N {
+            let c = self.buf[(self.head + i) % N].wrapping_sub(newest) as f64;
+            out[0] += self.coef[0][i] * c;
+            out[1] += self.coef[1][i] * c;
+            out[2] += self.coef[2][i] * c;
+        }
+        Some(Derivatives {
+            angle: out[0] + newest as f64 * self.quantum,
+            rate: out[1],
+            acceleration: out[2],
+            delay: self.delay(),
+        })
+    }
+
+    /// Coefficients (in rad/sᵈ per rad of input, oldest sample first) for derivative `d` ≤ 2.
+    pub fn coefficients(&self, d: usize) -> Option<[f64; N]> {
+        let mut c = *self.coef.get(d)?;
+        c.iter_mut().for_each(|v| *v /= self.quantum);
+        Some(c)
+    }
+
+    /// Output noise per unit input noise (rad) for angle, rate, acceleration: `‖c‖₂` (RMS) or
+    /// `‖c‖₁` (worst case). `position` is 1: the deflection uses the raw reading, undelayed.
+    pub fn noise_gains(&self, criterion: NoiseCriterion) -> NoiseGains {
+        let norm = |d: usize| {
+            let mut acc = 0.0;
+            for i in 0..N {
+                let c = self.coef[d][i] / self.quantum;
+                acc += match criterion {
+                    NoiseCriterion::Rms => c * c,
+                    NoiseCriterion::WorstCase => math::abs(c),
+                };
+            }
+            match criterion {
+                NoiseCriterion::Rms => math::sqrt(acc),
+                NoiseCriterion::WorstCase => acc,
+            }
+        };
+        NoiseGains {
+            position: 1.0,
+            rate: norm(1),
+            acceleration: norm(2),
+        }
+    }
+
+    /// Bias of derivative `d` (0, 1, 2) for a unit-amplitude sinusoid of circular frequency
+    /// `omega` (rad/s): `|Σ cᵢ e^{iω uᵢ h} − (iω)ᵈ|` with `uᵢ h` the sample times relative to the
+    /// output time stamp. A sinusoid of amplitude `A` is differentiated with an error of at most
+    /// `A` times this (rad/sᵈ), independent of resolution. `None` for `d > 2` or bad `omega`.
+    pub fn response_error(&self, d: usize, omega: f64) -> Option<f64> {
+        if d > 2 || !omega.is_finite() || omega < 0.0 {
+            return None;
+        }
+        let h = 1.0 / self.sample_rate;
+        let (mut re, mut im) = (0.0, 0.0);
+        for i in 0..N {
+            let u = (i as f64 - (N - 1) as f64 + self.lag as f64) * h;
+            let (s, c) = math::sin_cos(omega * u);
+            let k = self.coef[d][i] / self.quantum;
+            re += k * c;
+            im += k * s;
+        }
+        // (iω)^d: d = 0 → 1, 1 → iω, 2 → −ω².
+        match d {
+            0 => re -= 1.0,
+            1 => im -= omega,
+            _ => re += omega * omega,
+        }
+        Some(math::sqrt(re * re + im * im))
+    }
+
+    /// Lowest frequency in Hz (below Nyquist) at which the relative error of derivative `d`,
+    /// `response_error(d, ω) / ωᵈ`, reaches `tolerance` (e.g. 0.01); Nyquist if never.
+    /// `None` for bad arguments.
+    pub fn bandwidth(&self, d: usize, tolerance: f64) -> Option<f64> {
+        if d > 2 || !(tolerance.is_finite() && tolerance > 0.0) {
+            return None;
+        }
+        let nyq = 0.5 * self.sample_rate;
+        let rel = |f: f64| {
+            let w = 2.0 * core::f64::consts::PI * f;
+            let e = self.response_error(d, w).unwrap_or(f64::INFINITY);
+            e / match d {
+                0 => 1.0,
+                1 => w,
+                _ => w * w,
+            }
+        };
+        let steps = 2000;
+        let mut lo = 0.0;
+        for s in 1..=steps {
+            let f = nyq * s as f64 / steps as f64;
+            if rel(f) >= tolerance {
+                let mut hi = f;
+                for _ in 0..50 {
+                    let mid = 0.5 * (lo + hi);
+                    if rel(mid) >= tolerance {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                return Some(hi);
+            }
+            lo = f;
+        }
+        Some(nyq)
+    }
+}
+
+/// Required accuracy of the estimated tip deflection (m), its rate (m/s) and acceleration
+/// (m/s²); `None` = no requirement. Interpreted per [`NoiseCriterion`] (RMS or worst case).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct AccuracySpec {
+    /// Tip deflection accuracy in m.
+    pub deflection: Option<f64>,
+    /// Tip deflection rate accuracy in m/s.
+    pub rate: Option<f64>,
+    /// Tip deflection acceleration accuracy in m/s².
+    pub acceleration: Option<f64>,
+}
+
+/// Which requirement decided the resolution.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// The deflection accuracy.
+    Deflection,
+    /// The rate accuracy.
+    Rate,
+    /// The acceleration accuracy.
+    Acceleration,
+}
+
+/// Encoder resolution meeting an [`AccuracySpec`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Resolution {
+    /// Smallest counts per revolution (real-valued) meeting the spec: `2π / q_max`.
+    pub min_counts_per_rev: f64,
+    /// Bits per revolution: `⌈log2(min_counts_per_rev)⌉`.
+    pub bits: u32,
+    /// `2^bits` counts per revolution.
+    pub counts_per_rev: u64,
+    /// Largest admissible quantum `q_max` in rad.
+    pub max_quantum: f64,
+    /// The requirement that set it.
+    pub limited_by: Quantity,
+}
+
+/// Encoder resolution needed so that quantisation alone keeps the virtual sensor's tip
+/// deflection, rate and acceleration within `spec` (module docs give the derivation):
+/// `q_max = min over requested quantities of tol / (|gain| · noise_gain · κ)`, `κ = 1/√12`
+/// (RMS) or `1/2` (worst case), with `gain` the virtual sensor's tip-deflection gain in m/rad
+/// (e.g. [`TipSensor::gain`](crate::estimator::TipSensor::gain)) and `noise` the
+/// differentiator's noise gains for the same criterion (they carry its bandwidth and sample
+/// rate; e.g. [`SavitzkyGolay::noise_gains`]). The differentiator's bias is not included.
+pub fn required_resolution(
+    spec: &AccuracySpec,
+    gain: f64,
+    noise: &NoiseGains,
+    criterion: NoiseCriterion,
+) -> Result<Resolution, EncoderError> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if !pos(math::abs(gain)) {
+        return Err(EncoderError::InvalidParameter("gain"));
+    }
+    if !(pos(noise.position) && pos(noise.rate) && pos(noise.acceleration)) {
+        return Err(EncoderError::InvalidParameter("noise gain"));
+    }
+    let kappa = match criterion {
+        NoiseCriterion::Rms => 1.0 / math::sqrt(12.0),
+        NoiseCriterion::WorstCase => 0.5,
+    };
+    let mut best: Option<(f64, Quantity)> = None;
+    for (tol, ng, which) in [
+        (spec.deflection, noise.position, Quantity::Deflection),
+        (spec.rate, noise.rate, Quantity::Rate),
+        (
+            spec.acceleration,
+            noise.acceleration,
+            Quantity::Acceleration,
+        ),
+    ] {
+        let Some(tol) = tol else { continue };
+        if !pos(tol) {
+            return Err(EncoderError::InvalidParameter("tolerance"));
+        }
+        let q = tol / (math::abs(gain) * ng * kappa);
+        if best.is_none_or(|(b, _)| q < b) {
+            best = Some((q, which));
+        }
+    }
+    let (q, limited_by) = best.ok_or(EncoderError::EmptySpec)?;
+    let min_cpr = 2.0 * core::f64::consts::PI / q;
+    if !(min_cpr < (1u64 << 62) as f64) {
+        return Err(EncoderError::Unreachable);
+    }
+    let bits = if min_cpr <= 1.0 {
+        0
+    } else {
+        let b = math::ceil(math::log2(min_cpr)) as u32;
+        // Guard log2 round-off at exact powers of two.
+        if ((1u64 << b) as f64) < min_cpr {
+            b + 1
+        } else {
+            b
+        }
+    };
+    Ok(Resolution {
+        min_counts_per_rev: min_cpr,
+        bits,
+        counts_per_rev: 1u64 << bits,
+        max_quantum: q,
+        limited_by,
+    })
+}

@@ -1,1 +1,850 @@
 //! The kinematic virtual sensor (paper §2, eq. 3–4, 39).
+//!
+//! The flexible DOFs of a link are approximated by a few retained modes, `q_f ≈ X_r ε_r`
+//! (paper eq. 3 with `r` modes instead of one). `k ≥ r` measured quantities `y = S q_f` fix the
+//! modal coordinates in the least-squares sense, `ε_r = (S X_r)⁺ y`, so every nodal DOF follows
+//! from one constant gain matrix
+//!
+//! ```text
+//! q_f = G y,   G = X_r (S X_r)⁺      (n_dof × k)
+//! ```
+//!
+//! and, because `G` is constant, the same matrix maps measured rates and accelerations to nodal
+//! rates and accelerations (paper eq. 4). The paper's case is `r = k = 1` with the tip slope:
+//! `G = X_1 / X_1[tip slope]`.
+//!
+//! The crate is split the way a controller uses it:
+//! - **offline** (`std` feature): [`design_gains`] builds `G` from a
+//!   [`ModalModel`](crate::modal::ModalModel) and refuses sensor sets that cannot see a retained
+//!   mode or are ill-conditioned ([`GainError`]);
+//! - **online** (`no_std`, no allocation): [`Estimator`] holds `G` in fixed-size arrays (const
+//!   generics) and maps a [`Sample`] to an [`Estimate`]; [`TipSensor`] is the paper's one-gain
+//!   case, a single multiply per quantity, for the Delta kinematics. Both can be built from
+//!   stored numbers on a target that has no FEM code.
+//!
+//! DOF layout (crate docs): for node `j` (0 = root) entry `2j` is the deflection `w_j` in m along
+//! the link frame's +z, entry `2j + 1` the slope `θ_j = dw/dx` in rad, both relative to the
+//! link's base frame (DESIGN.md §4). The tip deflection `δ = w_n` is entry `D − 2`, the tip slope
+//! `θ_n` entry `D − 1`. What an encoder actually reads and how it relates to `θ_n` is discussed
+//! in DESIGN.md §4; the estimator takes `θ_n` (or whichever quantities the gains were designed
+//! for) as its input.
+
+use core::fmt;
+
+#[cfg(feature = "std")]
+use crate::modal::ModalModel;
+#[cfg(feature = "std")]
+use std::vec::Vec;
+
+/// Errors of the online estimator (`no_std`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EstimatorError {
+    /// A measurement (position, rate or acceleration entry) was NaN or infinite. `index` is the
+    /// measurement's position in the sample. The estimator state was left unchanged.
+    NonFiniteInput {
+        /// Which measurement (0-based) was not finite.
+        index: usize,
+    },
+    /// A gain was NaN or infinite.
+    NonFiniteGain,
+    /// The DOF count `D` does not describe a link: it must be even and ≥ 4 (two nodes).
+    BadDimension {
+        /// The rejected DOF count.
+        dofs: usize,
+    },
+}
+
+impl fmt::Display for EstimatorError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFiniteInput { index } => {
+                write!(
+                    f,
+                    "measurement {index} is not finite; estimator state unchanged"
+                )
+            }
+            Self::NonFiniteGain => write!(f, "a gain is not finite"),
+            Self::BadDimension { dofs } => write!(
+                f,
+                "{dofs} DOFs do not describe a link (need an even number >= 4: deflection and slope per node)"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for EstimatorError {}
+
+/// The paper's virtual sensor in its cheapest form (`r = k = 1`, tip-slope input): the tip
+/// deflection `δ = g · θ_tip`, with the same gain for rate and acceleration (paper eq. 3–4).
+///
+/// `g` (m/rad) is `X_1[tip deflection] / X_1[tip slope]`; for the platen of DESIGN.md §3,
+/// clamped-free, 3 elements, `g ≈ 0.29059 m/rad ≈ 0.7265 L`. Positive `θ_tip` (tangent turning
+/// toward +z) gives positive `δ` (along the base frame's +z) for clamped-free modes.
+///
+/// Each call costs one finiteness check and one multiply per quantity; it holds no state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipSensor {
+    gain: f64,
+}
+
+/// Tip deflection `δ` (m), its rate (m/s) and acceleration (m/s²) from [`TipSensor::kinematics`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipKinematics {
+    /// Tip deflection `δ = w_n` in m along the base frame's +z.
+    pub deflection: f64,
+    /// `dδ/dt` in m/s.
+    pub rate: f64,
+    /// `d²δ/dt²` in m/s².
+    pub acceleration: f64,
+}
+
+impl TipSensor {
+    /// A tip sensor from its stored gain `g` in m/rad (tip deflection per tip slope). Errors if
+    /// `g` is not finite. (A zero gain is accepted: it is the rigid-link limit.)
+    pub const fn new(gain: f64) -> Result<Self, EstimatorError> {
+        if gain.is_finite() {
+            Ok(Self { gain })
+        } else {
+            Err(EstimatorError::NonFiniteGain)
+        }
+    }
+
+    /// The gain `g` in m/rad.
+    pub const fn gain(&self) -> f64 {
+        self.gain
+    }
+
+    /// Tip deflection `δ = g θ` in m from the tip slope `θ` in rad (paper eq. 3).
+    #[inline(always)]
+    pub fn deflection(&self, tip_slope: f64) -> Result<f64, EstimatorError> {
+        if tip_slope.is_finite() {
+            Ok(self.gain * tip_slope)
+        } else {
+            Err(EstimatorError::NonFiniteInput { index: 0 })
+        }
+    }
+
+    /// `δ, δ̇, δ̈` from the tip slope (rad), its rate (rad/s) and acceleration (rad/s²), all with
+    /// the same gain (paper eq. 4). Any non-finite input gives an error (index 0 = slope,
+    /// 1 = rate, 2 = acceleration).
+    #[inline]
+    pub fn kinematics(
+        &self,
+        tip_slope: f64,
+        rate: f64,
+        acceleration: f64,
+    ) -> Result<TipKinematics, EstimatorError> {
+        for (index, v) in [tip_slope, rate, acceleration].into_iter().enumerate() {
+            if !v.is_finite() {
+                return Err(EstimatorError::NonFiniteInput { index });
+            }
+        }
+        Ok(TipKinematics {
+            deflection: self.gain * tip_slope,
+            rate: self.gain * rate,
+            acceleration: self.gain * acceleration,
+        })
+    }
+}
+
+/// One measurement sample for an [`Estimator`] with `K` measured quantities: their values and,
+/// optionally, their first and second time derivatives (units of each quantity: m, rad or
+/// strain; per s and per s² for the derivatives).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const K: usize> {
+    /// Measured values `y`.
+    pub position: [f64; K],
+    /// Measured rates `ẏ`, if available.
+    pub rate: Option<[f64; K]>,
+    /// Measured accelerations `ÿ`, if available.
+    pub acceleration: Option<[f64; K]>,
+}
+
+impl<const K: usize> Sample<K> {
+    /// A sample with positions only.
+    pub const fn position(position: [f64; K]) -> Self {
+        Self {
+            position,
+            rate: None,
+            acceleration: None,
+        }
+    }
+}
+
+/// Estimated nodal DOFs of a link (layout in the module docs), with rates and accelerations when
+/// the sample carried them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate<const D: usize> {
+    /// `q_f = G y`: deflections (m) and slopes (rad) of every node, root first.
+    pub position: [f64; D],
+    /// `q̇_f = G ẏ` (m/s, rad/s), if the sample had rates.
+    pub rate: Option<[f64; D]>,
+    /// `q̈_f = G ÿ` (m/s², rad/s²), if the sample had accelerations.
+    pub acceleration: Option<[f64; D]>,
+}
+
+impl<const D: usize> Estimate<D> {
+    const ZERO: Self = Self {
+        position: [0.0; D],
+        rate: None,
+        acceleration: None,
+    };
+
+    /// Tip deflection `δ = w_n` in m (entry `D − 2`), what the Delta kinematics needs (eq. 42).
+    pub fn tip_deflection(&self) -> f64 {
+        self.position[D - 2]
+    }
+
+    /// Tip deflection rate in m/s, if estimated.
+    pub fn tip_deflection_rate(&self) -> Option<f64> {
+        self.rate.map(|r| r[D - 2])
+    }
+
+    /// Tip deflection acceleration in m/s², if estimated.
+    pub fn tip_deflection_acceleration(&self) -> Option<f64> {
+        self.acceleration.map(|a| a[D - 2])
+    }
+}
+
+/// The online virtual sensor for a link with `D` nodal DOFs and `K` measurements: fixed gains
+/// `G` (`D × K`, row-major) and the last estimate. `no_std`, allocation-free; one
+/// [`step`](Self::step) costs `D·K` multiply-adds per quantity supplied.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimator<const D: usize, const K: usize> {
+    gains: [[f64; K]; D],
+    last: Estimate<D>,
+}
+
+impl<const D: usize, const K: usize> Estimator<D, K> {
+    /// An estimator from stored gains `G[dof][measurement]` (e.g. printed by
+    /// [`GainMatrix::to_estimator`] on a host). Errors if `D` is odd or < 4, `K` is 0, or a gain is
+    /// not finite. The initial estimate is all zeros.
+    pub fn new(gains: [[f64; K]; D]) -> Result<Self, EstimatorError> {
+        if D < 4 || D % 2 != 0 || K == 0 {
+            return Err(EstimatorError::BadDimension { dofs: D });
+        }
+        if gains.iter().flatten().any(|g| !g.is_finite()) {
+            return Err(EstimatorError::NonFiniteGain);
+        }
+        Ok(Self {
+            gains,
+            last: Estimate::ZERO,
+        })
+    }
+
+    /// The gains `G[dof][measurement]`.
+    pub fn gains(&self) -> &[[f64; K]; D] {
+        &self.gains
+    }
+
+    /// The estimate of the last successful [`step`](Self::step) (zeros before the first).
+    pub fn last(&self) -> &Estimate<D> {
+        &self.last
+    }
+
+    #[inline]
+    fn apply(&self, y: &[f64; K]) -> [f64; D] {
+        let mut q = [0.0; D];
+        for (qi, row) in q.iter_mut().zip(self.gains.iter()) {
+            let mut acc = 0.0;
+            for (g, v) in row.iter().zip(y.iter()) {
+                acc += g * v;
+            }
+            *qi = acc;
+        }
+        q
+    }
+
+    /// Maps a sample to nodal deflections/slopes, and their rates and accelerations when given
+    /// (paper eq. 4: `q_f = G y`, `q̇_f = G ẏ`, `q̈_f = G ÿ`). On any non-finite entry returns
+    /// [`EstimatorError::NonFiniteInput`] and leaves [`last`](Self::last) unchanged.
+    pub fn step(&mut self, sample: &Sample<K>) -> Result<&Estimate<D>, EstimatorError> {
+        let check = |y: &[f64; K]| match y.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(EstimatorError::NonFiniteInput { index }),
+            None => Ok(()),
+        };
+        check(&sample.position)?;
+        if let Some(r) = &sample.rate {
+            check(r)?;
+        }
+        if let Some(a) = &sample.acceleration {
+            check(a)?;
+        }
+        self.last = Estimate {
+            position: self.apply(&sample.position),
+            rate: sample.rate.as_ref().map(|r| self.apply(r)),
+            acceleration: sample.acceleration.as_ref().map(|a| self.apply(a)),
+        };
+        Ok(&self.last)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Offline gain design (std)
+// ---------------------------------------------------------------------------------------------
+
+/// A measurable quantity of a link, i.e. one row `s` of the selection operator `S` (reading
+/// `y = s · q_f`). Positions `x` are along the undeformed link from the root, in m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Measurement {
+    /// Nodal deflection `w_j` (m) at node `node`.
+    Deflection {
+        /// Node index (0 = root).
+        node: usize,
+    },
+    /// Nodal slope `θ_j` (rad) at node `node`; `node = n` is the paper's tip-slope encoder.
+    Slope {
+        /// Node index (0 = root).
+        node: usize,
+    },
+    /// Deflection `w(x)` (m) at any point, Hermite-interpolated from the element's nodal DOFs
+    /// (paper eq. 7–8, DESIGN.md §2 corrected φ2, φ4), e.g. a laser or capacitive probe.
+    DeflectionAt {
+        /// Position along the link in m, within `[x_0, x_n]`.
+        x: f64,
+    },
+    /// Surface strain of a gauge on the +z face, `ε = −c · w''(x)` (dimensionless), `c` the
+    /// half-thickness (gauge's distance from the neutral axis) in m. A gauge on the −z face reads
+    /// the negative. `w''` is the Hermite-element curvature (linear within an element); at an
+    /// interior node the element to the right is used.
+    Strain {
+        /// Position along the link in m, within `[x_0, x_n]`.
+        x: f64,
+        /// Distance of the gauge from the neutral axis in m (> 0), `h/2` for a rectangular
+        /// section of thickness `h`.
+        half_thickness: f64,
+    },
+}
+
+/// Errors of the offline gain design.
+#[cfg(feature = "std")]
+#[derive(Clone, Debug, PartialEq)]
+pub enum GainError {
+    /// The modal model is inconsistent (lengths, ordering or non-finite entries); the text says
+    /// what.
+    InvalidModel(&'static str),
+    /// No modes were retained.
+    NoModes,
+    /// A retained mode index is not in the model.
+    ModeOutOfRange {
+        /// The rejected index.
+        mode: usize,
+        /// Modes available.
+        n_modes: usize,
+    },
+    /// A mode was retained twice.
+    DuplicateMode {
+        /// The repeated index.
+        mode: usize,
+    },
+    /// Fewer measurements than retained modes.
+    TooFewMeasurements {
+        /// Measurements given.
+        measurements: usize,
+        /// Modes retained.
+        modes: usize,
+    },
+    /// A measurement is not on the link or has an invalid parameter; `index` is its position in
+    /// the list.
+    InvalidMeasurement {
+        /// Which measurement.
+        index: usize,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// No sensor of the set sees retained mode `mode`: every sensor sits at (or too near) a node
+    /// of that mode, where it reads less than `threshold` times the mode's peak value of the
+    /// same kind ([`MIN_MODE_VISIBILITY`]). The modal coordinate would be noise divided by
+    /// almost zero.
+    ModeNotObserved {
+        /// The unobserved mode (index into the model).
+        mode: usize,
+        /// Largest relative reading of that mode over the sensor set.
+        visibility: f64,
+        /// The threshold it fell below.
+        threshold: f64,
+    },
+    /// The equilibrated matrix `S X_r` has a condition number above [`MAX_CONDITION`]: the
+    /// sensors cannot tell the retained modes apart.
+    IllConditioned {
+        /// 2-norm condition number of the row- and column-equilibrated `S X_r`.
+        condition: f64,
+        /// The threshold it exceeded.
+        threshold: f64,
+    },
+    /// The requested fixed sizes do not match the designed gains.
+    DimensionMismatch {
+        /// `(dofs, measurements)` of the gains.
+        designed: (usize, usize),
+        /// `(D, K)` requested.
+        requested: (usize, usize),
+    },
+}
+
+#[cfg(feature = "std")]
+impl fmt::Display for GainError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidModel(why) => write!(f, "invalid modal model: {why}"),
+            Self::NoModes => write!(f, "no modes retained"),
+            Self::ModeOutOfRange { mode, n_modes } => {
+                write!(f, "mode {mode} requested but the model has {n_modes} modes")
+            }
+            Self::DuplicateMode { mode } => write!(f, "mode {mode} retained twice"),
+            Self::TooFewMeasurements {
+                measurements,
+                modes,
+            } => write!(
+                f,
+                "{measurements} measurements cannot determine {modes} modal coordinates (need k >= r)"
+            ),
+            Self::InvalidMeasurement { index, reason } => {
+                write!(f, "measurement {index}: {reason}")
+            }
+            Self::ModeNotObserved {
+                mode,
+                visibility,
+                threshold,
+            } => write!(
+                f,
+                "sensor set does not observe mode {mode}: every sensor sits at a node of that mode \
+                 (relative reading {visibility:.3e} < {threshold:.1e}); move a sensor or drop the mode"
+            ),
+            Self::IllConditioned {
+                condition,
+                threshold,
+            } => write!(
+                f,
+                "sensor set is ill-conditioned for the retained modes (condition number {condition:.3e} > {threshold:.1e})"
+            ),
+            Self::DimensionMismatch {
+                designed,
+                requested,
+            } => write!(
+                f,
+                "gains are {}x{} but {}x{} was requested",
+                designed.0, designed.1, requested.0, requested.1
+            ),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for GainError {}
+
+/// Minimum relative visibility of each retained mode: at least one sensor must read the mode at
+/// ≥ 1e-3 of that mode's peak value of the same kind over the link (peak |w| over the nodes for
+/// deflection sensors, peak |θ| for slope sensors, peak `c|w''|` over the element ends for strain
+/// gauges). Below it the modal coordinate amplifies sensor noise > 1000× relative to a
+/// well-placed sensor, i.e. the sensor sits at a node of the mode.
+pub const MIN_MODE_VISIBILITY: f64 = 1e-3;
+
+/// Largest accepted 2-norm condition number of `S X_r` after scaling its rows and then its
+/// columns to unit 2-norm (so units and mode normalisation do not matter). 1e6 keeps the gain
+/// design's round-off near 1e-10 and flags sensor sets that cannot separate the modes.
+pub const MAX_CONDITION: f64 = 1e6;
+
+/// Hermite shape functions and their first two derivatives on an element of length `l` at local
+/// coordinate `s ∈ [0, l]` (paper eq. 8 with DESIGN.md §2's corrected φ2, φ4).
+#[cfg(feature = "std")]
+fn hermite(s: f64, l: f64) -> [[f64; 4]; 3] {
+    let (s2, s3) = (s * s, s * s * s);
+    let (l2, l3) = (l * l, l * l * l);
+    [
+        [
+            1.0 - 3.0 * s2 / l2 + 2.0 * s3 / l3,
+            s - 2.0 * s2 / l + s3 / l2,
+            3.0 * s2 / l2 - 2.0 * s3 / l3,
+            -s2 / l + s3 / l2,
+        ],
+        [
+            -6.0 * s / l2 + 6.0 * s2 / l3,
+            1.0 - 4.0 * s / l + 3.0 * s2 / l2,
+            6.0 * s / l2 - 6.0 * s2 / l3,
+            -2.0 * s / l + 3.0 * s2 / l2,
+        ],
+        [
+            -6.0 / l2 + 12.0 * s / l3,
+            -4.0 / l + 6.0 * s / l2,
+            6.0 / l2 - 12.0 * s / l3,
+            -2.0 / l + 6.0 * s / l2,
+        ],
+    ]
+}
+
+/// Row `s` (over all `2·node_x.len()` DOFs) with `reading = s · q`, for derivative order
+/// `order` ∈ {0, 1, 2} of `w` at `x`.
+#[cfg(feature = "std")]
+fn interpolation_row(node_x: &[f64], x: f64, order: usize) -> Option<Vec<f64>> {
+    let n_el = node_x.len().checked_sub(1)?;
+    if n_el == 0 || !x.is_finite() || x < node_x[0] || x > node_x[n_el] {
+        return None;
+    }
+    // Element containing x; at an interior node take the element to the right.
+    let e = (0..n_el).find(|&e| x < node_x[e + 1]).unwrap_or(n_el - 1);
+    let l = node_x[e + 1] - node_x[e];
+    let phi = hermite(x - node_x[e], l)[order];
+    let mut row = vec![0.0; 2 * node_x.len()];
+    row[2 * e..2 * e + 4].copy_from_slice(&phi);
+    Some(row)
+}
+
+#[cfg(feature = "std")]
+impl Measurement {
+    /// The selection row `s` over all nodal DOFs of a mesh with nodes `node_x` (m), so that the
+    /// reading is `s · q`. `None` if the measurement is not on the link or has a bad parameter.
+    pub fn selection_row(&self, node_x: &[f64]) -> Option<Vec<f64>> {
+        let dofs = 2 * node_x.len();
+        match *self {
+            Self::Deflection { node } | Self::Slope { node } => {
+                if node >= node_x.len() {
+                    return None;
+                }
+                let mut row = vec![0.0; dofs];
+                row[2 * node + usize::from(matches!(self, Self::Slope { .. }))] = 1.0;
+                Some(row)
+            }
+            Self::DeflectionAt { x } => interpolation_row(node_x, x, 0),
+            Self::Strain { x, half_thickness } => {
+                if !(half_thickness.is_finite() && half_thickness > 0.0) {
+                    return None;
+                }
+                let mut row = interpolation_row(node_x, x, 2)?;
+                row.iter_mut().for_each(|v| *v *= -half_thickness);
+                Some(row)
+            }
+        }
+    }
+
+    /// The reading this sensor gives for nodal DOFs `q` on the mesh `node_x`.
+    pub fn read(&self, node_x: &[f64], q: &[f64]) -> Option<f64> {
+        let row = self.selection_row(node_x)?;
+        (q.len() == row.len()).then(|| row.iter().zip(q).map(|(a, b)| a * b).sum())
+    }
+
+    /// Peak magnitude of this measurement's kind over the link for nodal DOFs `q` (reference for
+    /// [`MIN_MODE_VISIBILITY`]).
+    fn peak_of_kind(&self, node_x: &[f64], q: &[f64]) -> f64 {
+        let nodes = node_x.len();
+        match *self {
+            Self::Deflection { .. } | Self::DeflectionAt { .. } => {
+                (0..nodes).map(|j| q[2 * j].abs()).fold(0.0, f64::max)
+            }
+            Self::Slope { .. } => (0..nodes).map(|j| q[2 * j + 1].abs()).fold(0.0, f64::max),
+            Self::Strain { half_thickness, .. } => {
+                let mut peak: f64 = 0.0;
+                for e in 0..nodes - 1 {
+                    let l = node_x[e + 1] - node_x[e];
+                    for s in [0.0, l] {
+                        let phi = hermite(s, l)[2];
+                        let w2: f64 = (0..4).map(|i| phi[i] * q[2 * e + i]).sum();
+                        peak = peak.max(half_thickness * w2.abs());
+                    }
+                }
+                peak
+            }
+        }
+    }
+}
+
+/// Designed gains `G = X_r (S X_r)⁺` (`n_dof × k`, row-major) with the choices that produced
+/// them. Built by [`design_gains`].
+#[cfg(feature = "std")]
+#[derive(Clone, Debug, PartialEq)]
+pub struct GainMatrix {
+    n_dof: usize,
+    modes: Vec<usize>,
+    measurements: Vec<Measurement>,
+    gains: Vec<f64>,
+    condition: f64,
+}
+
+#[cfg(feature = "std")]
+impl GainMatrix {
+    /// Number of nodal DOFs (rows).
+    pub fn n_dof(&self) -> usize {
+        self.n_dof
+    }
+
+    /// Number of measurements `k` (columns).
+    pub fn n_measurements(&self) -> usize {
+        self.measurements.len()
+    }
+
+    /// Retained mode indices.
+    pub fn modes(&self) -> &[usize] {
+        &self.modes
+    }
+
+    /// The measurements, in column order.
+    pub fn measurements(&self) -> &[Measurement] {
+        &self.measurements
+    }
+
+    /// Condition number of the equilibrated `S X_r` (see [`MAX_CONDITION`]).
+    pub fn condition(&self) -> f64 {
+        self.condition
+    }
+
+    /// Gain from measurement `m` to nodal DOF `dof` (units: DOF unit per measurement unit);
+    /// `None` if either index is out of range.
+    pub fn gain(&self, dof: usize, m: usize) -> Option<f64> {
+        (m < self.n_measurements())
+            .then(|| self.row(dof).map(|r| r[m]))
+            .flatten()
+    }
+
+    /// Row `dof` of `G` (gains from every measurement to that DOF); `None` if out of range.
+    pub fn row(&self, dof: usize) -> Option<&[f64]> {
+        (dof < self.n_dof).then(|| self.row_in_range(dof))
+    }
+
+    fn row_in_range(&self, dof: usize) -> &[f64] {
+        let k = self.n_measurements();
+        &self.gains[dof * k..(dof + 1) * k]
+    }
+
+    /// Gains to the tip deflection `δ = w_n` (row `n_dof − 2`).
+    pub fn tip_deflection_gains(&self) -> &[f64] {
+        self.row_in_range(self.n_dof - 2)
+    }
+
+    /// `q_f = G y` for measurements `y` (allocating convenience for offline use). Errors on a
+    /// wrong length or non-finite entry.
+    pub fn estimate(&self, y: &[f64]) -> Result<Vec<f64>, EstimatorError> {
+        let k = self.n_measurements();
+        if y.len() != k {
+            return Err(EstimatorError::BadDimension { dofs: y.len() });
+        }
+        if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+            return Err(EstimatorError::NonFiniteInput { index });
+        }
+        Ok((0..self.n_dof)
+            .map(|d| self.row_in_range(d).iter().zip(y).map(|(g, v)| g * v).sum())
+            .collect())
+    }
+
+    /// The gains as a fixed-size array `G[dof][measurement]` for [`Estimator::new`].
+    pub fn to_array<const D: usize, const K: usize>(&self) -> Result<[[f64; K]; D], GainError> {
+        if D != self.n_dof || K != self.n_measurements() {
+            return Err(GainError::DimensionMismatch {
+                designed: (self.n_dof, self.n_measurements()),
+                requested: (D, K),
+            });
+        }
+        let mut g = [[0.0; K]; D];
+        for (d, row) in g.iter_mut().enumerate() {
+            row.copy_from_slice(self.row_in_range(d));
+        }
+        Ok(g)
+    }
+
+    /// An online [`Estimator`] with these gains.
+    pub fn to_estimator<const D: usize, const K: usize>(
+        &self,
+    ) -> Result<Estimator<D, K>, GainError> {
+        let g = self.to_array::<D, K>()?;
+        Estimator::new(g).map_err(|_| GainError::InvalidModel("gains not finite"))
+    }
+
+    /// The paper's one-gain [`TipSensor`] (requires exactly one measurement).
+    pub fn to_tip_sensor(&self) -> Result<TipSensor, GainError> {
+        if self.n_measurements() != 1 {
+            return Err(GainError::DimensionMismatch {
+                designed: (self.n_dof, self.n_measurements()),
+                requested: (self.n_dof, 1),
+            });
+        }
+        TipSensor::new(self.tip_deflection_gains()[0])
+            .map_err(|_| GainError::InvalidModel("gains not finite"))
+    }
+}
+
+#[cfg(feature = "std")]
+fn validate_model(model: &ModalModel) -> Result<(), GainError> {
+    let nodes = model.n_nodes();
+    if nodes < 2 {
+        return Err(GainError::InvalidModel("fewer than two nodes"));
+    }
+    if model.shapes.len() != model.omega.len() {
+        return Err(GainError::InvalidModel("shapes and omega differ in length"));
+    }
+    if model.node_x.iter().any(|x| !x.is_finite()) || model.node_x.windows(2).any(|w| w[1] <= w[0])
+    {
+        return Err(GainError::InvalidModel(
+            "node positions not finite and strictly increasing",
+        ));
+    }
+    if model.shapes.iter().any(|s| s.len() != 2 * nodes) {
+        return Err(GainError::InvalidModel(
+            "a mode shape does not have 2 entries per node",
+        ));
+    }
+    if model.shapes.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(GainError::InvalidModel("a mode shape entry is not finite"));
+    }
+    Ok(())
+}
+
+/// Designs the constant gains `G = X_r (S X_r)⁺` mapping measurements to all nodal DOFs (paper
+/// eq. 3–4 generalised to `r` modes and `k ≥ r` sensors; `r = k = 1` with
+/// `Measurement::Slope { node: n }` is the paper's case, giving `G = X_1 / X_1[tip slope]`).
+///
+/// `modes` are indices into `model` (0 = first mode). For `k > r` the pseudo-inverse is the
+/// unweighted least-squares one in the measurements' own units (scale the readings beforehand if
+/// sensors of different kinds should count equally).
+///
+/// Refuses (typed [`GainError`]): an inconsistent model, no/duplicate/out-of-range modes,
+/// `k < r`, measurements off the link or with a non-positive half-thickness, a retained mode that
+/// no sensor sees ([`MIN_MODE_VISIBILITY`]) and an ill-conditioned set ([`MAX_CONDITION`]).
+#[cfg(feature = "std")]
+pub fn design_gains(
+    model: &ModalModel,
+    modes: &[usize],
+    measurements: &[Measurement],
+) -> Result<GainMatrix, GainError> {
+    use nalgebra::DMatrix;
+
+    validate_model(model)?;
+    if modes.is_empty() {
+        return Err(GainError::NoModes);
+    }
+    for (i, &m) in modes.iter().enumerate() {
+        if m >= model.n_modes() {
+            return Err(GainError::ModeOutOfRange {
+                mode: m,
+                n_modes: model.n_modes(),
+            });
+        }
+        if modes[..i].contains(&m) {
+            return Err(GainError::DuplicateMode { mode: m });
+        }
+    }
+    let (r, k) = (modes.len(), measurements.len());
+    if k < r {
+        return Err(GainError::TooFewMeasurements {
+            measurements: k,
+            modes: r,
+        });
+    }
+    let n_dof = 2 * model.n_nodes();
+    let rows: Vec<Vec<f64>> = measurements
+        .iter()
+        .enumerate()
+        .map(|(index, m)| {
+            m.selection_row(&model.node_x)
+                .ok_or(GainError::InvalidMeasurement {
+                    index,
+                    reason: match m {
+                        Measurement::Deflection { .. } | Measurement::Slope { .. } => {
+                            "node index beyond the tip"
+                        }
+                        _ => {
+                            "position not finite or outside the link, or half-thickness not finite and > 0"
+                        }
+                    },
+                })
+        })
+        .collect::<Result<_, _>>()?;
+
+    // A = S X_r (k × r).
+    let a = DMatrix::from_fn(k, r, |i, c| {
+        rows[i]
+            .iter()
+            .zip(&model.shapes[modes[c]])
+            .map(|(s, x)| s * x)
+            .sum::<f64>()
+    });
+
+    // Each retained mode must be seen by at least one sensor.
+    for (c, &mode) in modes.iter().enumerate() {
+        let shape = &model.shapes[mode];
+        let visibility = (0..k)
+            .map(|i| {
+                let peak = measurements[i].peak_of_kind(&model.node_x, shape);
+                if peak > 0.0 {
+                    a[(i, c)].abs() / peak
+                } else {
+                    0.0
+                }
+            })
+            .fold(0.0, f64::max);
+        if visibility < MIN_MODE_VISIBILITY {
+            return Err(GainError::ModeNotObserved {
+                mode,
+                visibility,
+                threshold: MIN_MODE_VISIBILITY,
+            });
+        }
+    }
+
+    // Condition number of the equilibrated matrix (rows, then columns, to unit 2-norm).
+    let mut b = a.clone();
+    for mut row in b.row_iter_mut() {
+        let n = row.norm();
+        if n > 0.0 {
+            row /= n;
+        }
+    }
+    for mut col in b.column_iter_mut() {
+        let n = col.norm();
+        if n > 0.0 {
+            col /= n;
+        }
+    }
+    let sv = b.singular_values();
+    let (smax, smin) = (sv.max(), sv.min());
+    let condition = if smin > 0.0 {
+        smax / smin
+    } else {
+        f64::INFINITY
+    };
+    if !(condition <= MAX_CONDITION) {
+        return Err(GainError::IllConditioned {
+            condition,
+            threshold: MAX_CONDITION,
+        });
+    }
+
+    // A⁺ = D_c (A D_c)⁺ with D_c the column scaling (exact for full column rank).
+    let col_norms: Vec<f64> = a.column_iter().map(|c| c.norm()).collect();
+    let mut ad = a.clone();
+    for (mut col, n) in ad.column_iter_mut().zip(&col_norms) {
+        col /= *n;
+    }
+    let pinv = ad
+        .svd(true, true)
+        .pseudo_inverse(0.0)
+        .map_err(|_| GainError::IllConditioned {
+            condition,
+            threshold: MAX_CONDITION,
+        })?;
+    let mut pinv = pinv; // r × k
+    for (mut row, n) in pinv.row_iter_mut().zip(&col_norms) {
+        row /= *n;
+    }
+    let xr = DMatrix::from_fn(n_dof, r, |d, c| model.shapes[modes[c]][d]);
+    let g = xr * pinv; // n_dof × k
+    let gains: Vec<f64> = (0..n_dof)
+        .flat_map(|d| (0..k).map(move |m| (d, m)))
+        .map(|(d, m)| g[(d, m)])
+        .collect();
+    if gains.iter().any(|v| !v.is_finite()) {
+        return Err(GainError::InvalidModel("gains not finite"));
+    }
+    Ok(GainMatrix {
+        n_dof,
+        modes: modes.to_vec(),
+        measurements: measurements.to_vec(),
+        gains,
+        condition,
+    })
+}
+
+/// The paper's virtual sensor (eq. 39 with `ε_1 = θ_tip`): mode `mode` only, tip-slope input.
+/// Same as `design_gains(model, &[mode], &[Measurement::Slope { node: n }])`.
+#[cfg(feature = "std")]
+pub fn tip_slope_gains(model: &ModalModel, mode: usize) -> Result<GainMatrix, GainError> {
+    let tip = model.n_nodes().saturating_sub(1);
+    design_gains(model, &[mode], &[Measurement::Slope { node: tip }])
+}

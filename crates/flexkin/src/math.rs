@@ -135,3 +135,15 @@ pub(crate) fn ceil(x: f64) -> f64 {
         libm::ceil(x)
     }
 }
+
+#[inline(always)]
+pub(crate) fn ln(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.ln()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::log(x)
+    }
+}
