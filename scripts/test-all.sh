@@ -10,3 +10,6 @@ echo "== cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 echo "== cargo test"
 cargo test --workspace
+echo "== no_std build check"
+cargo build -p flexkin --no-default-features
+cargo build --manifest-path crates/flexkin-nostd-check/Cargo.toml --target-dir target/nostd-check

@@ -291,6 +291,8 @@ pub struct SavitzkyGolay<const N: usize> {
 impl<const N: usize> SavitzkyGolay<N> {
     /// A differentiator for counts of quantum `quantum` rad/count sampled at `sample_rate` Hz,
     /// polynomial order `order` (2..=4), output `lag` samples before the newest (`lag < N`).
+    // Index loops: small dense linear algebra reads clearer with explicit indices.
+    #[allow(clippy::needless_range_loop)]
     pub fn new(
         quantum: f64,
         sample_rate: f64,
@@ -338,7 +340,7 @@ impl<const N: usize> SavitzkyGolay<N> {
             a.swap(col, piv);
             z.swap(col, piv);
             let d = a[col][col];
-            if !(math::abs(d) > 0.0) {
+            if math::abs(d).partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
                 return Err(EncoderError::InvalidWindow { window: N, order });
             }
             for c in 0..p1 {
@@ -611,7 +613,7 @@ pub fn required_resolution(
     }
     let (q, limited_by) = best.ok_or(EncoderError::EmptySpec)?;
     let min_cpr = 2.0 * core::f64::consts::PI / q;
-    if !(min_cpr < (1u64 << 62) as f64) {
+    if min_cpr.is_nan() || min_cpr >= (1u64 << 62) as f64 {
         return Err(EncoderError::Unreachable);
     }
     let bits = if min_cpr <= 1.0 {

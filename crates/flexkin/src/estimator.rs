@@ -15,7 +15,7 @@
 //!
 //! The crate is split the way a controller uses it:
 //! - **offline** (`std` feature): [`design_gains`] builds `G` from a
-//!   [`ModalModel`](crate::modal::ModalModel) and refuses sensor sets that cannot see a retained
+//!   [`ModalModel`] and refuses sensor sets that cannot see a retained
 //!   mode or are ill-conditioned ([`GainError`]);
 //! - **online** (`no_std`, no allocation): [`Estimator`] holds `G` in fixed-size arrays (const
 //!   generics) and maps a [`Sample`] to an [`Estimate`]; [`TipSensor`] is the paper's one-gain
@@ -47,6 +47,9 @@ pub enum EstimatorError {
     },
     /// A gain was NaN or infinite.
     NonFiniteGain,
+    /// Finite inputs produced a non-finite output (|value × gain| overflowed `f64`). The
+    /// estimator state was left unchanged.
+    Overflow,
     /// The DOF count `D` does not describe a link: it must be even and ≥ 4 (two nodes).
     BadDimension {
         /// The rejected DOF count.
@@ -64,6 +67,7 @@ impl fmt::Display for EstimatorError {
                 )
             }
             Self::NonFiniteGain => write!(f, "a gain is not finite"),
+            Self::Overflow => write!(f, "estimate overflowed; estimator state unchanged"),
             Self::BadDimension { dofs } => write!(
                 f,
                 "{dofs} DOFs do not describe a link (need an even number >= 4: deflection and slope per node)"
@@ -117,8 +121,12 @@ impl TipSensor {
     /// Tip deflection `δ = g θ` in m from the tip slope `θ` in rad (paper eq. 3).
     #[inline(always)]
     pub fn deflection(&self, tip_slope: f64) -> Result<f64, EstimatorError> {
-        if tip_slope.is_finite() {
-            Ok(self.gain * tip_slope)
+        // One check on the product covers NaN/inf input (the gain is finite) and overflow.
+        let d = self.gain * tip_slope;
+        if d.is_finite() {
+            Ok(d)
+        } else if tip_slope.is_finite() {
+            Err(EstimatorError::Overflow)
         } else {
             Err(EstimatorError::NonFiniteInput { index: 0 })
         }
@@ -134,16 +142,22 @@ impl TipSensor {
         rate: f64,
         acceleration: f64,
     ) -> Result<TipKinematics, EstimatorError> {
-        for (index, v) in [tip_slope, rate, acceleration].into_iter().enumerate() {
-            if !v.is_finite() {
-                return Err(EstimatorError::NonFiniteInput { index });
-            }
-        }
-        Ok(TipKinematics {
+        let k = TipKinematics {
             deflection: self.gain * tip_slope,
             rate: self.gain * rate,
             acceleration: self.gain * acceleration,
-        })
+        };
+        if k.deflection.is_finite() && k.rate.is_finite() && k.acceleration.is_finite() {
+            return Ok(k);
+        }
+        // Cold path: say which input was bad, or that the product overflowed.
+        match [tip_slope, rate, acceleration]
+            .iter()
+            .position(|v| !v.is_finite())
+        {
+            Some(index) => Err(EstimatorError::NonFiniteInput { index }),
+            None => Err(EstimatorError::Overflow),
+        }
     }
 }
 
@@ -220,7 +234,7 @@ impl<const D: usize, const K: usize> Estimator<D, K> {
     /// [`GainMatrix::to_estimator`] on a host). Errors if `D` is odd or < 4, `K` is 0, or a gain is
     /// not finite. The initial estimate is all zeros.
     pub fn new(gains: [[f64; K]; D]) -> Result<Self, EstimatorError> {
-        if D < 4 || D % 2 != 0 || K == 0 {
+        if D < 4 || !D.is_multiple_of(2) || K == 0 {
             return Err(EstimatorError::BadDimension { dofs: D });
         }
         if gains.iter().flatten().any(|g| !g.is_finite()) {
@@ -257,7 +271,8 @@ impl<const D: usize, const K: usize> Estimator<D, K> {
 
     /// Maps a sample to nodal deflections/slopes, and their rates and accelerations when given
     /// (paper eq. 4: `q_f = G y`, `q̇_f = G ẏ`, `q̈_f = G ÿ`). On any non-finite entry returns
-    /// [`EstimatorError::NonFiniteInput`] and leaves [`last`](Self::last) unchanged.
+    /// [`EstimatorError::NonFiniteInput`], on an overflowing result [`EstimatorError::Overflow`];
+    /// either way [`last`](Self::last) is left unchanged.
     pub fn step(&mut self, sample: &Sample<K>) -> Result<&Estimate<D>, EstimatorError> {
         let check = |y: &[f64; K]| match y.iter().position(|v| !v.is_finite()) {
             Some(index) => Err(EstimatorError::NonFiniteInput { index }),
@@ -270,11 +285,19 @@ impl<const D: usize, const K: usize> Estimator<D, K> {
         if let Some(a) = &sample.acceleration {
             check(a)?;
         }
-        self.last = Estimate {
+        let new = Estimate {
             position: self.apply(&sample.position),
             rate: sample.rate.as_ref().map(|r| self.apply(r)),
             acceleration: sample.acceleration.as_ref().map(|a| self.apply(a)),
         };
+        let finite = |q: &[f64; D]| q.iter().all(|v| v.is_finite());
+        if !(finite(&new.position)
+            && new.rate.as_ref().is_none_or(finite)
+            && new.acceleration.as_ref().is_none_or(finite))
+        {
+            return Err(EstimatorError::Overflow);
+        }
+        self.last = new;
         Ok(&self.last)
     }
 }
@@ -799,7 +822,7 @@ pub fn design_gains(
     } else {
         f64::INFINITY
     };
-    if !(condition <= MAX_CONDITION) {
+    if condition.is_nan() || condition > MAX_CONDITION {
         return Err(GainError::IllConditioned {
             condition,
             threshold: MAX_CONDITION,

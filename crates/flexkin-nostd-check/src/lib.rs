@@ -1,0 +1,105 @@
+//! `#![no_std]` build check for flexkin's online path (issue 3 point 6): a C-callable control-loop
+//! step that reads an encoder count, differentiates it and runs the virtual sensor, with no heap
+//! and no `std`. Gains are stored numbers, as on a motion controller without the FEM code.
+#![no_std]
+
+use flexkin::encoder::SavitzkyGolay;
+use flexkin::estimator::{Estimator, Sample, TipSensor};
+
+/// Tip-deflection gain of the platen (DESIGN.md §3, 3 elements, clamped-free), m/rad.
+const TIP_GAIN: f64 = 0.290_59;
+
+/// Per-link state of the controller: differentiator and full nodal estimator (3 elements).
+#[repr(C)]
+pub struct LinkState {
+    sg: SavitzkyGolay<7>,
+    est: Estimator<8, 1>,
+    tip: TipSensor,
+}
+
+/// Output of one step: tip deflection (m), its rate (m/s) and acceleration (m/s²); `ok = 0` when
+/// no estimate is available yet (window filling) or the input was rejected.
+#[repr(C)]
+pub struct TipOut {
+    pub deflection: f64,
+    pub rate: f64,
+    pub acceleration: f64,
+    pub ok: i32,
+}
+
+/// Initialises `state` for an encoder of `counts_per_rev` at `sample_rate` Hz with the stored
+/// gains `gains[8]` (nodal DOFs per rad of tip slope). Returns 0 on success, −1 on bad input.
+///
+/// # Safety
+/// `state` must point to writable memory for a `LinkState`; `gains` to 8 readable `f64`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_link_init(
+    state: *mut LinkState,
+    counts_per_rev: u64,
+    sample_rate: f64,
+    gains: *const f64,
+) -> i32 {
+    if state.is_null() || gains.is_null() || counts_per_rev == 0 {
+        return -1;
+    }
+    let q = 2.0 * core::f64::consts::PI / counts_per_rev as f64;
+    let mut g = [[0.0; 1]; 8];
+    for (i, row) in g.iter_mut().enumerate() {
+        // SAFETY: caller guarantees 8 readable values.
+        row[0] = unsafe { *gains.add(i) };
+    }
+    let (Ok(sg), Ok(est), Ok(tip)) = (
+        SavitzkyGolay::<7>::new(q, sample_rate, 4, 3),
+        Estimator::new(g),
+        TipSensor::new(TIP_GAIN),
+    ) else {
+        return -1;
+    };
+    // SAFETY: caller guarantees `state` is valid for writes.
+    unsafe { state.write(LinkState { sg, est, tip }) };
+    0
+}
+
+/// One control-loop step from the newest encoder count: differentiator, nodal estimator and the
+/// cheap tip sensor. Returns the tip kinematics (from the estimator; the tip sensor must agree).
+///
+/// # Safety
+/// `state` must have been initialised by [`flexkin_link_init`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_link_step(state: *mut LinkState, counts: i64) -> TipOut {
+    let none = TipOut {
+        deflection: 0.0,
+        rate: 0.0,
+        acceleration: 0.0,
+        ok: 0,
+    };
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return none;
+    };
+    let Some(d) = s.sg.push(counts) else {
+        return none;
+    };
+    let sample = Sample {
+        position: [d.angle],
+        rate: Some([d.rate]),
+        acceleration: Some([d.acceleration]),
+    };
+    let Ok(e) = s.est.step(&sample) else {
+        return none;
+    };
+    let Ok(t) = s.tip.kinematics(d.angle, d.rate, d.acceleration) else {
+        return none;
+    };
+    TipOut {
+        deflection: e.tip_deflection(),
+        rate: e.tip_deflection_rate().unwrap_or(t.rate),
+        acceleration: e.tip_deflection_acceleration().unwrap_or(t.acceleration),
+        ok: 1,
+    }
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    loop {}
+}
