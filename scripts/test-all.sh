@@ -13,3 +13,12 @@ cargo test --workspace
 echo "== no_std build check"
 cargo build -p flexkin --no-default-features
 cargo build --manifest-path crates/flexkin-nostd-check/Cargo.toml --target-dir target/nostd-check
+
+echo "== Python package: fresh venv, pip install .[test], pytest"
+venv="${FLEXKIN_VENV:-.venv}"
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/python" -m pip install --quiet --upgrade pip
+"$venv/bin/python" -m pip install --quiet ".[test]"
+"$venv/bin/python" -m pytest
