@@ -25,15 +25,38 @@
 //! [`SavitzkyGolay::response_error`]) is separate and does not shrink with resolution.
 //!
 //! # Differentiator accuracy
-//! Measured by the test `encoder_accuracy.rs` on `θ(t) = 1e-2 sin(2π·15.4 t) +
-//! 1e-3 sin(2π·96.6 t + 0.7)` rad (the platen's f1, f2; DESIGN.md §2), 1 s, quantised by
-//! rounding; errors against the analytic derivatives at the estimate's time stamp (newest sample
-//! time minus [`SavitzkyGolay::delay`]). Filters: 1 kHz — `N = 9`, order 4, centred (delay 4 ms);
-//! 10 kHz — `N = 41`, order 4, centred (delay 2 ms). "bound" is the derived worst case
-//! `bias + (q/2)‖c‖₁`; "rms pred" is `(q/√12)‖c‖₂` (quantisation only; the bias adds to it).
-//! Rate amplitude of the signal: ≈ 0.97 + 0.61 rad/s; acceleration ≈ 94 + 368 rad/s².
+//! Measured by the test `tests/encoder_accuracy.rs` on the tip slope
+//! `θ(t) = 1e-2 sin(2π·15.4 t) + 1e-3 sin(2π·96.6 t + 0.7)` rad (the platen's f1, f2; DESIGN.md
+//! §2), 1 s, quantised by rounding, noiseless encoder. Errors are against the analytic derivatives
+//! at the estimate's time stamp (newest sample minus [`SavitzkyGolay::delay`]), so they measure
+//! accuracy, not delay. "(bound)" is the derived worst case `bias + (q/2)‖c‖₁` (bias from the
+//! filter's frequency response at the two tones); the tests assert every measured maximum is
+//! below it and that the quantisation-only RMS is within ±25% of the white-noise prediction
+//! `(q/√12)‖c‖₂`. Percentages are of the peak rate 1.575 rad/s and peak acceleration 462 rad/s²
+//! (sums of the tones' amplitudes). Multiply by the tip gain 0.29059 m/rad for the tip
+//! deflection rate (m/s) and acceleration (m/s²).
 //!
-//! TABLE_PLACEHOLDER
+//! | counts/rev | f_s | SG (N, order, lag) | delay | rate max err, rad/s (bound) | % of 1.575 | acc max err, rad/s² (bound) | % of 462 | quantisation-only acc rms: meas / pred |
+//! |---|---|---|---|---|---|---|---|---|
+//! | 2^16 | 1 kHz | 9, 4, 4 | 4.0 ms | 6.73e-2 (8.89e-2) | 4.27% | 4.96e1 (7.46e1) | 10.74% | 1.23e1 / 1.23e1 |
+//! | 2^16 | 1 kHz | 7, 4, 3 | 3.0 ms | 5.49e-2 (7.13e-2) | 3.49% | 7.48e1 (1.02e2) | 16.19% | 2.58e1 / 2.56e1 |
+//! | 2^16 | 10 kHz | 41, 4, 20 | 2.0 ms | 3.77e-2 (9.39e-2) | 2.40% | 9.72e1 (2.43e2) | 21.05% | 2.21e1 / 2.43e1 |
+//! | 2^16 | 10 kHz | 21, 4, 10 | 1.0 ms | 9.75e-2 (1.78e-1) | 6.19% | 6.01e2 (9.44e2) | 130.03% | 1.24e2 / 1.32e2 |
+//! | 2^20 | 1 kHz | 9, 4, 4 | 4.0 ms | 4.56e-2 (4.75e-2) | 2.90% | 1.81e1 (1.99e1) | 3.92% | 7.51e-1 / 7.67e-1 |
+//! | 2^20 | 1 kHz | 7, 4, 3 | 3.0 ms | 1.73e-2 (1.88e-2) | 1.10% | 9.06e0 (1.11e1) | 1.96% | 1.62e0 / 1.60e0 |
+//! | 2^20 | 10 kHz | 41, 4, 20 | 2.0 ms | 4.41e-3 (8.43e-3) | 0.28% | 5.75e0 (1.62e1) | 1.25% | 1.52e0 / 1.52e0 |
+//! | 2^20 | 10 kHz | 21, 4, 10 | 1.0 ms | 5.70e-3 (1.13e-2) | 0.36% | 3.26e1 (5.91e1) | 7.06% | 8.20e0 / 8.23e0 |
+//! | 2^23 | 1 kHz | 9, 4, 4 | 4.0 ms | 4.49e-2 (4.51e-2) | 2.85% | 1.64e1 (1.67e1) | 3.56% | 9.64e-2 / 9.58e-2 |
+//! | 2^23 | 1 kHz | 7, 4, 3 | 3.0 ms | 1.56e-2 (1.58e-2) | 0.99% | 5.54e0 (5.79e0) | 1.20% | 1.97e-1 / 2.00e-1 |
+//! | 2^23 | 10 kHz | 41, 4, 20 | 2.0 ms | 2.91e-3 (3.44e-3) | 0.18% | 1.62e0 (2.94e0) | 0.35% | 1.87e-1 / 1.90e-1 |
+//! | 2^23 | 10 kHz | 21, 4, 10 | 1.0 ms | 8.91e-4 (1.58e-3) | 0.06% | 3.96e0 (7.45e0) | 0.86% | 1.02e0 / 1.03e0 |
+//!
+//! Reading it: at coarse resolution quantisation dominates and a longer window helps; at fine
+//! resolution the bias at 96.6 Hz dominates and a shorter window (wider bandwidth) helps — the
+//! best window depends on the resolution, which is what [`required_resolution`] and
+//! [`SavitzkyGolay::response_error`] let a designer trade. The causal filter (`lag = 0`) has no
+//! delay but, for `N = 7`, order 4 at 1 kHz, 4.7× the acceleration noise and a bias of 193 vs
+//! 5 rad/s² on this signal: online use needs either the delay or a model-based observer.
 
 use core::fmt;
 
