@@ -3,7 +3,7 @@
 //! and no `std`. Gains are stored numbers, as on a motion controller without the FEM code.
 #![no_std]
 
-use flexkin::encoder::SavitzkyGolay;
+use flexkin::encoder::{ModalKalman, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, TipSensor};
 
 /// Tip-deflection gain of the platen (DESIGN.md §3, 3 elements, clamped-free), m/rad.
@@ -13,9 +13,13 @@ const TIP_GAIN: f64 = 0.290_59;
 #[repr(C)]
 pub struct LinkState {
     sg: SavitzkyGolay<7>,
+    kf: ModalKalman<4>,
     est: Estimator<8, 1>,
     tip: TipSensor,
 }
+
+/// Platen f1, f2 (DESIGN.md §3, 3-element FEM), rad/s.
+const OMEGA: [f64; 2] = [96.885, 609.10];
 
 /// Output of one step: tip deflection (m), its rate (m/s) and acceleration (m/s²); `ok = 0` when
 /// no estimate is available yet (window filling) or the input was rejected.
@@ -48,20 +52,27 @@ pub unsafe extern "C" fn flexkin_link_init(
         // SAFETY: caller guarantees 8 readable values.
         row[0] = unsafe { *gains.add(i) };
     }
-    let (Ok(sg), Ok(est), Ok(tip)) = (
+    let modes = OMEGA.map(|omega| OscillatorMode {
+        omega,
+        zeta: 0.0,
+        accel_noise: 0.1,
+    });
+    let (Ok(sg), Ok(kf), Ok(est), Ok(tip)) = (
         SavitzkyGolay::<7>::new(q, sample_rate, 4, 3),
+        ModalKalman::<4>::new(&modes, q, sample_rate, 0.0),
         Estimator::new(g),
         TipSensor::new(TIP_GAIN),
     ) else {
         return -1;
     };
     // SAFETY: caller guarantees `state` is valid for writes.
-    unsafe { state.write(LinkState { sg, est, tip }) };
+    unsafe { state.write(LinkState { sg, kf, est, tip }) };
     0
 }
 
-/// One control-loop step from the newest encoder count: differentiator, nodal estimator and the
-/// cheap tip sensor. Returns the tip kinematics (from the estimator; the tip sensor must agree).
+/// One control-loop step from the newest encoder count: Savitzky–Golay differentiator and nodal
+/// estimator (delayed output), plus the no-delay modal observer through the tip sensor. Returns
+/// the estimator's tip kinematics; see [`flexkin_link_step_observer`] for the observer's.
 ///
 /// # Safety
 /// `state` must have been initialised by [`flexkin_link_init`].
@@ -96,6 +107,39 @@ pub unsafe extern "C" fn flexkin_link_step(state: *mut LinkState, counts: i64) -
         rate: e.tip_deflection_rate().unwrap_or(t.rate),
         acceleration: e.tip_deflection_acceleration().unwrap_or(t.acceleration),
         ok: 1,
+    }
+}
+
+/// The modal observer's tip kinematics (no delay, mode-1 share through the mode-1 gain).
+///
+/// # Safety
+/// `state` must have been initialised by [`flexkin_link_init`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_link_step_observer(state: *mut LinkState, counts: i64) -> TipOut {
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return TipOut {
+            deflection: 0.0,
+            rate: 0.0,
+            acceleration: 0.0,
+            ok: 0,
+        };
+    };
+    s.kf.push(counts);
+    let m1 = s.kf.mode(0).unwrap_or([0.0; 3]);
+    match s.tip.kinematics(m1[0], m1[1], m1[2]) {
+        Ok(t) => TipOut {
+            deflection: t.deflection,
+            rate: t.rate,
+            acceleration: t.acceleration,
+            ok: 1,
+        },
+        Err(_) => TipOut {
+            deflection: 0.0,
+            rate: 0.0,
+            acceleration: 0.0,
+            ok: 0,
+        },
     }
 }
 

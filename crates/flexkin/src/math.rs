@@ -147,3 +147,15 @@ pub(crate) fn ln(x: f64) -> f64 {
         libm::log(x)
     }
 }
+
+#[inline(always)]
+pub(crate) fn exp(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.exp()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::exp(x)
+    }
+}

@@ -6,7 +6,7 @@
 
 mod estimator_support;
 
-use flexkin::encoder::{Encoder, SavitzkyGolay};
+use flexkin::encoder::{Encoder, ModalKalman, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, tip_slope_gains};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -53,12 +53,20 @@ fn online_path_allocates_nothing() {
         .with_noise(0.3, 7)
         .unwrap();
     let mut sg = SavitzkyGolay::<9>::for_encoder(&enc, 4, 4).unwrap();
+    let modes = [model.omega[0], model.omega[1]].map(|omega| OscillatorMode {
+        omega,
+        zeta: 0.0,
+        accel_noise: 0.1,
+    });
+    let mut kf = ModalKalman::<4>::new(&modes, enc.quantum(), 1000.0, 0.0).unwrap();
     let start = allocs();
     let mut sink = 0.0;
     for i in 0..10_000 {
         let t = i as f64 * 1e-3;
         let th = 1e-2 * (96.0 * t).sin();
         let c = enc.read(th).unwrap();
+        let k = kf.push(c);
+        sink += k.acceleration + kf.mode(0).unwrap()[2];
         if let Some(d) = sg.push(c) {
             let s = Sample {
                 position: [enc.angle(c)],
