@@ -44,6 +44,9 @@
 //! when the measure falls below [`DeltaGeometry::singular_tolerance`] (default
 //! [`DEFAULT_SINGULAR_TOLERANCE`]); the velocity amplification near a singularity grows like
 //! `1 / measure`, so the tolerance bounds the amplification independently of units and size.
+// `!(x > tol)` is deliberate: it is true for NaN too, so a NaN can never pass a test.
+// Index loops over the three arms read several parallel arrays at once.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 use core::f64::consts::PI;
 use core::fmt;
@@ -106,10 +109,16 @@ impl fmt::Display for DeltaError {
             }
             DeltaError::NonFinite { argument } => write!(f, "non-finite input: {argument}"),
             DeltaError::Unreachable { arm } => {
-                write!(f, "pose unreachable: platform joint of arm {arm} out of reach")
+                write!(
+                    f,
+                    "pose unreachable: platform joint of arm {arm} out of reach"
+                )
             }
             DeltaError::NoIntersection => {
-                write!(f, "no assembly: the three lower-link spheres do not intersect")
+                write!(
+                    f,
+                    "no assembly: the three lower-link spheres do not intersect"
+                )
             }
             DeltaError::Singular { measure, tolerance } => write!(
                 f,
@@ -255,7 +264,13 @@ impl DeltaGeometry {
     /// `L` = 0.150 m, `l_T` = 0.400 m, `r` = 0.040 m, `β` = 0, 2π/3, 4π/3.
     pub fn paper() -> Self {
         // Valid by inspection (checked in the tests through `new`).
-        Self::build(0.100, 0.150, 0.400, 0.040, [0.0, 2.0 * PI / 3.0, 4.0 * PI / 3.0])
+        Self::build(
+            0.100,
+            0.150,
+            0.400,
+            0.040,
+            [0.0, 2.0 * PI / 3.0, 4.0 * PI / 3.0],
+        )
     }
 
     /// The same geometry with a different dimensionless singularity tolerance (finite, in
@@ -381,7 +396,9 @@ impl DeltaGeometry {
         if !(q[0] + q[1] + q[2] + delta[0] + delta[1] + delta[2]).is_finite() {
             check_finite(&q, "q")?;
             check_finite(&delta, "delta")?;
-            return Err(DeltaError::NonFinite { argument: "q/delta" });
+            return Err(DeltaError::NonFinite {
+                argument: "q/delta",
+            });
         }
         let l = self.upper_arm;
         let mut cq = [0.0; 3];
@@ -937,8 +954,7 @@ impl DeltaPose {
         qdot: [f64; 3],
         delta_dot: [f64; 3],
     ) -> Result<Vector3<f64>, DeltaError> {
-        if !(qdot[0] + qdot[1] + qdot[2] + delta_dot[0] + delta_dot[1] + delta_dot[2]).is_finite()
-        {
+        if !(qdot[0] + qdot[1] + qdot[2] + delta_dot[0] + delta_dot[1] + delta_dot[2]).is_finite() {
             return Err(DeltaError::NonFinite {
                 argument: "qdot/delta_dot",
             });

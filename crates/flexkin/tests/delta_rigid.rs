@@ -1,4 +1,5 @@
 //! Rigid Delta kinematics against hand-derived truth and round trips (issue 4, acceptance 1–2).
+#![allow(clippy::needless_range_loop)] // index loops over the three arms
 
 use std::f64::consts::PI;
 
@@ -14,7 +15,10 @@ fn excitation(t: f64) -> [f64; 3] {
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Acceptance 1. With all motor angles 0 the upper arms are horizontal: every elbow is at radius
@@ -44,11 +48,22 @@ fn home_pose_matches_hand_derivation() {
 #[test]
 fn paper_preset_is_the_validated_table_1_geometry() {
     let g = DeltaGeometry::paper();
-    let v = DeltaGeometry::new(0.100, 0.150, 0.400, 0.040, [0.0, 2.0 * PI / 3.0, 4.0 * PI / 3.0])
-        .unwrap();
+    let v = DeltaGeometry::new(
+        0.100,
+        0.150,
+        0.400,
+        0.040,
+        [0.0, 2.0 * PI / 3.0, 4.0 * PI / 3.0],
+    )
+    .unwrap();
     assert_eq!(g, v);
     assert_eq!(
-        (g.base_radius(), g.upper_arm(), g.lower_arm(), g.platform_radius()),
+        (
+            g.base_radius(),
+            g.upper_arm(),
+            g.lower_arm(),
+            g.platform_radius()
+        ),
         (0.100, 0.150, 0.400, 0.040)
     );
 }
@@ -73,7 +88,11 @@ fn excitation_tcp_range() {
     let (lo, hi) = tcp_range(&g);
     let span = hi - lo;
     for (k, want) in [0.29, 0.28, 0.13].iter().enumerate() {
-        assert!((span[k] - want).abs() < 0.01, "axis {k}: {} vs {want}", span[k]);
+        assert!(
+            (span[k] - want).abs() < 0.01,
+            "axis {k}: {} vs {want}",
+            span[k]
+        );
     }
 }
 
@@ -133,7 +152,9 @@ fn round_trips_over_the_excited_workspace() {
             }
         }
     }
-    println!("round trips: {n} motor sets, {boxed} TCP poses; worst |Δq| = {worst_q:e} rad, worst |Δp| = {worst_p:e} m");
+    println!(
+        "round trips: {n} motor sets, {boxed} TCP poses; worst |Δq| = {worst_q:e} rad, worst |Δp| = {worst_p:e} m"
+    );
     assert!(n + boxed >= 1000);
     assert!(worst_q < 1e-12, "{worst_q:e}");
     assert!(worst_p < 1e-12, "{worst_p:e}");
