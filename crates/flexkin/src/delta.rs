@@ -429,21 +429,23 @@ impl DeltaGeometry {
         // v0: point of the centres' plane (relative to c_0) on all three radical planes.
         let h2 = e22 + rho2[0] - rho2[1];
         let h3 = e33 + rho2[0] - rho2[2];
-        let inv = 0.5 / n2;
-        let v0 = (e3.cross(&n) * h2 + n.cross(&e2) * h3) * inv;
-        let rel = (rho2[0] - v0.norm_squared()) / rho2[0];
-        if rel < tol2 {
-            return if rel < -tol2 {
+        let inv_n2 = 1.0 / n2;
+        let v0 = (e3.cross(&n) * h2 + n.cross(&e2) * h3) * (0.5 * inv_n2);
+        // disc = squared height of the TCP above the centres' plane; disc / ρ_0² is the
+        // squared sine of the chord's elevation over that plane.
+        let disc = rho2[0] - v0.norm_squared();
+        if disc < tol2 * rho2[0] {
+            return if disc < -tol2 * rho2[0] {
                 Err(DeltaError::NoIntersection)
             } else {
                 Err(DeltaError::Singular {
-                    measure: sqrt(if rel > 0.0 { rel } else { 0.0 }),
+                    measure: sqrt(if disc > 0.0 { disc / rho2[0] } else { 0.0 }),
                     tolerance: self.singular_tol,
                 })
             };
         }
         // Height above the plane along n, signed so that the solution is the lower one.
-        let t = sqrt(rel * rho2[0] / n2);
+        let t = sqrt(disc * inv_n2);
         let t = if n.z > 0.0 { -t } else { t };
         let p = c[0] + v0 + n * t;
         Ok(DeltaPose {
@@ -487,7 +489,8 @@ impl DeltaGeometry {
             let rho2 = self.lower_arm_sq + delta[i] * delta[i];
             let k = (x * x + y * y + z * z + l * l - rho2) / (2.0 * l);
             let r2 = x * x + z * z;
-            if !(r2 > 1e-24 * rho2) {
+            // Platform joint on the motor axis line: the elbow angle is undetermined.
+            if !(r2 > self.singular_tol * self.singular_tol * rho2) {
                 return Err(DeltaError::Singular {
                     measure: sqrt(r2 / rho2),
                     tolerance: self.singular_tol,
@@ -965,7 +968,7 @@ impl DeltaPose {
             let rhs = self.chords[i].dot(&self.b(g, i)) * qdot[i] + self.delta[i] * delta_dot[i];
             v += cols[i] * rhs;
         }
-        Ok(v / det)
+        Ok(v * (1.0 / det))
     }
 
     /// TCP acceleration, m/s², world frame, from motor rates and accelerations (rad/s, rad/s²)
@@ -996,7 +999,7 @@ impl DeltaPose {
                 - sdot.norm_squared();
             a += cols[i] * rhs;
         }
-        Ok((v, a / det))
+        Ok((v, a * (1.0 / det)))
     }
 
     /// Inverse velocity kinematics: motor rates (rad/s) producing TCP velocity `ṗ` (m/s) with
