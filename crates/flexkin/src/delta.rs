@@ -92,6 +92,11 @@ pub enum DeltaError {
         /// The tolerance it was compared with.
         tolerance: f64,
     },
+    /// An arm index outside 0..3.
+    NoSuchArm {
+        /// The index given.
+        arm: usize,
+    },
     /// The Newton solve of eq. 41 did not converge.
     NotConverged {
         /// Iterations taken.
@@ -124,6 +129,7 @@ impl fmt::Display for DeltaError {
                 f,
                 "singular configuration: measure {measure:e} below tolerance {tolerance:e}"
             ),
+            DeltaError::NoSuchArm { arm } => write!(f, "no arm {arm}: arms are 0, 1, 2"),
             DeltaError::NotConverged {
                 iterations,
                 residual,
@@ -311,54 +317,97 @@ impl DeltaGeometry {
         self.singular_tol
     }
 
-    /// `Rz(β_i)`, the arm frame of arm `i` in world coordinates.
-    pub fn arm_frame(&self, arm: usize) -> Matrix3<f64> {
-        let (c, s) = (self.cos_beta[arm], self.sin_beta[arm]);
+    fn check_arm(arm: usize) -> Result<(), DeltaError> {
+        if arm < 3 {
+            Ok(())
+        } else {
+            Err(DeltaError::NoSuchArm { arm })
+        }
+    }
+
+    #[inline]
+    fn rz(&self, i: usize) -> Matrix3<f64> {
+        let (c, s) = (self.cos_beta[i], self.sin_beta[i]);
         Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
     }
 
-    /// Shoulder (motor axis) position `a_i` of arm `i`, world frame, m.
-    pub fn shoulder(&self, arm: usize) -> Vector3<f64> {
-        Vector3::new(
-            self.base_radius * self.cos_beta[arm],
-            self.base_radius * self.sin_beta[arm],
-            0.0,
-        )
-    }
-
-    /// Elbow position of arm `i` for motor angle `q_a` (rad), world frame, m.
-    pub fn elbow(&self, arm: usize, q_a: f64) -> Vector3<f64> {
+    #[inline]
+    fn elbow_at(&self, i: usize, q_a: f64) -> Vector3<f64> {
         let (s, c) = sin_cos(q_a);
         let h = self.base_radius + self.upper_arm * c;
         Vector3::new(
-            h * self.cos_beta[arm],
-            h * self.sin_beta[arm],
+            h * self.cos_beta[i],
+            h * self.sin_beta[i],
             -self.upper_arm * s,
         )
     }
 
-    /// Platform joint `i` for TCP `p`: `p + Rz(β_i) [r, 0, 0]`, world frame, m.
-    pub fn platform_joint(&self, arm: usize, p: &Vector3<f64>) -> Vector3<f64> {
+    #[inline]
+    fn joint_at(&self, i: usize, p: &Vector3<f64>) -> Vector3<f64> {
         Vector3::new(
-            p.x + self.platform_radius * self.cos_beta[arm],
-            p.y + self.platform_radius * self.sin_beta[arm],
+            p.x + self.platform_radius * self.cos_beta[i],
+            p.y + self.platform_radius * self.sin_beta[i],
             p.z,
         )
     }
 
-    /// Lower link base frame `T_0^{i4} = Rz(β_i) Ry(q_a + q_na) Rz(α)` (eq. 33–34), world frame.
-    /// Its x axis is the link's root tangent, its z axis the direction of positive deflection δ.
-    pub fn link_frame(&self, arm: usize, q_a: f64, q_na: f64, alpha: f64) -> Matrix3<f64> {
+    /// `Rz(β_i)`, the arm frame of arm `i` (0, 1, 2) in world coordinates.
+    /// Errors: [`DeltaError::NoSuchArm`].
+    pub fn arm_frame(&self, arm: usize) -> Result<Matrix3<f64>, DeltaError> {
+        Self::check_arm(arm)?;
+        Ok(self.rz(arm))
+    }
+
+    /// Shoulder (motor axis) position `a_i` of arm `i`, world frame, m.
+    /// Errors: [`DeltaError::NoSuchArm`].
+    pub fn shoulder(&self, arm: usize) -> Result<Vector3<f64>, DeltaError> {
+        Self::check_arm(arm)?;
+        Ok(Vector3::new(
+            self.base_radius * self.cos_beta[arm],
+            self.base_radius * self.sin_beta[arm],
+            0.0,
+        ))
+    }
+
+    /// Elbow position `Rz(β_i)[a + L cos q_a, 0, −L sin q_a]` of arm `i` for motor angle `q_a`
+    /// (rad), world frame, m. Errors: [`DeltaError::NoSuchArm`], [`DeltaError::NonFinite`].
+    pub fn elbow(&self, arm: usize, q_a: f64) -> Result<Vector3<f64>, DeltaError> {
+        Self::check_arm(arm)?;
+        check_finite(&[q_a], "q_a")?;
+        Ok(self.elbow_at(arm, q_a))
+    }
+
+    /// Platform joint `i` for TCP `p`: `p + Rz(β_i) [r, 0, 0]`, world frame, m.
+    /// Errors: [`DeltaError::NoSuchArm`], [`DeltaError::NonFinite`].
+    pub fn platform_joint(&self, arm: usize, p: &Vector3<f64>) -> Result<Vector3<f64>, DeltaError> {
+        Self::check_arm(arm)?;
+        check_finite(p.as_slice(), "p")?;
+        Ok(self.joint_at(arm, p))
+    }
+
+    /// Lower link base frame `T_0^{i4} = Rz(β_i) Ry(q_a + q_na) Rz(α)` (eq. 33–34), world frame;
+    /// angles in rad. Its x axis is the link's root tangent, its z axis the direction of positive
+    /// deflection δ. Errors: [`DeltaError::NoSuchArm`], [`DeltaError::NonFinite`].
+    pub fn link_frame(
+        &self,
+        arm: usize,
+        q_a: f64,
+        q_na: f64,
+        alpha: f64,
+    ) -> Result<Matrix3<f64>, DeltaError> {
+        Self::check_arm(arm)?;
+        check_finite(&[q_a, q_na, alpha], "q_a/q_na/alpha")?;
         let (sp, cp) = sin_cos(q_a + q_na);
         let (sa, ca) = sin_cos(alpha);
         let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
         let rz = Matrix3::new(ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0);
-        self.arm_frame(arm) * ry * rz
+        Ok(self.rz(arm) * ry * rz)
     }
 
     /// End of the flexible lower link of arm `i` (eq. 42 before subtracting `d_i`):
-    /// `elbow + T_0^{i4} [l_T, 0, δ]ᵀ`, world frame, m. At a solution of eq. 41 this equals the
-    /// platform joint.
+    /// `elbow + T_0^{i4} [l_T, 0, δ]ᵀ`, world frame, m (angles in rad, δ in m). At a solution of
+    /// eq. 41 this equals the platform joint. Errors: [`DeltaError::NoSuchArm`],
+    /// [`DeltaError::NonFinite`].
     pub fn link_end(
         &self,
         arm: usize,
@@ -366,9 +415,10 @@ impl DeltaGeometry {
         q_na: f64,
         alpha: f64,
         delta: f64,
-    ) -> Vector3<f64> {
-        self.elbow(arm, q_a)
-            + self.link_frame(arm, q_a, q_na, alpha) * Vector3::new(self.lower_arm, 0.0, delta)
+    ) -> Result<Vector3<f64>, DeltaError> {
+        check_finite(&[delta], "delta")?;
+        let t = self.link_frame(arm, q_a, q_na, alpha)?;
+        Ok(self.elbow_at(arm, q_a) + t * Vector3::new(self.lower_arm, 0.0, delta))
     }
 
     /// Rigid forward kinematics: TCP `p` (m, world) for motor angles `q` (rad). The lower of the
@@ -531,7 +581,7 @@ impl DeltaGeometry {
             alpha: 0.0,
         }; 3];
         for (i, o) in out.iter_mut().enumerate() {
-            let u = self.platform_joint(i, p) - self.elbow(i, q[i]);
+            let u = self.joint_at(i, p) - self.elbow_at(i, q[i]);
             let (cb, sb) = (self.cos_beta[i], self.sin_beta[i]);
             let ux = cb * u.x + sb * u.y;
             let uy = -sb * u.x + cb * u.y;
@@ -559,8 +609,8 @@ impl DeltaGeometry {
             unit_chords: [Vector3::zeros(); 3],
         };
         for i in 0..3 {
-            let e = self.elbow(i, q[i]);
-            let j = self.platform_joint(i, p);
+            let e = self.elbow_at(i, q[i]);
+            let j = self.joint_at(i, p);
             let s = j - e;
             let n = sqrt(s.norm_squared());
             if !(n > 0.0) {
@@ -599,7 +649,7 @@ impl DeltaGeometry {
             let (s, c) = sin_cos(q[i]);
             pose.sin_q[i] = s;
             pose.cos_q[i] = c;
-            pose.chords[i] = self.platform_joint(i, p) - self.elbow(i, q[i]);
+            pose.chords[i] = self.joint_at(i, p) - self.elbow_at(i, q[i]);
         }
         Ok(pose)
     }
@@ -669,8 +719,8 @@ impl DeltaGeometry {
                 let d_phi = Vector3::new(-sp * w.x + cp * w.z, 0.0, -cp * w.x - sp * w.z);
                 let dw_alpha = Vector3::new(-lt * sa, lt * ca, 0.0);
                 let d_alpha = Vector3::new(cp * dw_alpha.x, dw_alpha.y, -sp * dw_alpha.x);
-                let rz = self.arm_frame(i);
-                let g = self.elbow(i, q[i]) + rz * ry_w - self.platform_joint(i, &p);
+                let rz = self.rz(i);
+                let g = self.elbow_at(i, q[i]) + rz * ry_w - self.joint_at(i, &p);
                 let gq = rz * d_phi;
                 let ga = rz * d_alpha;
                 for r in 0..3 {

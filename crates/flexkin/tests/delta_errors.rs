@@ -211,3 +211,40 @@ fn errors_display_and_are_std_errors() {
         assert!(!b.to_string().is_empty());
     }
 }
+
+#[test]
+fn arm_index_out_of_range_is_an_error() {
+    let g = DeltaGeometry::paper();
+    let p = Vector3::new(0.0, 0.0, -0.3);
+    assert_eq!(
+        g.arm_frame(3).unwrap_err(),
+        DeltaError::NoSuchArm { arm: 3 }
+    );
+    assert_eq!(g.shoulder(7).unwrap_err(), DeltaError::NoSuchArm { arm: 7 });
+    assert_eq!(
+        g.elbow(3, 0.0).unwrap_err(),
+        DeltaError::NoSuchArm { arm: 3 }
+    );
+    assert_eq!(
+        g.platform_joint(3, &p).unwrap_err(),
+        DeltaError::NoSuchArm { arm: 3 }
+    );
+    assert_eq!(
+        g.link_frame(3, 0.0, 0.0, 0.0).unwrap_err(),
+        DeltaError::NoSuchArm { arm: 3 }
+    );
+    assert_eq!(
+        g.link_end(3, 0.0, 0.0, 0.0, 0.0).unwrap_err(),
+        DeltaError::NoSuchArm { arm: 3 }
+    );
+    assert!(matches!(
+        g.elbow(0, f64::NAN).unwrap_err(),
+        DeltaError::NonFinite { .. }
+    ));
+    // the valid ones agree with the definitions of the module docs
+    let (s, c) = (2.0 * PI / 3.0).sin_cos();
+    assert!((g.shoulder(1).unwrap() - Vector3::new(0.1 * c, 0.1 * s, 0.0)).amax() < 1e-16);
+    let e = g.elbow(1, 0.3).unwrap();
+    let h = 0.1 + 0.15 * 0.3f64.cos();
+    assert!((e - Vector3::new(h * c, h * s, -0.15 * 0.3f64.sin())).amax() < 1e-16);
+}

@@ -103,14 +103,18 @@ fn eq42_link_end_closes_with_passive_angles() {
     let p = g.forward_flex(q, d).unwrap().p;
     let pa: [PassiveAngles; 3] = g.passive_angles(q, d, &p).unwrap();
     for i in 0..3 {
-        let end = g.link_end(i, q[i], pa[i].q_na, pa[i].alpha, d[i]);
-        assert!((end - g.platform_joint(i, &p)).amax() < 1e-15, "arm {i}");
+        let end = g.link_end(i, q[i], pa[i].q_na, pa[i].alpha, d[i]).unwrap();
+        assert!(
+            (end - g.platform_joint(i, &p).unwrap()).amax() < 1e-15,
+            "arm {i}"
+        );
         // Deflection is along the link frame's +z: a positive δ moves the end along that axis.
         let z4 = g
             .link_frame(i, q[i], pa[i].q_na, pa[i].alpha)
+            .unwrap()
             .column(2)
             .into_owned();
-        let end_rigid = g.link_end(i, q[i], pa[i].q_na, pa[i].alpha, 0.0);
+        let end_rigid = g.link_end(i, q[i], pa[i].q_na, pa[i].alpha, 0.0).unwrap();
         assert!(((end - end_rigid) - z4 * d[i]).amax() < 1e-15);
     }
 }

@@ -147,6 +147,12 @@ fn round_trips_over_the_excited_workspace() {
                 // IK of the ElbowIn branch is a different motor solution for the same TCP.
                 let qi = g.inverse_flex(&p, [0.0; 3], IkBranch::ElbowIn).unwrap();
                 assert!(max_abs_diff(&q, &qi) > 0.1);
+                // and the branch convention holds everywhere: q_na > 0 out, < 0 in
+                let out = g.passive_angles(q, [0.0; 3], &p).unwrap();
+                let inn = g.passive_angles(qi, [0.0; 3], &p).unwrap();
+                for i in 0..3 {
+                    assert!(out[i].q_na > 0.0 && inn[i].q_na < 0.0, "{out:?} {inn:?}");
+                }
                 worst_p = worst_p.max((p - g.forward(qi).unwrap()).amax());
                 boxed += 1;
             }
@@ -171,8 +177,8 @@ fn branches_and_passive_angles_close_the_loop() {
         let pa = g.passive_angles(q, [0.0; 3], &p).unwrap();
         for i in 0..3 {
             assert!(pa[i].q_na * sign > 0.0, "{branch:?} {pa:?}");
-            let end = g.link_end(i, q[i], pa[i].q_na, pa[i].alpha, 0.0);
-            assert!((end - g.platform_joint(i, &p)).norm() < 1e-15);
+            let end = g.link_end(i, q[i], pa[i].q_na, pa[i].alpha, 0.0).unwrap();
+            assert!((end - g.platform_joint(i, &p).unwrap()).norm() < 1e-15);
         }
     }
 }
