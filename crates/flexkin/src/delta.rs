@@ -178,6 +178,14 @@ fn check_finite(x: &[f64], argument: &'static str) -> Result<(), DeltaError> {
     }
 }
 
+/// `√(num2 / den2)` for a dimensionless measure, 0 where that is not a finite number (degenerate
+/// or overflowing inputs), so a measure is never NaN.
+#[inline]
+fn measure(num2: f64, den2: f64) -> f64 {
+    let m = sqrt(num2 / den2);
+    if m.is_finite() { m } else { 0.0 }
+}
+
 /// Wraps a finite angle into `(−π, π]`.
 #[inline]
 fn wrap(q: f64) -> f64 {
@@ -471,9 +479,16 @@ impl DeltaGeometry {
         let e33 = e3.norm_squared();
         let tol2 = self.singular_tol * self.singular_tol;
         if !(n2 > tol2 * e22 * e33) {
-            return Err(DeltaError::Singular {
-                measure: sqrt(n2 / (e22 * e33)),
-                tolerance: self.singular_tol,
+            let den = e22 * e33;
+            return Err(if !den.is_finite() {
+                DeltaError::NonFinite {
+                    argument: "q/delta (overflow)",
+                }
+            } else {
+                DeltaError::Singular {
+                    measure: measure(n2, den),
+                    tolerance: self.singular_tol,
+                }
             });
         }
         // v0: point of the centres' plane (relative to c_0) on all three radical planes.
@@ -484,12 +499,16 @@ impl DeltaGeometry {
         // disc = squared height of the TCP above the centres' plane; disc / ρ_0² is the
         // squared sine of the chord's elevation over that plane.
         let disc = rho2[0] - v0.norm_squared();
-        if disc < tol2 * rho2[0] {
-            return if disc < -tol2 * rho2[0] {
+        if !(disc >= tol2 * rho2[0]) {
+            return if !disc.is_finite() {
+                Err(DeltaError::NonFinite {
+                    argument: "q/delta (overflow)",
+                })
+            } else if disc < -tol2 * rho2[0] {
                 Err(DeltaError::NoIntersection)
             } else {
                 Err(DeltaError::Singular {
-                    measure: sqrt(if disc > 0.0 { disc / rho2[0] } else { 0.0 }),
+                    measure: measure(if disc > 0.0 { disc } else { 0.0 }, rho2[0]),
                     tolerance: self.singular_tol,
                 })
             };
@@ -498,6 +517,11 @@ impl DeltaGeometry {
         let t = sqrt(disc * inv_n2);
         let t = if n.z > 0.0 { -t } else { t };
         let p = c[0] + v0 + n * t;
+        if !(p.x + p.y + p.z).is_finite() {
+            return Err(DeltaError::NonFinite {
+                argument: "q/delta (overflow)",
+            });
+        }
         Ok(DeltaPose {
             p,
             chords: [p - c[0], p - c[1], p - c[2]],
@@ -542,7 +566,7 @@ impl DeltaGeometry {
             // Platform joint on the motor axis line: the elbow angle is undetermined.
             if !(r2 > self.singular_tol * self.singular_tol * rho2) {
                 return Err(DeltaError::Singular {
-                    measure: sqrt(r2 / rho2),
+                    measure: measure(r2, rho2),
                     tolerance: self.singular_tol,
                 });
             }
@@ -557,6 +581,7 @@ impl DeltaGeometry {
                 IkBranch::ElbowIn => wrap(-gamma + a),
             };
         }
+        check_finite(&q, "p/delta (overflow)")?;
         Ok(q)
     }
 
@@ -593,6 +618,7 @@ impl DeltaGeometry {
             let phi = atan2(-uz, ux) - atan2(-delta[i], x_link);
             o.q_na = wrap(wrap(phi) - q[i]);
             o.alpha = alpha;
+            check_finite(&[o.q_na, o.alpha], "q/delta/p (overflow)")?;
         }
         Ok(out)
     }
@@ -650,6 +676,7 @@ impl DeltaGeometry {
             pose.sin_q[i] = s;
             pose.cos_q[i] = c;
             pose.chords[i] = self.joint_at(i, p) - self.elbow_at(i, q[i]);
+            check_finite(&[pose.chords[i].norm_squared()], "p (overflow)")?;
         }
         Ok(pose)
     }
@@ -949,11 +976,7 @@ impl DeltaPose {
         let tol = g.singular_tol;
         if !(det * det > tol * tol * norms2) {
             return Err(DeltaError::Singular {
-                measure: if norms2 > 0.0 {
-                    sqrt(det * det / norms2)
-                } else {
-                    0.0
-                },
+                measure: measure(det * det, norms2),
                 tolerance: tol,
             });
         }
@@ -969,14 +992,10 @@ impl DeltaPose {
         for (i, m) in inverse.iter_mut().enumerate() {
             let b = self.b(g, i);
             let d = s[i].dot(&b);
-            *m = sqrt(d * d / (s[i].norm_squared() * b.norm_squared()));
+            *m = measure(d * d, s[i].norm_squared() * b.norm_squared());
         }
         Singularity {
-            direct: if norms2 > 0.0 {
-                sqrt(det * det / norms2)
-            } else {
-                0.0
-            },
+            direct: measure(det * det, norms2),
             inverse,
         }
     }
@@ -1018,7 +1037,9 @@ impl DeltaPose {
             let rhs = self.chords[i].dot(&self.b(g, i)) * qdot[i] + self.delta[i] * delta_dot[i];
             v += cols[i] * rhs;
         }
-        Ok(v * (1.0 / det))
+        let v = v * (1.0 / det);
+        check_finite(v.as_slice(), "qdot/delta_dot (overflow)")?;
+        Ok(v)
     }
 
     /// TCP acceleration, m/s², world frame, from motor rates and accelerations (rad/s, rad/s²)
@@ -1049,7 +1070,9 @@ impl DeltaPose {
                 - sdot.norm_squared();
             a += cols[i] * rhs;
         }
-        Ok((v, a * (1.0 / det)))
+        let a = a * (1.0 / det);
+        check_finite(a.as_slice(), "rates (overflow)")?;
+        Ok((v, a))
     }
 
     /// Inverse velocity kinematics: motor rates (rad/s) producing TCP velocity `ṗ` (m/s) with
@@ -1071,16 +1094,13 @@ impl DeltaPose {
             let norms2 = s.norm_squared() * b.norm_squared();
             if !(sb * sb > g.singular_tol * g.singular_tol * norms2) {
                 return Err(DeltaError::Singular {
-                    measure: if norms2 > 0.0 {
-                        sqrt(sb * sb / norms2)
-                    } else {
-                        0.0
-                    },
+                    measure: measure(sb * sb, norms2),
                     tolerance: g.singular_tol,
                 });
             }
             *o = (s.dot(pdot) - self.delta[i] * delta_dot[i]) / sb;
         }
+        check_finite(&out, "pdot/delta_dot (overflow)")?;
         Ok(out)
     }
 }

@@ -248,3 +248,46 @@ fn arm_index_out_of_range_is_an_error() {
     let h = 0.1 + 0.15 * 0.3f64.cos();
     assert!((e - Vector3::new(h * c, h * s, -0.15 * 0.3f64.sin())).amax() < 1e-16);
 }
+
+/// Finite but absurd inputs that overflow intermediate results give an error, never a NaN.
+#[test]
+fn overflowing_inputs_give_errors_not_nan() {
+    let g = DeltaGeometry::paper();
+    for d in [[1e200, 0.0, 0.0], [1e200; 3], [0.0, -1e160, 0.0]] {
+        assert!(g.forward_flex([0.0; 3], d).is_err(), "{d:?}");
+        assert!(
+            g.forward_flex_newton([0.0; 3], d, &NewtonOptions::default())
+                .is_err()
+        );
+    }
+    assert!(
+        g.forward([1e300, 1e300, 1e300])
+            .is_ok_and(|p| p.iter().all(|v| v.is_finite()))
+    );
+    assert!(g.inverse(&Vector3::new(1e200, 0.0, -0.3)).is_err());
+    assert!(g.inverse(&Vector3::new(0.0, 0.0, -1e300)).is_err());
+    let pose = g.forward_flex([0.0; 3], [0.0; 3]).unwrap();
+    let fin = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+    for r in [1e307, 1e308, -1e300] {
+        let v = pose.tcp_velocity(&g, [r, r, 0.0], [0.0; 3]);
+        assert!(v.is_err() || fin(&v.unwrap()), "{r}");
+    }
+    let a = pose.tcp_acceleration(&g, [1e160, 0.0, 0.0], [0.0; 3], [0.0; 3], [0.0; 3]);
+    assert!(a.is_err() || a.is_ok_and(|(v, a)| fin(&v) && fin(&a)));
+    assert!(
+        pose.motor_rates(&g, &Vector3::new(1e308, 1e308, 1e308), [0.0; 3])
+            .is_err()
+    );
+    assert!(
+        g.pose([0.0; 3], [0.0; 3], &Vector3::new(1e200, 0.0, 0.0))
+            .is_err()
+    );
+    let pa = g.passive_angles([0.0; 3], [0.0; 3], &Vector3::new(1e300, 1e300, 0.0));
+    assert!(
+        pa.is_err()
+            || pa
+                .unwrap()
+                .iter()
+                .all(|a| a.q_na.is_finite() && a.alpha.is_finite())
+    );
+}
