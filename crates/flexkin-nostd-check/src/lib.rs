@@ -1,8 +1,10 @@
 //! `#![no_std]` build check for flexkin's online path (issue 3 point 6): a C-callable control-loop
 //! step that reads an encoder count, differentiates it and runs the virtual sensor, with no heap
-//! and no `std`. Gains are stored numbers, as on a motion controller without the FEM code.
+//! and no `std`; and the Delta robot's flexible direct kinematics from three tip-slope readings
+//! (issue 4 point 6). Gains are stored numbers, as on a motion controller without the FEM code.
 #![no_std]
 
+use flexkin::delta::DeltaGeometry;
 use flexkin::encoder::{ModalKalman, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, TipSensor};
 
@@ -140,6 +142,46 @@ pub unsafe extern "C" fn flexkin_link_step_observer(state: *mut LinkState, count
             acceleration: 0.0,
             ok: 0,
         },
+    }
+}
+
+/// TCP of the paper's Delta robot (m, world frame) from motor angles `q[3]` (rad) and the three
+/// links' tip slopes `tip_slope[3]` (rad): tip sensor → δ_i → flexible direct kinematics
+/// (paper eq. 42). Returns 0 and writes `p_out[3]`, or −1 on bad input / no solution.
+///
+/// # Safety
+/// `q` and `tip_slope` must point to 3 readable `f64`, `p_out` to 3 writable `f64`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_delta_tcp(
+    q: *const f64,
+    tip_slope: *const f64,
+    p_out: *mut f64,
+) -> i32 {
+    if q.is_null() || tip_slope.is_null() || p_out.is_null() {
+        return -1;
+    }
+    let Ok(tip) = TipSensor::new(TIP_GAIN) else {
+        return -1;
+    };
+    let mut qa = [0.0; 3];
+    let mut delta = [0.0; 3];
+    for i in 0..3 {
+        // SAFETY: caller guarantees 3 readable values each.
+        qa[i] = unsafe { *q.add(i) };
+        let Ok(d) = tip.deflection(unsafe { *tip_slope.add(i) }) else {
+            return -1;
+        };
+        delta[i] = d;
+    }
+    match DeltaGeometry::paper().forward_flex(qa, delta) {
+        Ok(pose) => {
+            for i in 0..3 {
+                // SAFETY: caller guarantees 3 writable values.
+                unsafe { p_out.add(i).write(pose.p[i]) };
+            }
+            0
+        }
+        Err(_) => -1,
     }
 }
 
