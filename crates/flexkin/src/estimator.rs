@@ -25,9 +25,16 @@
 //! DOF layout (crate docs): for node `j` (0 = root) entry `2j` is the deflection `w_j` in m along
 //! the link frame's +z, entry `2j + 1` the slope `θ_j = dw/dx` in rad, both relative to the
 //! link's base frame (DESIGN.md §4). The tip deflection `δ = w_n` is entry `D − 2`, the tip slope
-//! `θ_n` entry `D − 1`. What an encoder actually reads and how it relates to `θ_n` is discussed
-//! in DESIGN.md §4; the estimator takes `θ_n` (or whichever quantities the gains were designed
-//! for) as its input.
+//! `θ_n` entry `D − 1`.
+//!
+//! **Input, in terms of what a robot measures (DESIGN.md §4).** The gains map whatever quantities
+//! they were designed for, in the frame of the modal model. With clamped-free modes that frame is
+//! the link's root tangent, so a `Measurement::Slope { node: n }` input is the tip slope relative
+//! to the root tangent: with encoders at both link ends, the platform-joint reading minus the
+//! elbow-joint reading (each after removing its rigid-kinematics prediction). A single platform
+//! encoder minus its rigid prediction gives the tip slope relative to the chord instead, which
+//! needs gains from a model in that description (a different boundary-condition set, DESIGN.md
+//! §6); this module does not guess which one the caller has.
 
 use core::fmt;
 
