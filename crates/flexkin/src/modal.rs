@@ -1,9 +1,34 @@
 //! Modal analysis of a link: the generalised symmetric-definite eigenproblem `K X = ω² M X`
-//! (paper eq. 24–31, 39).
+//! (paper eq. 24–31, 39) on the free DOFs of a [`Link`], returned as a [`ModalModel`].
 //!
-//! The solver itself is added by the FEM/modal work; this file fixes the data type every other
-//! module consumes, [`ModalModel`].
+//! Two solvers, one method of reduction (DESIGN.md §2 and issue 2):
+//!
+//! * Both factor the **shifted stiffness** `A = K + σM = L D Lᵀ` (banded, `O(n)`), never `M`: the
+//!   usual `M`-Cholesky reduction works with `L_M⁻¹ K L_M⁻ᵀ`, whose spectrum spans ~n⁴ and whose
+//!   lowest eigenvalues drown in round-off on fine meshes (at n = 1000 it returns a negative ω₁²).
+//!   Inverting the spectrum, `M x = μ A x` with `μ = 1/(ω² + σ)`, puts the lowest modes at the
+//!   top where they are resolved to machine precision. The shift `σ = min EI / (m_total L³)` (of
+//!   the order of ω₁², below it) makes `A` positive definite even when `K` is singular
+//!   (free-free, pinned-free): rigid-body modes then sit at `μ = 1/σ` and are reported with
+//!   `ω = 0` exactly.
+//! * [`solve_dense`] forms `C = D^{-½} L⁻¹ M L⁻ᵀ D^{-½}` (with banded triangular solves, `O(n²)`)
+//!   and diagonalises it with faer's symmetric eigensolver (`O(n³)`): every mode.
+//! * [`solve_banded`] finds only the first `k` modes in `O(n k²)`: shift-invert block Lanczos on
+//!   `A⁻¹ M` in the `M` inner product with full reorthogonalisation, a Sturm (inertia) check that
+//!   no mode below the k-th was missed (a single Lanczos vector cannot see a repeated eigenvalue,
+//!   e.g. the two rigid modes of a free-free link; the block size grows if one was), and a final
+//!   Rayleigh–Ritz step on `(K, M)`.
+//!
+//! In both, ω² of each returned mode is the Rayleigh quotient of its shape with the strain energy
+//! evaluated from element deformations ([`Link::energy_form`]), which keeps the low frequencies
+//! exact on fine meshes where `xᵀ K x` through the assembled `K` loses digits to cancellation.
 
+mod band;
+
+use crate::fem::{FemError, Link, SymBand};
+use band::BandLdlt;
+use core::fmt;
+use faer::{MatRef, Side};
 use std::vec::Vec;
 
 /// The modes of one link: natural frequencies and mass-normalised mode shapes expanded to every
@@ -57,4 +82,595 @@ impl ModalModel {
     pub fn slope(&self, k: usize, j: usize) -> f64 {
         self.shapes[k][2 * j + 1]
     }
+}
+
+/// Errors of the modal solvers.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModalError {
+    /// The link model itself is invalid.
+    Fem(FemError),
+    /// The reduced mass matrix is singular: nodal DOF `dof` carries no mass (e.g. a massless
+    /// section without a rotary inertia at the slope DOF).
+    SingularMass {
+        /// Nodal DOF at which the mass factorisation broke down.
+        dof: usize,
+    },
+    /// `K + σM` is not positive definite at nodal DOF `dof` (cannot happen for validated links;
+    /// reported rather than passing on NaN).
+    NotPositiveDefinite {
+        /// Nodal DOF at which the factorisation broke down.
+        dof: usize,
+    },
+    /// Every DOF is constrained: there is no mode.
+    NoFreeDofs,
+    /// More modes were requested than the link has free DOFs, or zero modes.
+    BadModeCount {
+        /// Modes requested.
+        requested: usize,
+        /// Free DOFs (the number of modes that exist).
+        available: usize,
+    },
+    /// faer's dense symmetric eigensolver did not converge.
+    EigenSolver,
+    /// The banded solver did not converge within its iteration limit.
+    NotConverged {
+        /// Krylov basis size reached.
+        basis: usize,
+    },
+}
+
+impl fmt::Display for ModalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModalError::Fem(e) => write!(f, "link model: {e}"),
+            ModalError::SingularMass { dof } => {
+                write!(f, "singular mass matrix: nodal DOF {dof} carries no mass")
+            }
+            ModalError::NotPositiveDefinite { dof } => {
+                write!(f, "shifted stiffness not positive definite at nodal DOF {dof}")
+            }
+            ModalError::NoFreeDofs => write!(f, "every DOF is constrained"),
+            ModalError::BadModeCount {
+                requested,
+                available,
+            } => write!(
+                f,
+                "{requested} modes requested, the link has {available} free DOFs (need 1..={available})"
+            ),
+            ModalError::EigenSolver => write!(f, "dense symmetric eigensolver did not converge"),
+            ModalError::NotConverged { basis } => {
+                write!(f, "banded eigensolver did not converge (Krylov basis {basis})")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ModalError {}
+
+impl From<FemError> for ModalError {
+    fn from(e: FemError) -> Self {
+        ModalError::Fem(e)
+    }
+}
+
+/// Rigid-body test on the inverted spectrum: `μ σ = σ / (ω² + σ) ≥ 1 − 1e-8` means
+/// `ω² ≤ 1e-8 σ`, far below any flexible mode for the shift chosen in [`prepare`].
+const RIGID_MU_SIGMA: f64 = 1.0 - 1e-8;
+
+/// The reduced problem, the shift and the factor of `K + σM`.
+struct Prepared<'a> {
+    link: &'a Link,
+    k: SymBand,
+    m: SymBand,
+    free: Vec<usize>,
+    sigma: f64,
+    a: BandLdlt,
+    refine: usize,
+}
+
+fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
+    let (k, m, free) = link.reduced();
+    if free.is_empty() {
+        return Err(ModalError::NoFreeDofs);
+    }
+    // M must be positive definite: a zero diagonal or a collapsing pivot is a massless DOF.
+    if let Some(i) = m.rows.iter().position(|r| !(r[3] > 0.0)) {
+        return Err(ModalError::SingularMass { dof: free[i] });
+    }
+    let (fm, _) = BandLdlt::factor(&m, None);
+    let (ratio, i) = fm.min_pivot_ratio(&m);
+    if !(ratio > 1e-12) {
+        return Err(ModalError::SingularMass { dof: free[i] });
+    }
+    let ei_min = link
+        .elements()
+        .iter()
+        .map(|e| e.section.ei())
+        .fold(f64::INFINITY, f64::min);
+    let len = link.length();
+    let mut sigma = ei_min / (link.total_mass() * len * len * len);
+    // Near a free end the pivots of K + σM are σ·(segment mass) computed as differences of
+    // EI/l³-sized numbers; on very fine meshes round-off can make them negative. Raise σ until
+    // the factor is positive definite (refinement in `solve` repairs the factor's accuracy).
+    let mut tries = 0;
+    let a = loop {
+        let (a, neg) = BandLdlt::factor(&k, Some((sigma, &m)));
+        let bad = a.rows.iter().position(|r| !(r[3] > 0.0) || !r[3].is_finite());
+        match bad {
+            None if neg == 0 => break a,
+            _ if tries < 6 => {
+                sigma *= 10.0;
+                tries += 1;
+            }
+            _ => {
+                return Err(ModalError::NotPositiveDefinite {
+                    dof: free[bad.unwrap_or(0)],
+                });
+            }
+        }
+    };
+    Ok(Prepared {
+        link,
+        k,
+        m,
+        free,
+        sigma,
+        a,
+        // The unrefined factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
+        // like ε² n⁷ through rough components of the solves); beyond, two refinement steps.
+        refine: if link.n_elements() > 2000 { 2 } else { 0 },
+    })
+}
+
+fn check_count(requested: usize, available: usize) -> Result<usize, ModalError> {
+    if requested == 0 || requested > available {
+        Err(ModalError::BadModeCount {
+            requested,
+            available,
+        })
+    } else {
+        Ok(requested)
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl Prepared<'_> {
+    /// `x ← (K + σM)⁻¹ x`, with `refine` steps of iterative refinement whose residual uses the
+    /// deformation-form stiffness ([`Link::apply_stiffness`]): the banded factor of the assembled
+    /// `K` loses low-mode accuracy on fine meshes (cancellation in `EI/l³`-sized entries), the
+    /// refinement restores it. `ws` is scratch of length `2 (n_free + n_dofs)`.
+    fn solve(&self, x: &mut [f64], ws: &mut [f64]) {
+        let n = x.len();
+        let nd = self.link.n_dofs();
+        let (rhs, rest) = ws.split_at_mut(n);
+        let (r, rest) = rest.split_at_mut(n);
+        let (full, rest) = rest.split_at_mut(nd);
+        let (kf, _) = rest.split_at_mut(nd);
+        rhs.copy_from_slice(x);
+        self.a.solve_in_place(x);
+        for _ in 0..self.refine {
+            full.iter_mut().for_each(|v| *v = 0.0);
+            for (&g, &v) in self.free.iter().zip(x.iter()) {
+                full[g] = v;
+            }
+            self.link.apply_stiffness(full, kf);
+            // r = rhs − K x − σ M x
+            self.m.mul_vec(x, r);
+            for ((ri, &bi), &g) in r.iter_mut().zip(rhs.iter()).zip(&self.free) {
+                *ri = bi - kf[g] - self.sigma * *ri;
+            }
+            self.a.solve_in_place(r);
+            for (xi, di) in x.iter_mut().zip(r.iter()) {
+                *xi += di;
+            }
+        }
+    }
+
+    fn expand(&self, x: &[f64]) -> Vec<f64> {
+        let mut full = std::vec![0.0; self.link.n_dofs()];
+        for (&g, &v) in self.free.iter().zip(x) {
+            full[g] = v;
+        }
+        full
+    }
+
+    /// M-normalises a reduced vector, expands it to all DOFs, fixes its sign and returns
+    /// `(ω, shape)`; `rigid` forces ω = 0.
+    fn finish(&self, x: &mut [f64], rigid: bool, mx: &mut [f64]) -> (f64, Vec<f64>) {
+        self.m.mul_vec(x, mx);
+        let s = 1.0 / dot(x, mx).sqrt();
+        x.iter_mut().for_each(|v| *v *= s);
+        let mut full = self.expand(x);
+        let lam = self.link.energy_form(&full, &full);
+        let omega = if rigid || lam <= 1e-8 * self.sigma {
+            0.0
+        } else {
+            lam.sqrt()
+        };
+        fix_sign(&mut full);
+        (omega, full)
+    }
+}
+
+/// Largest-magnitude deflection entry positive (the [`ModalModel`] convention).
+fn fix_sign(full: &mut [f64]) {
+    let mut best = 0.0f64;
+    for w in full.iter().step_by(2) {
+        if w.abs() > best.abs() {
+            best = *w;
+        }
+    }
+    if best < 0.0 {
+        full.iter_mut().for_each(|v| *v = -*v);
+    }
+}
+
+fn assemble_model(link: &Link, mut modes: Vec<(f64, Vec<f64>)>) -> ModalModel {
+    modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (omega, shapes) = modes.into_iter().unzip();
+    ModalModel {
+        omega,
+        shapes,
+        node_x: link.node_x().to_vec(),
+    }
+}
+
+/// Symmetric eigen-decomposition of a small dense matrix (column-major `n × n`, lower triangle
+/// read): eigenvalues ascending and eigenvectors column-major.
+fn sym_eig(a: &[f64], n: usize) -> Result<(Vec<f64>, Vec<f64>), ModalError> {
+    let evd = MatRef::from_column_major_slice(a, n, n)
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| ModalError::EigenSolver)?;
+    let s = evd.S().column_vector();
+    let u = evd.U();
+    let vals = (0..n).map(|i| *s.get(i)).collect();
+    let mut vecs = std::vec![0.0; n * n];
+    for j in 0..n {
+        for i in 0..n {
+            vecs[j * n + i] = *u.get(i, j);
+        }
+    }
+    Ok((vals, vecs))
+}
+
+/// All modes (or the first `n_modes`) of `link` by the dense reduction described in the module
+/// docs. Frequencies ascending in rad/s, shapes mass-normalised over all nodal DOFs (constrained
+/// DOFs 0), rigid-body modes with ω = 0 exactly. `O(n³)`; prefer [`solve_banded`] for a few
+/// modes of a fine mesh.
+///
+/// Accuracy: mode `r` is resolved to about `ε ω_r²/ω_1²` relative (the inverted spectrum is exact
+/// at its top), so the lowest modes are exact at any mesh size, while the highest modes of a
+/// very fine mesh — discretisation artefacts anyway — carry round-off.
+pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, ModalError> {
+    let p = prepare(link)?;
+    let n = p.free.len();
+    let k = check_count(n_modes.unwrap_or(n), n)?;
+    // Y = D^{-1/2} L^{-1} M, column by column (each column of M has at most 7 nonzeros).
+    let mut y = std::vec![0.0; n * n];
+    for (c, col) in y.chunks_exact_mut(n).enumerate() {
+        let lo = c.saturating_sub(3);
+        for (i, v) in col.iter_mut().enumerate().take((c + 4).min(n)).skip(lo) {
+            *v = p.m.get(i, c);
+        }
+        p.a.forward_half(col, lo);
+    }
+    // C = D^{-1/2} L^{-1} Yᵀ (symmetric).
+    let mut cm = std::vec![0.0; n * n];
+    for (c, col) in cm.chunks_exact_mut(n).enumerate() {
+        for (j, v) in col.iter_mut().enumerate() {
+            *v = y[j * n + c];
+        }
+        p.a.forward_half(col, 0);
+    }
+    drop(y);
+    let evd = MatRef::from_column_major_slice(&cm, n, n)
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| ModalError::EigenSolver)?;
+    drop(cm);
+    let s = evd.S().column_vector();
+    let u = evd.U();
+    let mut mx = std::vec![0.0; n];
+    let mut modes = Vec::with_capacity(k);
+    for r in 0..k {
+        let idx = n - 1 - r;
+        let mu = *s.get(idx);
+        let mut x: Vec<f64> = (0..n).map(|i| *u.get(i, idx)).collect();
+        p.a.backward_half(&mut x);
+        modes.push(p.finish(&mut x, mu * p.sigma >= RIGID_MU_SIGMA, &mut mx));
+    }
+    Ok(assemble_model(link, modes))
+}
+
+/// Small deterministic pseudo-random generator for Lanczos start vectors (reproducible runs).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
+    }
+}
+
+/// Krylov basis in the M inner product, column-major, with `W = M V` kept alongside.
+struct Basis {
+    n: usize,
+    v: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Basis {
+    fn cols(&self) -> usize {
+        self.v.len() / self.n
+    }
+    fn col(&self, j: usize) -> &[f64] {
+        &self.v[j * self.n..(j + 1) * self.n]
+    }
+
+    /// Two passes of classical Gram–Schmidt of `r` against every column (M inner product);
+    /// the coefficients are added to `h`.
+    fn orthogonalise(&self, r: &mut [f64], h: &mut [f64]) {
+        let m = self.cols();
+        for _ in 0..2 {
+            for (j, hj) in h.iter_mut().enumerate().take(m) {
+                let c = dot(&self.w[j * self.n..(j + 1) * self.n], r);
+                *hj += c;
+                for (x, v) in r.iter_mut().zip(self.col(j)) {
+                    *x -= c * v;
+                }
+            }
+        }
+    }
+
+    /// Normalises `r` in the M norm and appends it; returns the norm. `u` is scratch.
+    fn push(&mut self, r: &[f64], mm: &SymBand, u: &mut [f64]) -> f64 {
+        mm.mul_vec(r, u);
+        let beta = dot(r, u).max(0.0).sqrt();
+        let s = 1.0 / beta;
+        self.v.extend(r.iter().map(|x| x * s));
+        self.w.extend(u.iter().map(|x| x * s));
+        beta
+    }
+}
+
+/// Result of one block-Lanczos run: Ritz values θ (descending) and reduced Ritz vectors.
+struct KrylovOut {
+    theta: Vec<f64>,
+    vectors: Vec<Vec<f64>>,
+}
+
+fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError> {
+    let n = p.free.len();
+    let max_basis = n.min(40 * k + 200);
+    let mut basis = Basis {
+        n,
+        v: Vec::with_capacity(n * (3 * k + 24).min(n)),
+        w: Vec::with_capacity(n * (3 * k + 24).min(n)),
+    };
+    let mut rng = Lcg(0x9E37_79B9_7F4A_7C15);
+    let mut r = std::vec![0.0; n];
+    let mut u = std::vec![0.0; n];
+    let mut scratch = std::vec![0.0; max_basis + b + 1];
+    let mut ws = std::vec![0.0; 2 * n + 2 * p.link.n_dofs()];
+    // Start block: random vectors passed once through the operator (damps the mesh-scale modes).
+    for _ in 0..b {
+        r.iter_mut().for_each(|x| *x = rng.next());
+        p.m.mul_vec(&r, &mut u);
+        r.copy_from_slice(&u);
+        p.solve(&mut r, &mut ws);
+        basis.orthogonalise(&mut r, &mut scratch);
+        basis.push(&r, &p.m, &mut u);
+    }
+    // h[c] = coefficients of A⁻¹ M v_c on v_0.. (length = basis size after column c, + 1).
+    let mut h: Vec<Vec<f64>> = Vec::new();
+    let mut c = 0;
+    loop {
+        let ncols = basis.cols();
+        // r = A⁻¹ M v_c
+        r.copy_from_slice(&basis.w[c * n..(c + 1) * n]);
+        p.solve(&mut r, &mut ws);
+        let mut hc = std::vec![0.0; ncols + 1];
+        basis.orthogonalise(&mut r, &mut hc);
+        if ncols < n && ncols < max_basis + b {
+            let scale = hc.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            p.m.mul_vec(&r, &mut u);
+            let beta = dot(&r, &u).max(0.0).sqrt();
+            if beta > 1e-13 * scale {
+                hc[ncols] = basis.push(&r, &p.m, &mut u);
+            } else {
+                // Invariant subspace found: continue with a fresh random direction (H entry 0).
+                r.iter_mut().for_each(|x| *x = rng.next());
+                scratch.iter_mut().for_each(|x| *x = 0.0);
+                basis.orthogonalise(&mut r, &mut scratch);
+                basis.push(&r, &p.m, &mut u);
+                hc[ncols] = 0.0;
+            }
+        } else {
+            hc.pop();
+        }
+        h.push(hc);
+        c += 1;
+        let m = c;
+        let complete = m == basis.cols();
+        if m >= k + 2 && (m % 2 == 0 || complete) || complete {
+            if let Some(out) = ritz(&basis, &h, m, k, b, complete)? {
+                return Ok(out);
+            }
+        }
+        if complete || m >= max_basis {
+            return Err(ModalError::NotConverged { basis: m });
+        }
+    }
+}
+
+/// Ritz pairs of the leading `m × m` projected matrix; `None` if the top `k` have not converged.
+fn ritz(
+    basis: &Basis,
+    h: &[Vec<f64>],
+    m: usize,
+    k: usize,
+    b: usize,
+    complete: bool,
+) -> Result<Option<KrylovOut>, ModalError> {
+    let hij = |i: usize, j: usize| h[j].get(i).copied().unwrap_or(0.0);
+    let mut t = std::vec![0.0; m * m];
+    for j in 0..m {
+        for i in 0..m {
+            t[j * m + i] = 0.5 * (hij(i, j) + hij(j, i));
+        }
+    }
+    let (vals, vecs) = sym_eig(&t, m)?;
+    if vals.len() < k {
+        return Ok(None);
+    }
+    let theta_max = vals[m - 1];
+    for r in 0..k {
+        let idx = m - 1 - r;
+        let th = vals[idx];
+        let s = &vecs[idx * m..(idx + 1) * m];
+        let mut res2 = 0.0;
+        if !complete {
+            for i in m..m + b {
+                let x: f64 = (0..m).map(|j| hij(i, j) * s[j]).sum();
+                res2 += x * x;
+            }
+        }
+        let tol = 1e-10 * th + 1e-13 * theta_max;
+        if !(th > 0.0) || res2.sqrt() > tol {
+            return Ok(None);
+        }
+    }
+    let n = basis.n;
+    let mut theta = Vec::with_capacity(k);
+    let mut vectors = Vec::with_capacity(k);
+    for r in 0..k {
+        let idx = m - 1 - r;
+        theta.push(vals[idx]);
+        let s = &vecs[idx * m..(idx + 1) * m];
+        let mut x = std::vec![0.0; n];
+        for (j, &sj) in s.iter().enumerate() {
+            for (xi, vi) in x.iter_mut().zip(basis.col(j)) {
+                *xi += sj * vi;
+            }
+        }
+        vectors.push(x);
+    }
+    Ok(Some(KrylovOut { theta, vectors }))
+}
+
+/// The first `n_modes` modes of `link` in `O(n k²)` (module docs: shift-invert block Lanczos,
+/// Sturm check, Rayleigh–Ritz). Same conventions and output as [`solve_dense`]; small problems
+/// (fewer than `4 n_modes + 40` free DOFs) are handed to [`solve_dense`].
+pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalError> {
+    let p = prepare(link)?;
+    let n = p.free.len();
+    let k = check_count(n_modes, n)?;
+    if n < 4 * k + 40 {
+        return solve_dense(link, Some(k));
+    }
+    let mut b = 1;
+    let out = loop {
+        let out = krylov(&p, k, b)?;
+        // Sturm check: count the eigenvalues below just above the k-th found one.
+        let lam_k = 1.0 / out.theta[k - 1] - p.sigma;
+        let s = lam_k.max(0.0) * (1.0 + 1e-6) + 1e-6 * p.sigma;
+        let (_, below) = BandLdlt::factor(&p.k, Some((-s, &p.m)));
+        if below <= k || b >= 3 {
+            break out;
+        }
+        b += 1;
+    };
+    // Rayleigh–Ritz on (K, M) over the k Ritz vectors, K through the deformation form.
+    let full: Vec<Vec<f64>> = out.vectors.iter().map(|x| p.expand(x)).collect();
+    let mut kr = std::vec![0.0; k * k];
+    let mut mr = std::vec![0.0; k * k];
+    let mut mx = std::vec![0.0; n];
+    for j in 0..k {
+        p.m.mul_vec(&out.vectors[j], &mut mx);
+        for i in j..k {
+            kr[j * k + i] = p.link.energy_form(&full[i], &full[j]);
+            mr[j * k + i] = dot(&out.vectors[i], &mx);
+        }
+    }
+    // Cholesky of the small mass matrix (≈ I), then the standard problem.
+    let mut l = std::vec![0.0; k * k];
+    for j in 0..k {
+        let mut d = mr[j * k + j];
+        for q in 0..j {
+            d -= l[q * k + j] * l[q * k + j];
+        }
+        if !(d > 0.0) {
+            return Err(ModalError::NotConverged { basis: k });
+        }
+        let d = d.sqrt();
+        l[j * k + j] = d;
+        for i in j + 1..k {
+            let mut s = mr[j * k + i];
+            for q in 0..j {
+                s -= l[q * k + i] * l[q * k + j];
+            }
+            l[j * k + i] = s / d;
+        }
+    }
+    // C = L⁻¹ Kr L⁻ᵀ: full symmetric Kr first.
+    let mut c = std::vec![0.0; k * k];
+    for j in 0..k {
+        for i in 0..k {
+            c[j * k + i] = if i >= j { kr[j * k + i] } else { kr[i * k + j] };
+        }
+    }
+    let lsolve = |col: &mut [f64]| {
+        for i in 0..k {
+            let mut s = col[i];
+            for q in 0..i {
+                s -= l[q * k + i] * col[q];
+            }
+            col[i] = s / l[i * k + i];
+        }
+    };
+    for j in 0..k {
+        lsolve(&mut c[j * k..(j + 1) * k]);
+    }
+    let mut ct = std::vec![0.0; k * k];
+    for j in 0..k {
+        for i in 0..k {
+            ct[j * k + i] = c[i * k + j];
+        }
+    }
+    for j in 0..k {
+        lsolve(&mut ct[j * k..(j + 1) * k]);
+    }
+    let (vals, mut z) = sym_eig(&ct, k)?;
+    // z ← L⁻ᵀ z
+    for col in z.chunks_exact_mut(k) {
+        for i in (0..k).rev() {
+            let mut s = col[i];
+            for q in i + 1..k {
+                s -= l[i * k + q] * col[q];
+            }
+            col[i] = s / l[i * k + i];
+        }
+    }
+    let n_rigid = out
+        .theta
+        .iter()
+        .filter(|&&t| t * p.sigma >= RIGID_MU_SIGMA)
+        .count();
+    let mut modes = Vec::with_capacity(k);
+    for (r, zc) in z.chunks_exact(k).enumerate() {
+        let mut x = std::vec![0.0; n];
+        for (j, &zj) in zc.iter().enumerate() {
+            for (xi, vi) in x.iter_mut().zip(&out.vectors[j]) {
+                *xi += zj * vi;
+            }
+        }
+        let _ = vals[r];
+        modes.push(p.finish(&mut x, r < n_rigid, &mut mx));
+    }
+    Ok(assemble_model(link, modes))
 }

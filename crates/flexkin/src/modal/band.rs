@@ -1,0 +1,128 @@
+//! Banded `L D Lᵀ` factorisation of symmetric matrices of half-bandwidth 3 ([`SymBand`]), the
+//! kernel of both modal solvers. `O(n)` storage and work; no pivoting (the matrices factored are
+//! SPD, or — for the Sturm inertia check — factored only to count negative pivots).
+
+use crate::fem::SymBand;
+use std::vec::Vec;
+
+/// `A = L D Lᵀ` with unit lower-triangular banded `L`: `rows[i][3 - d]` holds `L[i][i - d]`,
+/// `rows[i][3]` holds `D[i]`.
+#[derive(Clone, Debug)]
+pub(crate) struct BandLdlt {
+    pub(crate) rows: Vec<[f64; 4]>,
+}
+
+impl BandLdlt {
+    /// Factors `a + shift·b` (`b` optional). Returns the factor and the number of negative
+    /// pivots (Sylvester inertia). A zero pivot is replaced by a tiny positive one so the count
+    /// stays defined; callers that need definiteness check [`Self::min_pivot_ratio`].
+    pub(crate) fn factor(a: &SymBand, shifted: Option<(f64, &SymBand)>) -> (Self, usize) {
+        let n = a.dim();
+        let mut rows = a.rows.clone();
+        if let Some((s, b)) = shifted {
+            for (r, br) in rows.iter_mut().zip(&b.rows) {
+                for (x, y) in r.iter_mut().zip(br) {
+                    *x += s * y;
+                }
+            }
+        }
+        let mut negatives = 0;
+        for i in 0..n {
+            // w[k] = L[i][i-3+k] * D[i-3+k] for the already computed part of row i.
+            let lo = i.saturating_sub(3);
+            for j in lo..i {
+                let mut s = rows[i][3 - (i - j)];
+                for k in lo..j {
+                    s -= rows[i][3 - (i - k)] * rows[k][3] * rows[j][3 - (j - k)];
+                }
+                rows[i][3 - (i - j)] = s / rows[j][3];
+            }
+            let mut d = rows[i][3];
+            for k in lo..i {
+                let l = rows[i][3 - (i - k)];
+                d -= l * l * rows[k][3];
+            }
+            if d < 0.0 {
+                negatives += 1;
+            }
+            if d == 0.0 {
+                d = f64::MIN_POSITIVE;
+            }
+            rows[i][3] = d;
+        }
+        (Self { rows }, negatives)
+    }
+
+    /// Smallest pivot relative to the original diagonal `diag[i]`, and its index.
+    pub(crate) fn min_pivot_ratio(&self, orig: &SymBand) -> (f64, usize) {
+        let mut best = (f64::INFINITY, 0);
+        for (i, (r, o)) in self.rows.iter().zip(&orig.rows).enumerate() {
+            let ratio = if o[3] > 0.0 { r[3] / o[3] } else { -1.0 };
+            if ratio < best.0 {
+                best = (ratio, i);
+            }
+        }
+        best
+    }
+
+    /// Solves `A x = b` in place.
+    pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
+        let rows = &self.rows;
+        let n = rows.len();
+        // Forward: L y = b.
+        for i in 1..n.min(3) {
+            let mut s = x[i];
+            for d in 1..=i {
+                s -= rows[i][3 - d] * x[i - d];
+            }
+            x[i] = s;
+        }
+        for i in 3..n {
+            let r = &rows[i];
+            x[i] -= r[0] * x[i - 3] + r[1] * x[i - 2] + r[2] * x[i - 1];
+        }
+        for (xi, r) in x.iter_mut().zip(rows) {
+            *xi /= r[3];
+        }
+        // Backward: Lᵀ x = y, row i of L scatters into earlier entries.
+        for i in (0..n).rev() {
+            let xi = x[i];
+            let r = &rows[i];
+            for d in 1..=i.min(3) {
+                x[i - d] -= r[3 - d] * xi;
+            }
+        }
+    }
+
+    /// `x ← D^{-1/2} L⁻¹ x`, the forward half with a symmetric split, starting at row `first`
+    /// (entries before `first` must be zero).
+    pub(crate) fn forward_half(&self, x: &mut [f64], first: usize) {
+        let rows = &self.rows;
+        let n = rows.len();
+        for i in first..n {
+            let lo = i.saturating_sub(3).max(first);
+            let mut s = x[i];
+            for k in lo..i {
+                s -= rows[i][3 - (i - k)] * x[k];
+            }
+            x[i] = s;
+        }
+        for i in first..n {
+            x[i] /= rows[i][3].sqrt();
+        }
+    }
+
+    /// `x ← L⁻ᵀ D^{-1/2} x`, the backward half.
+    pub(crate) fn backward_half(&self, x: &mut [f64]) {
+        let rows = &self.rows;
+        for (xi, r) in x.iter_mut().zip(rows) {
+            *xi /= r[3].sqrt();
+        }
+        for i in (0..rows.len()).rev() {
+            let xi = x[i];
+            for d in 1..=i.min(3) {
+                x[i - d] -= rows[i][3 - d] * xi;
+            }
+        }
+    }
+}
