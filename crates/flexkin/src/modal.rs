@@ -216,9 +216,10 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         free,
         sigma,
         a,
-        // The unrefined factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
-        // like ε² n⁷ through rough components of the solves); beyond, two refinement steps.
-        refine: if link.n_elements() > 2000 { 2 } else { 0 },
+        // The unrefined factor keeps ω₁ to ~1e-13 up to a thousand elements or so (its error
+        // grows like ε² n⁷ through rough components of the solves, and faster near free ends);
+        // beyond, refine until the correction is at round-off (at most 5 steps).
+        refine: if link.n_elements() > 500 { 5 } else { 0 },
     })
 }
 
@@ -238,7 +239,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl Prepared<'_> {
-    /// `x ← (K + σM)⁻¹ x`, with `refine` steps of iterative refinement whose residual uses the
+    /// `x ← (K + σM)⁻¹ x`, with up to `refine` steps of iterative refinement whose residual uses the
     /// deformation-form stiffness ([`Link::apply_stiffness`]): the banded factor of the assembled
     /// `K` loses low-mode accuracy on fine meshes (cancellation in `EI/l³`-sized entries), the
     /// refinement restores it. `ws` is scratch of length `2 (n_free + n_dofs)`.
@@ -263,8 +264,14 @@ impl Prepared<'_> {
                 *ri = bi - kf[g] - self.sigma * *ri;
             }
             self.a.solve_in_place(r);
+            let (mut dmax, mut xmax) = (0.0f64, 0.0f64);
             for (xi, di) in x.iter_mut().zip(r.iter()) {
                 *xi += di;
+                dmax = dmax.max(di.abs());
+                xmax = xmax.max(xi.abs());
+            }
+            if dmax <= 1e-15 * xmax {
+                break;
             }
         }
     }
