@@ -1,2 +1,33 @@
-//! The `flexkin` command line.
-fn main() {}
+//! The `flexkin` command line: a small dispatcher; each subcommand lives in its own module.
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod modal_cmd;
+
+/// Kinematic virtual sensor for flexible links of parallel robots (Bengoa et al. 2017).
+#[derive(Parser)]
+#[command(name = "flexkin", version, about, arg_required_else_help = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Modal analysis of a flexible link (default: the paper's platen link, DESIGN.md §3).
+    Modal(modal_cmd::ModalArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Modal(args) => modal_cmd::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("flexkin: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
