@@ -81,7 +81,10 @@ fn report(
     use std::fmt::Write;
     let mut s = String::new();
     let sec = link.elements()[0].section;
-    writeln!(s, "flexkin modal: flexible link, Euler-Bernoulli Hermite FEM")?;
+    writeln!(
+        s,
+        "flexkin modal: flexible link, Euler-Bernoulli Hermite FEM"
+    )?;
     writeln!(
         s,
         "  L = {} m, b x h = {} x {} m, E = {:e} Pa, rho = {} kg/m^3 -> EI = {:.6} N m^2, rhoA = {:.6} kg/m",
@@ -127,7 +130,11 @@ fn report(
         return Err(format!("sensor DOF {sensor} out of range (0..{})", link.n_dofs()).into());
     }
     let x1 = m.shape(0);
-    let what = if sensor % 2 == 1 { "slope" } else { "deflection" };
+    let what = if sensor % 2 == 1 {
+        "slope"
+    } else {
+        "deflection"
+    };
     writeln!(
         s,
         "\nVirtual-sensor gain (paper eq. 39): mode-1 ratio X_1[j] / X_1[sensor], sensor = DOF {sensor} ({what} of node {})",
@@ -141,7 +148,10 @@ fn report(
         return Ok(s);
     }
     let unit = if sensor % 2 == 1 { "rad" } else { "m" };
-    writeln!(s, "  node    x [m]    w_j / sensor [m/{unit}]   theta_j / sensor [rad/{unit}]")?;
+    writeln!(
+        s,
+        "  node    x [m]    w_j / sensor [m/{unit}]   theta_j / sensor [rad/{unit}]"
+    )?;
     for (j, x) in m.node_x.iter().enumerate() {
         writeln!(
             s,

@@ -567,7 +567,9 @@ impl Link {
     /// `free_dofs()[a]`.
     pub fn free_dofs(&self) -> Vec<usize> {
         let c = self.constrained_dofs();
-        (0..self.n_dofs()).filter(|d| c.binary_search(d).is_err()).collect()
+        (0..self.n_dofs())
+            .filter(|d| c.binary_search(d).is_err())
+            .collect()
     }
 
     /// Global stiffness matrix over all nodal DOFs (elements plus springs to ground), N/m, N/rad,

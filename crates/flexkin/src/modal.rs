@@ -127,7 +127,10 @@ impl fmt::Display for ModalError {
                 write!(f, "singular mass matrix: nodal DOF {dof} carries no mass")
             }
             ModalError::NotPositiveDefinite { dof } => {
-                write!(f, "shifted stiffness not positive definite at nodal DOF {dof}")
+                write!(
+                    f,
+                    "shifted stiffness not positive definite at nodal DOF {dof}"
+                )
             }
             ModalError::NoFreeDofs => write!(f, "every DOF is constrained"),
             ModalError::BadModeCount {
@@ -139,7 +142,10 @@ impl fmt::Display for ModalError {
             ),
             ModalError::EigenSolver => write!(f, "dense symmetric eigensolver did not converge"),
             ModalError::NotConverged { basis } => {
-                write!(f, "banded eigensolver did not converge (Krylov basis {basis})")
+                write!(
+                    f,
+                    "banded eigensolver did not converge (Krylov basis {basis})"
+                )
             }
         }
     }
@@ -174,12 +180,12 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         return Err(ModalError::NoFreeDofs);
     }
     // M must be positive definite: a zero diagonal or a collapsing pivot is a massless DOF.
-    if let Some(i) = m.rows.iter().position(|r| !(r[3] > 0.0)) {
+    if let Some(i) = m.rows.iter().position(|r| !positive(r[3])) {
         return Err(ModalError::SingularMass { dof: free[i] });
     }
     let (fm, _) = BandLdlt::factor(&m, None);
     let (ratio, i) = fm.min_pivot_ratio(&m);
-    if !(ratio > 1e-12) {
+    if !positive(ratio - 1e-12) {
         return Err(ModalError::SingularMass { dof: free[i] });
     }
     let ei_min = link
@@ -195,7 +201,10 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
     let mut tries = 0;
     let a = loop {
         let (a, neg) = BandLdlt::factor(&k, Some((sigma, &m)));
-        let bad = a.rows.iter().position(|r| !(r[3] > 0.0) || !r[3].is_finite());
+        let bad = a
+            .rows
+            .iter()
+            .position(|r| !positive(r[3]) || !r[3].is_finite());
         match bad {
             None if neg == 0 => break a,
             _ if tries < 6 => {
@@ -221,6 +230,11 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         // beyond, refine until the correction is at round-off (at most 5 steps).
         refine: if link.n_elements() > 500 { 5 } else { 0 },
     })
+}
+
+/// `x > 0`, false for NaN.
+fn positive(x: f64) -> bool {
+    x > 0.0
 }
 
 fn check_count(requested: usize, available: usize) -> Result<usize, ModalError> {
@@ -504,10 +518,10 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         c += 1;
         let m = c;
         let complete = m == basis.cols();
-        if m >= k + 2 && (m % 2 == 0 || complete) || complete {
-            if let Some(out) = ritz(&basis, &h, m, k, b, complete)? {
-                return Ok(out);
-            }
+        if (complete || m >= k + 2 && m % 2 == 0)
+            && let Some(out) = ritz(&basis, &h, m, k, b, complete)?
+        {
+            return Ok(out);
         }
         if complete || m >= max_basis {
             return Err(ModalError::NotConverged { basis: m });
@@ -548,7 +562,7 @@ fn ritz(
             }
         }
         let tol = 1e-10 * th + 1e-13 * theta_max;
-        if !(th > 0.0) || res2.sqrt() > tol {
+        if !positive(th) || res2.sqrt() > tol {
             return Ok(None);
         }
     }
@@ -611,7 +625,7 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
         for q in 0..j {
             d -= l[q * k + j] * l[q * k + j];
         }
-        if !(d > 0.0) {
+        if !positive(d) {
             return Err(ModalError::NotConverged { basis: k });
         }
         let d = d.sqrt();
@@ -652,7 +666,7 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
     for j in 0..k {
         lsolve(&mut ct[j * k..(j + 1) * k]);
     }
-    let (vals, mut z) = sym_eig(&ct, k)?;
+    let (_, mut z) = sym_eig(&ct, k)?;
     // z ← L⁻ᵀ z
     for col in z.chunks_exact_mut(k) {
         for i in (0..k).rev() {
@@ -676,7 +690,6 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
                 *xi += zj * vi;
             }
         }
-        let _ = vals[r];
         modes.push(p.finish(&mut x, r < n_rigid, &mut mx));
     }
     Ok(assemble_model(link, modes))

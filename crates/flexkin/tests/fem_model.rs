@@ -57,8 +57,12 @@ fn element_matrices_equal_quadrature_of_shape_functions() {
     let m = element_mass(rho_a, l);
     for a in 0..4 {
         for b in 0..4 {
-            let kq = gauss(l, |s| ei * hermite_shape(s, l).2[a] * hermite_shape(s, l).2[b]);
-            let mq = gauss(l, |s| rho_a * hermite_shape(s, l).0[a] * hermite_shape(s, l).0[b]);
+            let kq = gauss(l, |s| {
+                ei * hermite_shape(s, l).2[a] * hermite_shape(s, l).2[b]
+            });
+            let mq = gauss(l, |s| {
+                rho_a * hermite_shape(s, l).0[a] * hermite_shape(s, l).0[b]
+            });
             assert!(
                 (k[a][b] - kq).abs() <= 1e-12 * k[0][0].abs(),
                 "K[{a}][{b}] {} vs {kq}",
@@ -201,7 +205,9 @@ fn point_masses_springs_and_deformation_form_agree_with_assembly() {
     assert!((m.get(8, 8) - (156.0 * 0.2 * 0.2 / 420.0 + 0.3)).abs() < 1e-15);
     assert!((m.get(9, 9) - (4.0 * 0.2 * 0.2f64.powi(3) / 420.0 + 0.01)).abs() < 1e-15);
     // Total translational mass = ρA L + point mass.
-    let ones: Vec<f64> = (0..10).map(|d| if d % 2 == 0 { 1.0 } else { 0.0 }).collect();
+    let ones: Vec<f64> = (0..10)
+        .map(|d| if d % 2 == 0 { 1.0 } else { 0.0 })
+        .collect();
     let mut mo = vec![0.0; 10];
     m.mul_vec(&ones, &mut mo);
     let tm: f64 = ones.iter().zip(&mo).map(|(a, b)| a * b).sum();
@@ -232,11 +238,7 @@ fn interpolate_gives_deflection_slope_and_curvature_of_the_mesh_field() {
     let p = |x: f64| x * x * (0.4 - 0.3 * x);
     let dp = |x: f64| 0.8 * x - 0.9 * x * x;
     let ddp = |x: f64| 0.8 - 1.8 * x;
-    let dofs: Vec<f64> = link
-        .node_x()
-        .iter()
-        .flat_map(|&x| [p(x), dp(x)])
-        .collect();
+    let dofs: Vec<f64> = link.node_x().iter().flat_map(|&x| [p(x), dp(x)]).collect();
     for i in 0..=24 {
         let x = 1.2 * i as f64 / 24.0;
         let (w, dw, ddw) = link.interpolate(&dofs, x).unwrap();

@@ -38,9 +38,8 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 /// First three flexible βL roots for `bc`, refined from the tabulated values (divided forms
 /// avoid overflow of cosh).
 fn beta_l(bc: &Boundary) -> [f64; 3] {
-    let refine = |seeds: [f64; 3], f: &dyn Fn(f64) -> f64| {
-        seeds.map(|s| bisect(f, s - 1e-3, s + 1e-3))
-    };
+    let refine =
+        |seeds: [f64; 3], f: &dyn Fn(f64) -> f64| seeds.map(|s| bisect(f, s - 1e-3, s + 1e-3));
     match bc {
         Boundary::ClampedFree => refine([1.87510407, 4.69409113, 7.85475744], &|x: f64| {
             x.cos() + 1.0 / x.cosh()
@@ -131,7 +130,10 @@ fn coarse_meshes_within_tolerance_and_error_falls_with_n() {
             for i in 0..3 {
                 // Hermite elements with consistent mass bound frequencies from above.
                 assert!(e[i] > -1e-12, "{bc} n={n} mode {i}: {e:?}");
-                assert!(e[i] < prev[i], "{bc} n={n} mode {i}: {e:?} not below {prev:?}");
+                assert!(
+                    e[i] < prev[i],
+                    "{bc} n={n} mode {i}: {e:?} not below {prev:?}"
+                );
             }
             // With 3 elements only the first mode is within 0.3 % for every BC (a correct
             // Hermite model gives +0.33 % for clamped-free mode 2 — the f2 = 96.94 Hz of

@@ -15,18 +15,32 @@ fn massless_dof_is_a_singular_mass_error() {
     // Masses on every free DOF make it solvable: a weightless cantilever with one tip mass and
     // tiny rotary inertias everywhere has f1 → √(3EI/(m L³)) as the inertias vanish.
     for j in 1..=4 {
-        l.add_point_mass(j, if j == 4 { 0.0 } else { 1e-9 }, 1e-12).unwrap();
+        l.add_point_mass(j, if j == 4 { 0.0 } else { 1e-9 }, 1e-12)
+            .unwrap();
     }
     let m = solve_dense(&l, Some(1)).unwrap();
     let exact = (3.0 * 2.0 / 0.5f64).sqrt();
-    assert!((m.omega[0] / exact - 1.0).abs() < 1e-6, "{} vs {exact}", m.omega[0]);
+    assert!(
+        (m.omega[0] / exact - 1.0).abs() < 1e-6,
+        "{} vs {exact}",
+        m.omega[0]
+    );
     // A single massless element in an otherwise massive link still has a massive chain.
     let els = vec![
-        Element { length: 0.5, section: Section::new(1.0, 1.0).unwrap() },
-        Element { length: 0.5, section: s },
+        Element {
+            length: 0.5,
+            section: Section::new(1.0, 1.0).unwrap(),
+        },
+        Element {
+            length: 0.5,
+            section: s,
+        },
     ];
     let l2 = Link::from_elements(els, Boundary::ClampedFree).unwrap();
-    assert!(matches!(solve_dense(&l2, None), Err(ModalError::SingularMass { dof: 4 | 5 })));
+    assert!(matches!(
+        solve_dense(&l2, None),
+        Err(ModalError::SingularMass { dof: 4 | 5 })
+    ));
 }
 
 #[test]
@@ -34,10 +48,22 @@ fn bad_mode_counts_and_fully_constrained_links() {
     let s = Section::new(1.0, 1.0).unwrap();
     let l = Link::uniform(1.0, s, 3, Boundary::ClampedFree).unwrap();
     let e = solve_banded(&l, 0).unwrap_err();
-    assert_eq!(e, ModalError::BadModeCount { requested: 0, available: 6 });
+    assert_eq!(
+        e,
+        ModalError::BadModeCount {
+            requested: 0,
+            available: 6
+        }
+    );
     assert!(e.to_string().contains("0 modes"));
-    assert!(matches!(solve_dense(&l, Some(7)), Err(ModalError::BadModeCount { .. })));
-    assert!(matches!(solve_banded(&l, 7), Err(ModalError::BadModeCount { .. })));
+    assert!(matches!(
+        solve_dense(&l, Some(7)),
+        Err(ModalError::BadModeCount { .. })
+    ));
+    assert!(matches!(
+        solve_banded(&l, 7),
+        Err(ModalError::BadModeCount { .. })
+    ));
     let all = Link::uniform(1.0, s, 1, Boundary::Dofs(vec![0, 1, 2, 3])).unwrap();
     assert_eq!(solve_dense(&all, None), Err(ModalError::NoFreeDofs));
     assert_eq!(solve_banded(&all, 1), Err(ModalError::NoFreeDofs));
@@ -49,14 +75,36 @@ fn custom_dof_lists_and_springs_give_finite_modes() {
     // custom constraint list equal to "clamped-free" reproduces the named set exactly.
     let s = Section::new(1.0, 1.0).unwrap();
     let mut l = Link::uniform(1.0, s, 40, Boundary::FreeFree).unwrap();
-    l.add_spring(0, 1e-3, 0.0).unwrap().add_spring(40, 1e-3, 0.0).unwrap();
-    let m = solve_banded(&l, 4).unwrap();
-    assert!(m.omega.iter().all(|w| w.is_finite() && *w > 0.0), "{:?}", m.omega);
-    // Two "bounce/rock" modes on springs k with mass m = ρAL: ω² = 2k/m and 6k/m.
-    assert!((m.omega[0] / (2e-3f64).sqrt() - 1.0).abs() < 1e-3, "{:?}", m.omega);
-    assert!((m.omega[1] / (6e-3f64).sqrt() - 1.0).abs() < 1e-3, "{:?}", m.omega);
-    let a = solve_banded(&Link::uniform(1.0, s, 40, Boundary::ClampedFree).unwrap(), 3).unwrap();
-    let b = solve_banded(&Link::uniform(1.0, s, 40, Boundary::Dofs(vec![1, 0])).unwrap(), 3)
+    l.add_spring(0, 1e-3, 0.0)
+        .unwrap()
+        .add_spring(40, 1e-3, 0.0)
         .unwrap();
+    let m = solve_banded(&l, 4).unwrap();
+    assert!(
+        m.omega.iter().all(|w| w.is_finite() && *w > 0.0),
+        "{:?}",
+        m.omega
+    );
+    // Two "bounce/rock" modes on springs k with mass m = ρAL: ω² = 2k/m and 6k/m.
+    assert!(
+        (m.omega[0] / (2e-3f64).sqrt() - 1.0).abs() < 1e-3,
+        "{:?}",
+        m.omega
+    );
+    assert!(
+        (m.omega[1] / (6e-3f64).sqrt() - 1.0).abs() < 1e-3,
+        "{:?}",
+        m.omega
+    );
+    let a = solve_banded(
+        &Link::uniform(1.0, s, 40, Boundary::ClampedFree).unwrap(),
+        3,
+    )
+    .unwrap();
+    let b = solve_banded(
+        &Link::uniform(1.0, s, 40, Boundary::Dofs(vec![1, 0])).unwrap(),
+        3,
+    )
+    .unwrap();
     assert_eq!(a, b);
 }

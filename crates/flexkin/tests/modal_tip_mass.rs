@@ -88,7 +88,10 @@ fn determinant_matches_the_textbook_expansion() {
             let lam = 0.3 * i as f64;
             let d = det(lam, mu, j);
             let e = 2.0 * expanded(lam, mu, j);
-            assert!((d - e).abs() < 1e-9 * (1.0 + e.abs()), "λ={lam}: {d} vs {e}");
+            assert!(
+                (d - e).abs() < 1e-9 * (1.0 + e.abs()),
+                "λ={lam}: {d} vs {e}"
+            );
         }
     }
     let r = roots(0.0, 0.0, 3);
@@ -106,11 +109,18 @@ fn tip_mass_and_rotary_inertia_match_the_exact_frequency_equation() {
             let mt = mu * m_link;
             let jj = jr * mt * LEN * LEN;
             let exact = roots(mu, jj / (RHO_A * LEN.powi(3)), 3);
-            let mut link =
-                Link::uniform(LEN, Section::new(EI, RHO_A).unwrap(), 50, Boundary::ClampedFree)
-                    .unwrap();
+            let mut link = Link::uniform(
+                LEN,
+                Section::new(EI, RHO_A).unwrap(),
+                50,
+                Boundary::ClampedFree,
+            )
+            .unwrap();
             link.add_point_mass(50, mt, jj).unwrap();
-            for m in [solve_dense(&link, Some(3)).unwrap(), solve_banded(&link, 3).unwrap()] {
+            for m in [
+                solve_dense(&link, Some(3)).unwrap(),
+                solve_banded(&link, 3).unwrap(),
+            ] {
                 for (i, lam) in exact.iter().enumerate() {
                     let e = m.omega[i] / omega(*lam) - 1.0;
                     assert!(e.abs() < 1e-4, "μ={mu} J={jj}: mode {i} rel err {e:e}");
