@@ -258,24 +258,43 @@ impl SymBand {
 
     /// `y = A x` (both of length `dim`).
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
-        let n = self.rows.len();
+        let r = &self.rows;
+        let n = r.len();
         debug_assert!(x.len() == n && y.len() == n);
-        for (i, r) in self.rows.iter().enumerate() {
-            let mut acc = r[3] * x[i];
-            if i >= 3 {
-                acc += r[0] * x[i - 3] + r[1] * x[i - 2] + r[2] * x[i - 1];
-            } else {
-                for d in 1..=i {
-                    acc += r[3 - d] * x[i - d];
+        // Row i gathers its lower part from row i and its upper part from rows i+1..=i+3.
+        let entry = |i: usize| {
+            let mut acc = r[i][3] * x[i];
+            for d in 1..=3 {
+                if i >= d {
+                    acc += r[i][3 - d] * x[i - d];
+                }
+                if i + d < n {
+                    acc += r[i + d][3 - d] * x[i + d];
                 }
             }
-            y[i] = acc;
-        }
-        for (i, r) in self.rows.iter().enumerate() {
-            let xi = x[i];
-            for d in 1..=i.min(3) {
-                y[i - d] += r[3 - d] * xi;
+            acc
+        };
+        if n < 8 {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = entry(i);
             }
+            return;
+        }
+        for (i, yi) in y.iter_mut().enumerate().take(3) {
+            *yi = entry(i);
+        }
+        for i in 3..n - 3 {
+            let (a, b, c, d) = (&r[i], &r[i + 1], &r[i + 2], &r[i + 3]);
+            y[i] = a[0] * x[i - 3]
+                + a[1] * x[i - 2]
+                + a[2] * x[i - 1]
+                + a[3] * x[i]
+                + b[2] * x[i + 1]
+                + c[1] * x[i + 2]
+                + d[0] * x[i + 3];
+        }
+        for (i, yi) in y.iter_mut().enumerate().skip(n - 3) {
+            *yi = entry(i);
         }
     }
 

@@ -17,11 +17,23 @@
 //!   `A⁻¹ M` in the `M` inner product with full reorthogonalisation, a Sturm (inertia) check that
 //!   no mode below the k-th was missed (a single Lanczos vector cannot see a repeated eigenvalue,
 //!   e.g. the two rigid modes of a free-free link; the block size grows if one was), and a final
-//!   Rayleigh–Ritz step on `(K, M)`.
+//!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements one subspace-iteration step with
+//!   *refined* solves precedes it (below).
 //!
 //! In both, ω² of each returned mode is the Rayleigh quotient of its shape with the strain energy
 //! evaluated from element deformations ([`Link::energy_form`]), which keeps the low frequencies
 //! exact on fine meshes where `xᵀ K x` through the assembled `K` loses digits to cancellation.
+//!
+//! Round-off on fine meshes. The assembled `K` has entries ~`EI/l³` while a smooth mode's energy
+//! is ~`EI/L³`: the factor of `K + σM` injects rough components of relative size ~ε n³ into each
+//! solve, which shift ω₁ by ~ε² n⁷ (3.8e-7 at n = 10 000). Iterative refinement whose residual
+//! uses the deformation-form stiffness ([`Link::apply_stiffness`]) removes them (ω₁ to ~1e-13 at
+//! n = 10 000). Near a *free end* the pivots are σ·(segment mass) computed as differences of
+//! `EI/l³`-sized numbers; σ is raised tenfold until the factor is positive definite, and rigid
+//! mode shapes keep a measured relative contamination of ~4e-10 (n = 100), 1.5e-7 (n = 1000),
+//! 9e-6 (n = 10 000) for free-free; pinned-free at n = 10 000 is worse (~4e-4, its rigid mode then
+//! comes out with ω ≈ 1.5e-4 ω₁ instead of 0). A structure-preserving factorisation (elimination
+//! in element-deformation coordinates) would remove this; not done yet.
 
 mod band;
 
@@ -225,10 +237,10 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         free,
         sigma,
         a,
-        // The unrefined factor keeps ω₁ to ~1e-13 up to a thousand elements or so (its error
-        // grows like ε² n⁷ through rough components of the solves, and faster near free ends);
-        // beyond, refine until the correction is at round-off (at most 5 steps).
-        refine: if link.n_elements() > 500 { 5 } else { 0 },
+        // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
+        // like ε² n⁷ through rough components of the solves, faster near free ends); where
+        // `solve` is used, refine until the correction is at round-off (at most 3 steps).
+        refine: 3,
     })
 }
 
@@ -477,13 +489,12 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
     let mut r = std::vec![0.0; n];
     let mut u = std::vec![0.0; n];
     let mut scratch = std::vec![0.0; max_basis + b + 1];
-    let mut ws = std::vec![0.0; 2 * n + 2 * p.link.n_dofs()];
     // Start block: random vectors passed once through the operator (damps the mesh-scale modes).
     for _ in 0..b {
         r.iter_mut().for_each(|x| *x = rng.next());
         p.m.mul_vec(&r, &mut u);
         r.copy_from_slice(&u);
-        p.solve(&mut r, &mut ws);
+        p.a.solve_in_place(&mut r);
         basis.orthogonalise(&mut r, &mut scratch);
         basis.push(&r, &p.m, &mut u);
     }
@@ -494,7 +505,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         let ncols = basis.cols();
         // r = A⁻¹ M v_c
         r.copy_from_slice(&basis.w[c * n..(c + 1) * n]);
-        p.solve(&mut r, &mut ws);
+        p.a.solve_in_place(&mut r);
         let mut hc = std::vec![0.0; ncols + 1];
         basis.orthogonalise(&mut r, &mut hc);
         if ncols < n && ncols < max_basis + b {
@@ -584,38 +595,20 @@ fn ritz(
     Ok(Some(KrylovOut { theta, vectors }))
 }
 
-/// The first `n_modes` modes of `link` in `O(n k²)` (module docs: shift-invert block Lanczos,
-/// Sturm check, Rayleigh–Ritz). Same conventions and output as [`solve_dense`]; small problems
-/// (fewer than `4 n_modes + 40` free DOFs) are handed to [`solve_dense`].
-pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalError> {
-    let p = prepare(link)?;
+/// Rayleigh–Ritz on `(K, M)` over the span of `vectors` (reduced), `K` through the
+/// deformation form: returns the Ritz vectors, ascending, exactly M-orthonormal up to round-off.
+fn rayleigh_ritz(p: &Prepared<'_>, vectors: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, ModalError> {
+    let k = vectors.len();
     let n = p.free.len();
-    let k = check_count(n_modes, n)?;
-    if n < 4 * k + 40 {
-        return solve_dense(link, Some(k));
-    }
-    let mut b = 1;
-    let out = loop {
-        let out = krylov(&p, k, b)?;
-        // Sturm check: count the eigenvalues below just above the k-th found one.
-        let lam_k = 1.0 / out.theta[k - 1] - p.sigma;
-        let s = lam_k.max(0.0) * (1.0 + 1e-6) + 1e-6 * p.sigma;
-        let (_, below) = BandLdlt::factor(&p.k, Some((-s, &p.m)));
-        if below <= k || b >= 3 {
-            break out;
-        }
-        b += 1;
-    };
-    // Rayleigh–Ritz on (K, M) over the k Ritz vectors, K through the deformation form.
-    let full: Vec<Vec<f64>> = out.vectors.iter().map(|x| p.expand(x)).collect();
+    let full: Vec<Vec<f64>> = vectors.iter().map(|x| p.expand(x)).collect();
     let mut kr = std::vec![0.0; k * k];
     let mut mr = std::vec![0.0; k * k];
     let mut mx = std::vec![0.0; n];
     for j in 0..k {
-        p.m.mul_vec(&out.vectors[j], &mut mx);
+        p.m.mul_vec(&vectors[j], &mut mx);
         for i in j..k {
             kr[j * k + i] = p.link.energy_form(&full[i], &full[j]);
-            mr[j * k + i] = dot(&out.vectors[i], &mx);
+            mr[j * k + i] = dot(&vectors[i], &mx);
         }
     }
     // Cholesky of the small mass matrix (≈ I), then the standard problem.
@@ -677,20 +670,66 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
             col[i] = s / l[i * k + i];
         }
     }
+    Ok(z.chunks_exact(k)
+        .map(|zc| {
+            let mut x = std::vec![0.0; n];
+            for (j, &zj) in zc.iter().enumerate() {
+                for (xi, vi) in x.iter_mut().zip(&vectors[j]) {
+                    *xi += zj * vi;
+                }
+            }
+            x
+        })
+        .collect())
+}
+
+/// The first `n_modes` modes of `link` in `O(n k²)` (module docs: shift-invert block Lanczos,
+/// Sturm check, Rayleigh–Ritz). Same conventions and output as [`solve_dense`]; small problems
+/// (fewer than `4 n_modes + 40` free DOFs) are handed to [`solve_dense`].
+pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalError> {
+    let p = prepare(link)?;
+    let n = p.free.len();
+    let k = check_count(n_modes, n)?;
+    if n < 4 * k + 40 {
+        return solve_dense(link, Some(k));
+    }
+    let mut b = 1;
+    let out = loop {
+        let out = krylov(&p, k, b)?;
+        // Sturm check: count the eigenvalues below just above the k-th found one.
+        let lam_k = 1.0 / out.theta[k - 1] - p.sigma;
+        let s = lam_k.max(0.0) * (1.0 + 1e-6) + 1e-6 * p.sigma;
+        let (_, below) = BandLdlt::factor(&p.k, Some((-s, &p.m)));
+        if below <= k || b >= 3 {
+            break out;
+        }
+        b += 1;
+    };
+    // Clean-up on fine meshes: subspace-iteration steps with refined solves (the Lanczos solves
+    // above use the plain factor, whose round-off leaves rough components on fine meshes),
+    // each followed by Rayleigh–Ritz; otherwise a single Rayleigh–Ritz step.
+    let mut vecs = rayleigh_ritz(&p, &out.vectors)?;
+    let mut mx = std::vec![0.0; n];
+    if link.n_elements() > 2000 {
+        let mut ws = std::vec![0.0; 2 * n + 2 * link.n_dofs()];
+        for _ in 0..1 {
+            for x in vecs.iter_mut() {
+                p.m.mul_vec(x, &mut mx);
+                x.copy_from_slice(&mx);
+                p.solve(x, &mut ws);
+            }
+            vecs = rayleigh_ritz(&p, &vecs)?;
+        }
+    }
     let n_rigid = out
         .theta
         .iter()
         .filter(|&&t| t * p.sigma >= RIGID_MU_SIGMA)
         .count();
-    let mut modes = Vec::with_capacity(k);
-    for (r, zc) in z.chunks_exact(k).enumerate() {
-        let mut x = std::vec![0.0; n];
-        for (j, &zj) in zc.iter().enumerate() {
-            for (xi, vi) in x.iter_mut().zip(&out.vectors[j]) {
-                *xi += zj * vi;
-            }
-        }
-        modes.push(p.finish(&mut x, r < n_rigid, &mut mx));
-    }
+    let modes = vecs
+        .iter_mut()
+        .enumerate()
+        .map(|(r, x)| p.finish(x, r < n_rigid, &mut mx))
+        .collect();
     Ok(assemble_model(link, modes))
 }

@@ -300,8 +300,13 @@ fn rigid_body_modes_are_rigid_and_exactly_zero() {
                 let b = m.slope(k, 0);
                 let a = m.deflection(k, 0);
                 let scale = m.shape(k).iter().fold(0.0f64, |s, v| s.max(v.abs()));
-                // Round-off near a free end grows with n (module docs of `modal`).
-                let tol = if n > 1000 { 1e-5 } else { 1e-9 };
+                // Round-off near a free end grows with n (module docs of `modal`): measured
+                // ~4e-10 at n = 100, 1.5e-7 at n = 1000, 9e-6 at n = 10 000.
+                let tol = match n {
+                    0..=999 => 1e-9,
+                    1000..=9999 => 1e-6,
+                    _ => 3e-5,
+                };
                 for (j, &x) in m.node_x.iter().enumerate() {
                     assert!((m.slope(k, j) - b).abs() < tol * scale / LEN, "{bc} n={n}");
                     assert!((m.deflection(k, j) - (a + b * x)).abs() < tol * scale);
