@@ -69,27 +69,66 @@ impl BandLdlt {
     pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
         let rows = &self.rows;
         let n = rows.len();
-        // Forward: L y = b.
-        for i in 1..n.min(3) {
+        if n < 8 {
+            self.solve_small(x);
+            return;
+        }
+        // Forward: L y = b, carrying the last three values in registers (the recurrence is
+        // latency-bound; this keeps one FMA chain per row).
+        for i in 1..3 {
             let mut s = x[i];
             for d in 1..=i {
                 s -= rows[i][3 - d] * x[i - d];
             }
             x[i] = s;
         }
+        let (mut a, mut b, mut c) = (x[0], x[1], x[2]);
         for i in 3..n {
             let r = &rows[i];
-            x[i] -= r[0] * x[i - 3] + r[1] * x[i - 2] + r[2] * x[i - 1];
+            let v = x[i] - r[0] * a - r[1] * b - r[2] * c;
+            x[i] = v;
+            a = b;
+            b = c;
+            c = v;
         }
         for (xi, r) in x.iter_mut().zip(rows) {
             *xi /= r[3];
         }
-        // Backward: Lᵀ x = y, row i of L scatters into earlier entries.
+        // Backward: Lᵀ x = y as a gather over rows i+1..=i+3.
+        let mut p = x[n - 1];
+        x[n - 2] -= rows[n - 1][2] * p;
+        let mut q = p;
+        p = x[n - 2];
+        x[n - 3] -= rows[n - 2][2] * p + rows[n - 1][1] * q;
+        let mut t = q;
+        q = p;
+        p = x[n - 3];
+        for i in (0..n - 3).rev() {
+            let v = x[i] - rows[i + 1][2] * p - rows[i + 2][1] * q - rows[i + 3][0] * t;
+            x[i] = v;
+            t = q;
+            q = p;
+            p = v;
+        }
+    }
+
+    fn solve_small(&self, x: &mut [f64]) {
+        let rows = &self.rows;
+        let n = rows.len();
+        for i in 1..n {
+            let mut s = x[i];
+            for d in 1..=i.min(3) {
+                s -= rows[i][3 - d] * x[i - d];
+            }
+            x[i] = s;
+        }
+        for (xi, r) in x.iter_mut().zip(rows) {
+            *xi /= r[3];
+        }
         for i in (0..n).rev() {
             let xi = x[i];
-            let r = &rows[i];
             for d in 1..=i.min(3) {
-                x[i - d] -= r[3 - d] * xi;
+                x[i - d] -= rows[i][3 - d] * xi;
             }
         }
     }
