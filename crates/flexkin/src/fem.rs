@@ -240,6 +240,9 @@ impl SymBand {
     }
 
     /// Entry `A[i][j]` (0 outside the band).
+    ///
+    /// # Panics
+    /// If `i` or `j` is `≥ dim` (a programming error on this low-level type, not user input).
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let (i, j) = if i >= j { (i, j) } else { (j, i) };
         let d = i - j;
@@ -250,13 +253,19 @@ impl SymBand {
         }
     }
 
-    /// Adds `v` to `A[i][j]` and, by symmetry, `A[j][i]` (requires `|i − j| ≤ 3`).
+    /// Adds `v` to `A[i][j]` and, by symmetry, `A[j][i]`.
+    ///
+    /// # Panics
+    /// If an index is `≥ dim` or `|i − j| > 3`.
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         let (i, j) = if i >= j { (i, j) } else { (j, i) };
         self.rows[i][HALF_BANDWIDTH - (i - j)] += v;
     }
 
-    /// `y = A x` (both of length `dim`).
+    /// `y = A x`.
+    ///
+    /// # Panics
+    /// If `x` or `y` is shorter than `dim`.
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
         let r = &self.rows;
         let n = r.len();
@@ -376,8 +385,11 @@ impl fmt::Display for Boundary {
 
 impl Boundary {
     /// Constrained DOFs of a link with `n_nodes` nodes, ascending and unique. Errors if a custom
-    /// DOF is out of range.
+    /// DOF is out of range or `n_nodes < 2`.
     pub fn constrained_dofs(&self, n_nodes: usize) -> Result<Vec<usize>, FemError> {
+        if n_nodes < 2 {
+            return Err(FemError::NoElements);
+        }
         let t = 2 * (n_nodes - 1);
         let mut d = match self {
             Boundary::ClampedFree => std::vec![0, 1],
@@ -637,8 +649,27 @@ impl Link {
     /// per element the end rotations relative to the chord, `θ0 − ψ`, `θ1 − ψ` with
     /// `ψ = (w1 − w0)/l`, enter `(EI/l)[[4,2],[2,4]]`. This equals `aᵀ K b` exactly in real
     /// arithmetic but does not lose the low modes' energy to cancellation on fine meshes (the
-    /// assembled `K` has condition number ~ n⁴). Springs to ground are included.
-    pub fn energy_form(&self, a: &[f64], b: &[f64]) -> f64 {
+    /// assembled `K` has condition number ~ n⁴). Springs to ground are included. Units: J for
+    /// displacement vectors. Errors if a length is not `2 (n + 1)`.
+    pub fn energy_form(&self, a: &[f64], b: &[f64]) -> Result<f64, FemError> {
+        self.check_len(a.len())?;
+        self.check_len(b.len())?;
+        Ok(self.energy_form_unchecked(a, b))
+    }
+
+    fn check_len(&self, got: usize) -> Result<(), FemError> {
+        if got == self.n_dofs() {
+            Ok(())
+        } else {
+            Err(FemError::WrongLength {
+                got,
+                expected: self.n_dofs(),
+            })
+        }
+    }
+
+    /// [`energy_form`](Self::energy_form) without the length checks (callers guarantee them).
+    pub(crate) fn energy_form_unchecked(&self, a: &[f64], b: &[f64]) -> f64 {
         let mut s = 0.0;
         for (e, el) in self.elements.iter().enumerate() {
             let i = 2 * e;
@@ -659,8 +690,17 @@ impl Link {
     /// the deformations of [`energy_form`](Self::energy_form) (end moments
     /// `m0 = EI/l (4 d0 + 2 d1)`, `m1 = EI/l (2 d0 + 4 d1)`, shear `(m0 + m1)/l`) plus springs.
     /// Equal to the assembled [`stiffness`](Self::stiffness) times `x` in real arithmetic, but
-    /// accurate for smooth `x` on fine meshes (used for residuals in the modal solvers).
-    pub fn apply_stiffness(&self, x: &[f64], y: &mut [f64]) {
+    /// accurate for smooth `x` on fine meshes (used for residuals in the modal solvers). Errors if
+    /// a length is not `2 (n + 1)`.
+    pub fn apply_stiffness(&self, x: &[f64], y: &mut [f64]) -> Result<(), FemError> {
+        self.check_len(x.len())?;
+        self.check_len(y.len())?;
+        self.apply_stiffness_unchecked(x, y);
+        Ok(())
+    }
+
+    /// [`apply_stiffness`](Self::apply_stiffness) without the length checks.
+    pub(crate) fn apply_stiffness_unchecked(&self, x: &[f64], y: &mut [f64]) {
         y.iter_mut().for_each(|v| *v = 0.0);
         for (e, el) in self.elements.iter().enumerate() {
             let i = 2 * e;

@@ -283,7 +283,7 @@ impl Prepared<'_> {
             for (&g, &v) in self.free.iter().zip(x.iter()) {
                 full[g] = v;
             }
-            self.link.apply_stiffness(full, kf);
+            self.link.apply_stiffness_unchecked(full, kf);
             // r = rhs − K x − σ M x
             self.m.mul_vec(x, r);
             for ((ri, &bi), &g) in r.iter_mut().zip(rhs.iter()).zip(&self.free) {
@@ -317,7 +317,7 @@ impl Prepared<'_> {
         let s = 1.0 / dot(x, mx).sqrt();
         x.iter_mut().for_each(|v| *v *= s);
         let mut full = self.expand(x);
-        let lam = self.link.energy_form(&full, &full);
+        let lam = self.link.energy_form_unchecked(&full, &full);
         let omega = if rigid || lam <= 1e-8 * self.sigma {
             0.0
         } else {
@@ -607,7 +607,7 @@ fn rayleigh_ritz(p: &Prepared<'_>, vectors: &[Vec<f64>]) -> Result<Vec<Vec<f64>>
     for j in 0..k {
         p.m.mul_vec(&vectors[j], &mut mx);
         for i in j..k {
-            kr[j * k + i] = p.link.energy_form(&full[i], &full[j]);
+            kr[j * k + i] = p.link.energy_form_unchecked(&full[i], &full[j]);
             mr[j * k + i] = dot(&vectors[i], &mx);
         }
     }

@@ -220,9 +220,11 @@ fn point_masses_springs_and_deformation_form_agree_with_assembly() {
     let mut kb = vec![0.0; 10];
     k.mul_vec(&b, &mut kb);
     let akb: f64 = a.iter().zip(&kb).map(|(x, y)| x * y).sum();
-    assert!((link.energy_form(&a, &b) - akb).abs() < 1e-12 * akb.abs().max(1.0));
+    assert!((link.energy_form(&a, &b).unwrap() - akb).abs() < 1e-12 * akb.abs().max(1.0));
     let mut kb2 = vec![0.0; 10];
-    link.apply_stiffness(&b, &mut kb2);
+    link.apply_stiffness(&b, &mut kb2).unwrap();
+    assert!(link.apply_stiffness(&b[1..], &mut kb2).is_err());
+    assert!(link.energy_form(&a, &b[2..]).is_err());
     for (x, y) in kb.iter().zip(&kb2) {
         assert!((x - y).abs() < 1e-10 * k.get(0, 0));
     }
@@ -331,6 +333,10 @@ fn boundary_names_parse_and_map_to_dofs() {
         "clamped-sliding".parse::<Boundary>(),
         Err(FemError::UnknownBoundary(_))
     ));
+    assert_eq!(
+        Boundary::ClampedFree.constrained_dofs(0),
+        Err(FemError::NoElements)
+    );
     let custom = Boundary::Dofs(vec![3, 0, 3]);
     assert_eq!(custom.constrained_dofs(4).unwrap(), vec![0, 3]);
     let sec = Section::new(1.0, 1.0).unwrap();

@@ -234,7 +234,7 @@ fn orthogonality(link: &Link, m: &ModalModel, deformation_form: bool) -> (f64, f
         let xj = m.shape(j);
         mm.mul_vec(xj, &mut mx);
         if deformation_form {
-            link.apply_stiffness(xj, &mut kx);
+            link.apply_stiffness(xj, &mut kx).unwrap();
         } else {
             kk.mul_vec(xj, &mut kx);
         }
