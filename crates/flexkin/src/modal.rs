@@ -94,6 +94,62 @@ impl ModalModel {
     pub fn slope(&self, k: usize, j: usize) -> f64 {
         self.shapes[k][2 * j + 1]
     }
+
+    /// The same modes described relative to another reference line (DESIGN.md §4, §6).
+    ///
+    /// A mode shape is computed in the link's *undeformed* frame; what a sensor sees, and what the
+    /// Delta's kinematics need, is the deformation relative to a line attached to the deformed
+    /// link: the **root tangent** (the paper's base frame: `w(0) = θ(0) = 0` by construction) or
+    /// the **chord** root→tip (`w(0) = w(L) = 0`). Subtracting that line's rigid motion from every
+    /// mode gives, per node `j` at `x_j` (`L` = link length):
+    ///
+    /// * root tangent: `w̃_j = w_j − w_0 − θ_0 x_j`, `θ̃_j = θ_j − θ_0`;
+    /// * chord: `w̃_j = w_j − w_0 − (w_n − w_0) x_j / L`, `θ̃_j = θ_j − (w_n − w_0) / L`.
+    ///
+    /// For a clamped-free model the root-tangent description is the identity; a pinned-pinned
+    /// first mode `sin(πx/L)` seen from its root tangent has tip deflection / tip slope `L/2`
+    /// (not the clamped-free `0.7265 L`). Frequencies are unchanged; the shapes are no longer
+    /// mass-normalised (rigid-body modes become exactly zero) — they are kinematic patterns for
+    /// gain design, not a modal basis.
+    pub fn relative_to(&self, line: ReferenceLine) -> ModalModel {
+        let n = self.node_x.len();
+        let (x0, xl) = (self.node_x[0], self.node_x[n - 1]);
+        let length = xl - x0;
+        let shapes = self
+            .shapes
+            .iter()
+            .map(|s| {
+                let (w0, t0, wn) = (s[0], s[1], s[2 * (n - 1)]);
+                let (offset, rot) = match line {
+                    ReferenceLine::Undeformed => (0.0, 0.0),
+                    ReferenceLine::RootTangent => (w0, t0),
+                    ReferenceLine::Chord => (w0, (wn - w0) / length),
+                };
+                let mut out = s.clone();
+                for (j, &x) in self.node_x.iter().enumerate() {
+                    out[2 * j] = s[2 * j] - offset - rot * (x - x0);
+                    out[2 * j + 1] = s[2 * j + 1] - rot;
+                }
+                out
+            })
+            .collect();
+        ModalModel {
+            omega: self.omega.clone(),
+            shapes,
+            node_x: self.node_x.clone(),
+        }
+    }
+}
+
+/// The line a link's deformation is measured from (DESIGN.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceLine {
+    /// The undeformed link axis of the FEM model (the modal solution as computed).
+    Undeformed,
+    /// The tangent of the deformed link at its root (the paper's base frame).
+    RootTangent,
+    /// The straight line from the deformed link's root to its tip.
+    Chord,
 }
 
 /// Errors of the modal solvers.
