@@ -33,8 +33,9 @@
 //! to the root tangent: with encoders at both link ends, the platform-joint reading minus the
 //! elbow-joint reading (each after removing its rigid-kinematics prediction). A single platform
 //! encoder minus its rigid prediction gives the tip slope relative to the chord instead, which
-//! needs gains from a model in that description (a different boundary-condition set, DESIGN.md
-//! §6); this module does not guess which one the caller has.
+//! needs gains from a model in that description (`ModalModel::relative_to(ReferenceLine::Chord)`;
+//! relative to the chord the tip deflection is 0 by definition) or from another
+//! boundary-condition set (DESIGN.md §6); this module does not guess which one the caller has.
 
 use core::fmt;
 
@@ -474,32 +475,12 @@ pub const MIN_MODE_VISIBILITY: f64 = 1e-3;
 /// design's round-off near 1e-10 and flags sensor sets that cannot separate the modes.
 pub const MAX_CONDITION: f64 = 1e6;
 
-/// Hermite shape functions and their first two derivatives on an element of length `l` at local
-/// coordinate `s ∈ [0, l]` (paper eq. 8 with DESIGN.md §2's corrected φ2, φ4).
+/// Hermite shape functions `[φ, φ', φ'']` of an element of length `l` at local coordinate `s`
+/// (the FEM module's, paper eq. 8 with DESIGN.md §2's corrected φ2, φ4).
 #[cfg(feature = "std")]
 fn hermite(s: f64, l: f64) -> [[f64; 4]; 3] {
-    let (s2, s3) = (s * s, s * s * s);
-    let (l2, l3) = (l * l, l * l * l);
-    [
-        [
-            1.0 - 3.0 * s2 / l2 + 2.0 * s3 / l3,
-            s - 2.0 * s2 / l + s3 / l2,
-            3.0 * s2 / l2 - 2.0 * s3 / l3,
-            -s2 / l + s3 / l2,
-        ],
-        [
-            -6.0 * s / l2 + 6.0 * s2 / l3,
-            1.0 - 4.0 * s / l + 3.0 * s2 / l2,
-            6.0 * s / l2 - 6.0 * s2 / l3,
-            -2.0 * s / l + 3.0 * s2 / l2,
-        ],
-        [
-            -6.0 / l2 + 12.0 * s / l3,
-            -4.0 / l + 6.0 * s / l2,
-            6.0 / l2 - 12.0 * s / l3,
-            -2.0 / l + 6.0 * s / l2,
-        ],
-    ]
+    let (phi, dphi, ddphi) = crate::fem::hermite_shape(s, l);
+    [phi, dphi, ddphi]
 }
 
 /// Row `s` (over all `2·node_x.len()` DOFs) with `reading = s · q`, for derivative order
