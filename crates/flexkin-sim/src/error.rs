@@ -1,0 +1,72 @@
+//! The simulator's error type.
+
+use std::fmt;
+
+/// Everything that can go wrong when configuring, running or writing a simulation.
+#[derive(Debug)]
+pub enum SimError {
+    /// A configuration value is out of range or inconsistent. `field` is the dotted path of the
+    /// offending key (e.g. `link.youngs_modulus`, `dt`), `reason` says what was expected.
+    InvalidConfig {
+        /// Dotted path of the offending configuration key.
+        field: String,
+        /// What was wrong and what was expected.
+        reason: String,
+    },
+    /// The configuration text could not be parsed (syntax error, unknown key, wrong type).
+    Parse(String),
+    /// The initial pose of the Delta cannot be assembled (the three spheres do not meet).
+    Unreachable(String),
+    /// The simulation produced a non-finite state (diverged) at time `t`.
+    Diverged {
+        /// Simulated time in s at which a non-finite value was detected.
+        t: f64,
+        /// Which quantity became non-finite.
+        what: String,
+    },
+    /// Reading or writing a file failed.
+    Io(std::io::Error),
+    /// The progress callback asked to stop.
+    Cancelled,
+}
+
+impl SimError {
+    pub(crate) fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        SimError::InvalidConfig {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::InvalidConfig { field, reason } => {
+                write!(f, "invalid config field `{field}`: {reason}")
+            }
+            SimError::Parse(m) => write!(f, "cannot parse config: {m}"),
+            SimError::Unreachable(m) => write!(f, "unreachable initial pose: {m}"),
+            SimError::Diverged { t, what } => {
+                write!(f, "simulation diverged at t = {t} s: {what} is not finite")
+            }
+            SimError::Io(e) => write!(f, "i/o error: {e}"),
+            SimError::Cancelled => write!(f, "simulation cancelled by the progress callback"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SimError::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<std::io::Error> for SimError {
+    fn from(e: std::io::Error) -> Self {
+        SimError::Io(e)
+    }
+}

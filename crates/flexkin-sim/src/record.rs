@@ -1,0 +1,121 @@
+//! The recorded time series of a run: named columns with units, plus JSON metadata holding every
+//! setting.
+
+use serde::Serialize;
+
+/// One recorded series.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Column {
+    /// Column name (CSV header), e.g. `tip_deflection` or `l2_w_base_3_rate`.
+    pub name: String,
+    /// SI unit, e.g. `m`, `rad/s`.
+    pub unit: String,
+    /// What the column holds, in which frame and with which sign.
+    pub description: String,
+    /// Samples, one per recorded time.
+    pub data: Vec<f64>,
+}
+
+/// A simulation record: columns of equal length (the first is `t` in s) and metadata.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Record {
+    /// The columns; `columns[0]` is `t`.
+    pub columns: Vec<Column>,
+    /// Every setting of the run and derived quantities (stiffness, damping coefficient, ζ values,
+    /// wall time…), as a JSON object.
+    pub metadata: serde_json::Value,
+}
+
+impl Record {
+    /// The samples of column `name`, if present.
+    pub fn get(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| c.data.as_slice())
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.data.len())
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Column names in order.
+    pub fn names(&self) -> Vec<&str> {
+        self.columns.iter().map(|c| c.name.as_str()).collect()
+    }
+}
+
+/// How a column's value is produced.
+#[derive(Clone, Debug)]
+pub(crate) enum Kind {
+    /// Read from the simulation state by the scenario.
+    State,
+    /// Acceleration: `(v_k − v_{k−1}) / dt` of the state column with this index, i.e. the
+    /// velocity change over the last integrator step (at t = 0, over the first step).
+    Acc(usize),
+}
+
+/// Column description used while recording.
+#[derive(Clone, Debug)]
+pub(crate) struct ColumnSpec {
+    pub name: String,
+    pub unit: String,
+    pub description: String,
+    pub kind: Kind,
+}
+
+impl ColumnSpec {
+    pub(crate) fn state(name: impl Into<String>, unit: &str, description: impl Into<String>) -> Self {
+        ColumnSpec {
+            name: name.into(),
+            unit: unit.into(),
+            description: description.into(),
+            kind: Kind::State,
+        }
+    }
+}
+
+/// Builds column lists: `value`, then optionally its `_rate` and `_acc` companions.
+#[derive(Default)]
+pub(crate) struct Columns {
+    pub specs: Vec<ColumnSpec>,
+}
+
+impl Columns {
+    /// A plain state column.
+    pub fn push(&mut self, name: impl Into<String>, unit: &str, desc: impl Into<String>) {
+        self.specs.push(ColumnSpec::state(name, unit, desc));
+    }
+
+    /// `name`, `name_rate` (exact, from the state) and `name_acc` (velocity change over the last
+    /// step). `unit` is the unit of the value; rate and acceleration get `/s`, `/s^2`.
+    pub fn push_with_derivatives(&mut self, name: &str, unit: &str, desc: &str) {
+        self.push(name, unit, desc);
+        let rate_idx = self.specs.len();
+        self.push(
+            format!("{name}_rate"),
+            &format!("{unit}/s"),
+            format!("time derivative of {name}, exact from the body/joint velocities"),
+        );
+        self.specs.push(ColumnSpec {
+            name: format!("{name}_acc"),
+            unit: format!("{unit}/s^2"),
+            description: format!(
+                "second time derivative of {name}: change of {name}_rate over the last integrator step divided by dt"
+            ),
+            kind: Kind::Acc(rate_idx),
+        });
+    }
+}
+
+/// Quantises an angle (rad) to an encoder of `counts` per revolution (round to nearest count).
+pub fn quantise(angle: f64, counts: u64) -> f64 {
+    let step = std::f64::consts::TAU / counts as f64;
+    (angle / step).round() * step
+}

@@ -1,0 +1,344 @@
+//! Single-link scenarios: the clamped cantilever and the hub-driven link.
+//!
+//! World frame: link root at `(r, 0, 0)` (r = 0 for the cantilever, `hub_radius` for the hub),
+//! link along +x, bending in the x–z plane (spring axes along y), gravity along −z. The base
+//! frame of DESIGN.md §4 is the clamp (cantilever: world; hub: the hub frame, i.e. world rotated
+//! by the hub angle about y). The tip-slope encoder reads the tip slope relative to the clamp.
+
+use rapier3d_f64::prelude::*;
+
+use crate::chain::{
+    self, ChainHandles, ChainLayout, axis_y, build_chain, chain_state, node_quantities, revolute,
+    spring_energy,
+};
+use crate::config::{CantileverConfig, HubConfig, LinkSpec, Numerics};
+use crate::energy::{BodyInfo, GRAVITY};
+use crate::glam::DVec3;
+use crate::record::{ColumnSpec, Columns, quantise};
+use crate::runner::Scenario;
+
+/// How the root of the single link moves.
+#[derive(Clone, Debug)]
+pub(crate) enum Root {
+    /// Clamped to the fixed world.
+    Fixed,
+    /// Clamped to a hub turning about world y: `θ(t) = amplitude sin(2π f t)`.
+    Hub {
+        radius: f64,
+        amplitude: f64,
+        frequency_hz: f64,
+    },
+}
+
+impl Root {
+    fn angle(&self, t: f64) -> f64 {
+        match *self {
+            Root::Fixed => 0.0,
+            Root::Hub {
+                amplitude,
+                frequency_hz,
+                ..
+            } => amplitude * (std::f64::consts::TAU * frequency_hz * t).sin(),
+        }
+    }
+    fn rate(&self, t: f64) -> f64 {
+        match *self {
+            Root::Fixed => 0.0,
+            Root::Hub {
+                amplitude,
+                frequency_hz,
+                ..
+            } => {
+                let w = std::f64::consts::TAU * frequency_hz;
+                amplitude * w * (w * t).cos()
+            }
+        }
+    }
+}
+
+/// A built single-link world.
+pub(crate) struct SingleLink {
+    pub layout: ChainLayout,
+    chain: ChainHandles,
+    root: Root,
+    hub_joint: Option<MultibodyJointHandle>,
+    tip_load: f64,
+    nodes: usize,
+    counts: u64,
+    gravity: bool,
+    bodies: Vec<BodyInfo>,
+}
+
+/// Parameters common to both single-link scenarios.
+pub(crate) struct SingleParams<'a> {
+    pub link: &'a LinkSpec,
+    pub segments: usize,
+    pub damping_ratio: f64,
+    pub gravity: bool,
+    pub numerics: Numerics,
+    pub root: Root,
+    pub tip_load: f64,
+    pub initial_tip_load: f64,
+}
+
+impl SingleParams<'_> {
+    pub fn cantilever(c: &CantileverConfig) -> SingleParams<'_> {
+        SingleParams {
+            link: &c.link,
+            segments: c.segments,
+            damping_ratio: c.damping_ratio,
+            gravity: c.gravity,
+            numerics: c.numerics(),
+            root: Root::Fixed,
+            tip_load: c.tip_load,
+            initial_tip_load: c.initial_tip_load,
+        }
+    }
+
+    pub fn hub(c: &HubConfig) -> SingleParams<'_> {
+        SingleParams {
+            link: &c.link,
+            segments: c.segments,
+            damping_ratio: c.damping_ratio,
+            gravity: c.gravity,
+            numerics: c.numerics(),
+            root: Root::Hub {
+                radius: c.hub_radius,
+                amplitude: c.amplitude,
+                frequency_hz: c.frequency_hz,
+            },
+            tip_load: 0.0,
+            initial_tip_load: 0.0,
+        }
+    }
+}
+
+/// Builds the world of a single-link scenario.
+pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLink {
+    let layout = ChainLayout::new(p.link, p.segments, p.damping_ratio);
+    world.gravity = if p.gravity {
+        DVec3::new(0.0, 0.0, -GRAVITY)
+    } else {
+        DVec3::ZERO
+    };
+    let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
+    let mut bodies = Vec::new();
+    let (root_body, root_frame, hub_joint) = match p.root {
+        Root::Fixed => (ground, Pose::IDENTITY, None),
+        Root::Hub { radius, .. } => {
+            // The hub body carries the link's root half segment (its motion is prescribed, so
+            // its mass only enters the reported energy).
+            let mp0 = layout.seg_mass_props(0);
+            let mp = MassProperties::new(
+                mp0.local_com + DVec3::new(radius, 0.0, 0.0),
+                mp0.mass(),
+                mp0.principal_inertia(),
+            );
+            let hub = world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .can_sleep(false)
+                    .additional_mass_properties(mp)
+                    .build(),
+            );
+            bodies.push(BodyInfo::new(hub, &mp));
+            let j = revolute(DVec3::ZERO, axis_y(), DVec3::ZERO, axis_y());
+            let jh = world
+                .multibody_joints
+                .insert_kinematic(ground, hub, j, true)
+                .expect("hub joint");
+            (
+                hub,
+                Pose::from_translation(DVec3::new(radius, 0.0, 0.0)),
+                Some(jh),
+            )
+        }
+    };
+    let chain = build_chain(world, root_body, root_frame, &layout);
+    for (j, &h) in chain.bodies.iter().enumerate() {
+        bodies.push(BodyInfo::new(h, &layout.seg_mass_props(j + 1)));
+    }
+    chain::zero_multibody_damping(world, chain.joints[0]);
+    chain::set_chain_damping(world, &chain, layout.c);
+    // Pluck: the linearised static shape of the chain under a tip load P along +z,
+    // q_j = −P (l_T − x_j) l / EI at x_j = (j − ½) l.
+    if p.initial_tip_load != 0.0 {
+        let ei = p.link.ei();
+        if let Some((mb, _)) = world.multibody_joints.get_mut(chain.joints[0]) {
+            let mut disp = vec![0.0; mb.ndofs()];
+            for (j, &jh) in chain.joints.iter().enumerate() {
+                let x = layout.seg_start(j + 1);
+                let _ = jh;
+                if let Some(link) = mb.links().find(|l| l.rigid_body_handle() == chain.bodies[j]) {
+                    disp[link.assembly_id()] =
+                        -p.initial_tip_load * (layout.length - x) * layout.pitch / ei;
+                }
+            }
+            mb.apply_displacements(&disp);
+        }
+    }
+    let mut s = SingleLink {
+        layout,
+        chain,
+        root: p.root.clone(),
+        hub_joint,
+        tip_load: p.tip_load,
+        nodes: p.numerics.nodes,
+        counts: p.numerics.encoder_counts_per_rev,
+        gravity: p.gravity,
+        bodies,
+    };
+    s.set_hub_rate(world, s.root.rate(0.0));
+    sync_poses(world, s.chain.joints[0]);
+    s
+}
+
+/// Runs forward kinematics of the multibody holding `jh` and moves its rigid bodies there.
+pub(crate) fn sync_poses(world: &mut PhysicsWorld, jh: MultibodyJointHandle) {
+    let PhysicsWorld {
+        bodies,
+        multibody_joints,
+        ..
+    } = world;
+    if let Some((mb, _)) = multibody_joints.get_mut(jh) {
+        mb.forward_kinematics(bodies, false);
+        mb.update_rigid_bodies(bodies, false);
+    }
+}
+
+impl SingleLink {
+    fn set_hub_rate(&self, world: &mut PhysicsWorld, v: f64) {
+        if let Some(jh) = self.hub_joint {
+            if let Some((mb, id)) = world.multibody_joints.get_mut(jh) {
+                if let Some(idx) = mb.link(id).map(|l| l.assembly_id()) {
+                    mb.generalized_velocity_mut()[idx] = v;
+                }
+            }
+        }
+    }
+
+    /// The world point of the link tip.
+    fn tip_point(&self, world: &PhysicsWorld) -> DVec3 {
+        let tip = *self.chain.bodies.last().expect("N ≥ 1");
+        world.bodies[tip]
+            .position()
+            .transform_point(DVec3::new(self.layout.seg_len(self.layout.n), 0.0, 0.0))
+    }
+}
+
+impl Scenario for SingleLink {
+    fn columns(&self) -> Vec<ColumnSpec> {
+        let mut c = Columns::default();
+        c.push("t", "s", "simulated time");
+        c.push_with_derivatives(
+            "tip_deflection",
+            "m",
+            "tip deflection w_n along the base (clamp) frame's +z",
+        );
+        c.push_with_derivatives(
+            "tip_slope",
+            "rad",
+            "tip slope θ_n relative to the clamp (root tangent), positive toward +z (≈ dw/dx)",
+        );
+        for j in 0..=self.nodes {
+            c.push_with_derivatives(
+                &format!("w_base_{j}"),
+                "m",
+                &format!("deflection of FEM node {j} (x = {j}/{} l_T) along the base frame's +z", self.nodes),
+            );
+            c.push_with_derivatives(
+                &format!("theta_base_{j}"),
+                "rad",
+                &format!("slope at FEM node {j} relative to the root tangent, positive toward +z"),
+            );
+            c.push_with_derivatives(
+                &format!("w_chord_{j}"),
+                "m",
+                &format!("deflection of FEM node {j} perpendicular to the root→tip chord"),
+            );
+            c.push_with_derivatives(
+                &format!("theta_chord_{j}"),
+                "rad",
+                &format!("slope at FEM node {j} relative to the chord"),
+            );
+        }
+        c.push("tip_encoder", "rad", "tip-slope encoder reading (exact): tip tangent relative to the clamp");
+        c.push(
+            "tip_encoder_quantised",
+            "rad",
+            format!("tip_encoder rounded to {} counts/rev", self.counts),
+        );
+        c.push_with_derivatives("hub_angle", "rad", "prescribed root (hub) angle, right-handed about world +y");
+        c.push("energy_kinetic", "J", "kinetic energy of the moving bodies");
+        c.push("energy_spring", "J", "elastic energy Σ ½ k q²");
+        c.push("energy_gravity", "J", "gravitational potential Σ m g z_com (0 without gravity)");
+        c.push("energy", "J", "kinetic + spring + gravity");
+        c.specs
+    }
+
+    fn before_step(&mut self, world: &mut PhysicsWorld, t: f64, dt: f64) {
+        if let Some(jh) = self.hub_joint {
+            let (q, _) = chain::joint_state(world, jh, 3);
+            let target = self.root.angle(t + dt);
+            self.set_hub_rate(world, (target - q) / dt);
+        }
+        if self.tip_load != 0.0 {
+            let p = self.tip_point(world);
+            let tip = *self.chain.bodies.last().expect("N ≥ 1");
+            let rb = &mut world.bodies[tip];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force_at_point(DVec3::new(0.0, 0.0, self.tip_load), p, false);
+        }
+    }
+
+    fn measure(&mut self, world: &PhysicsWorld, t: f64, row: &mut [f64]) {
+        let (q, qd) = chain_state(world, &self.chain);
+        let nq = node_quantities(&self.layout, &q, &qd, self.nodes);
+        let n = self.nodes;
+        let mut i = 0;
+        let mut put = |v: f64, skip_acc: bool| {
+            row[i] = v;
+            i += 1;
+            if skip_acc {
+                i += 1;
+            }
+        };
+        put(t, false);
+        put(nq.w_base[n], false);
+        put(nq.w_base_rate[n], true);
+        put(nq.theta_base[n], false);
+        put(nq.theta_base_rate[n], true);
+        for j in 0..=n {
+            put(nq.w_base[j], false);
+            put(nq.w_base_rate[j], true);
+            put(nq.theta_base[j], false);
+            put(nq.theta_base_rate[j], true);
+            put(nq.w_chord[j], false);
+            put(nq.w_chord_rate[j], true);
+            put(nq.theta_chord[j], false);
+            put(nq.theta_chord_rate[j], true);
+        }
+        put(nq.theta_base[n], false);
+        put(quantise(nq.theta_base[n], self.counts), false);
+        let (hq, hqd) = match self.hub_joint {
+            Some(jh) => chain::joint_state(world, jh, 3),
+            None => (0.0, 0.0),
+        };
+        put(hq, false);
+        put(hqd, true);
+        let ke: f64 = self.bodies.iter().map(|b| b.kinetic(world)).sum();
+        let se = spring_energy(&self.layout, &q);
+        let ge: f64 = if self.gravity {
+            self.bodies
+                .iter()
+                .map(|b| b.mass * GRAVITY * b.com_z(world))
+                .sum()
+        } else {
+            0.0
+        };
+        put(ke, false);
+        put(se, false);
+        put(ge, false);
+        put(ke + se + ge, false);
+    }
+}
