@@ -317,7 +317,8 @@ pub struct DeltaGeometry {
 }
 
 impl Default for DeltaGeometry {
-    /// Omron Mini Delta (paper Table 1); joint crosses of 1 g, 1e-8 kg m².
+    /// Omron Mini Delta (paper Table 1); joint crosses of 1 g, 1e-6 kg m² (smaller cross inertias
+    /// add a fast spurious mode that does not converge in dt).
     fn default() -> Self {
         DeltaGeometry {
             base_radius: 0.100,
@@ -328,7 +329,7 @@ impl Default for DeltaGeometry {
             platform_mass: 0.1278,
             platform_inertia: [4.6225e-5, 4.6225e-5, 9.1472e-5],
             joint_cross_mass: 1.0e-3,
-            joint_cross_inertia: 1.0e-8,
+            joint_cross_inertia: 1.0e-6,
         }
     }
 }
@@ -390,7 +391,7 @@ impl Default for DeltaConfig {
             geometry: DeltaGeometry::default(),
             link: LinkSpec::default(),
             motors: paper_motors(),
-            segments: 12,
+            segments: 6,
             duration: 5.0,
             gravity: true,
             damping_ratio: 0.005,

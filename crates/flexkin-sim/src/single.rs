@@ -176,7 +176,7 @@ pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLin
             mb.apply_displacements(&disp);
         }
     }
-    let mut s = SingleLink {
+    let s = SingleLink {
         layout,
         chain,
         root: p.root.clone(),
@@ -201,7 +201,7 @@ pub(crate) fn sync_poses(world: &mut PhysicsWorld, jh: MultibodyJointHandle) {
     } = world;
     if let Some((mb, _)) = multibody_joints.get_mut(jh) {
         mb.forward_kinematics(bodies, false);
-        mb.update_rigid_bodies(bodies, false);
+        mb.update_rigid_bodies(bodies, true);
     }
 }
 
