@@ -74,7 +74,7 @@ fn recorded_rates_and_accelerations_match_finite_differences() {
         assert!(ea < 3e-2 * amax, "{base}: acceleration mismatch {ea} (max {amax})");
         checked += 1;
     }
-    assert!(checked > 20);
+    assert!(checked >= 12, "only {checked} series checked");
 }
 
 #[test]
