@@ -6,8 +6,8 @@ fn main() {
     c.duration = args[1].parse().unwrap();
     c.segments = args[2].parse().unwrap();
     c.dt = args[3].parse().unwrap();
-    if args.len() > 4 { c.substeps = args[4].parse().unwrap(); }
-    if args.len() > 5 { c.geometry.joint_cross_inertia = args[5].parse().unwrap(); }
+    if args.len() > 4 && args[4] != "-" { c.substeps = args[4].parse().unwrap(); }
+    if args.len() > 5 && args[5] != "-" { c.geometry.joint_cross_inertia = args[5].parse().unwrap(); }
     if args.len() > 6 { c.gravity = false; }
     let r = simulate(&Config::Delta(c.clone())).unwrap();
     let kin = DeltaKinematics::new(&c.geometry, c.link.length);

@@ -71,7 +71,6 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
     let layout = ChainLayout::new(&cfg.link, cfg.segments, cfg.damping_ratio);
     world.gravity = if cfg.gravity { DVec3::new(0.0, 0.0, -GRAVITY) } else { DVec3::ZERO };
 
-    let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
     let platform_mp = MassProperties::new(DVec3::ZERO, g.platform_mass, DVec3::from_array(g.platform_inertia));
     let platform = world.bodies.insert(
         RigidBodyBuilder::dynamic()
@@ -98,6 +97,9 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
             g.upper_arm_mass,
             DVec3::from_array(g.upper_arm_inertia),
         );
+        // A fixed base body per arm: rapier merges every multibody joint hanging from one body
+        // into one multibody, and one dense multibody for the three arms costs ≈ 3^2.7 more.
+        let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
         let ua = world.bodies.insert(dynamic(ua_mp));
         let ec = world.bodies.insert(dynamic(cross_mp));
         let r0_mp = layout.seg_mass_props(0);

@@ -1,0 +1,89 @@
+//! `flexkin simulate`: run the reference simulator from a TOML/JSON config file or the paper
+//! preset and write `DIR/<stem>.csv` (columns with a header) and `DIR/<stem>.json` (every
+//! setting, derived quantities, each column's unit and description), both atomically.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Args;
+use flexkin_sim::{Config, Progress, SimError};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Arguments of `flexkin simulate`.
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["config", "paper"])))]
+pub struct SimulateArgs {
+    /// Config file (TOML, or JSON when the name ends in .json); unknown keys are rejected.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// The paper preset: the Delta under eq. 40 (0.5 sin(2π f t), f = 3, 2.25, 3.6 Hz), 0–5 s.
+    #[arg(long)]
+    pub paper: bool,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// File name stem of the outputs.
+    #[arg(long, default_value = "simulation")]
+    pub stem: String,
+    /// Override the simulated duration in s.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Runs the command; returns a message for the user on success.
+pub fn run(args: &SimulateArgs) -> Result<String, SimError> {
+    let mut config = match (&args.config, args.paper) {
+        (Some(path), _) => Config::from_path(path)?,
+        (None, _) => Config::paper(),
+    };
+    if let Some(d) = args.duration {
+        match &mut config {
+            Config::Cantilever(c) => c.duration = d,
+            Config::Hub(c) => c.duration = d,
+            Config::Delta(c) => c.duration = d,
+        }
+    }
+    config.validate()?;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(1000);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} simulate [{bar:40}] {msg} eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b.enable_steady_tick(Duration::from_millis(200));
+        b
+    };
+    let mut cb = |p: Progress| {
+        bar.set_position((1000.0 * p.t / p.duration) as u64);
+        bar.set_message(format!("t = {:.3} / {:.3} s", p.t, p.duration));
+        true
+    };
+    let record = flexkin_sim::simulate_with_progress(&config, &mut cb);
+    bar.finish_and_clear();
+    let record = record?;
+    let (csv, json) = flexkin_sim::output::write_record(&record, &args.out, &args.stem)?;
+    let derived = &record.metadata["derived"];
+    let mut msg = format!(
+        "{} run: {} samples × {} columns, wall {:.1} s ({:.2} s per simulated s)\n  wrote {}\n  wrote {}",
+        config.scenario(),
+        record.len(),
+        record.columns.len(),
+        record.metadata["wall_time_s"].as_f64().unwrap_or(f64::NAN),
+        record.metadata["wall_time_per_simulated_s"].as_f64().unwrap_or(f64::NAN),
+        csv.display(),
+        json.display()
+    );
+    if let Some(e) = derived["max_loop_error_m"].as_f64() {
+        msg.push_str(&format!(
+            "\n  max loop-closure error {e:.3e} m, max platform rotation {:.3e} rad",
+            derived["max_platform_rotation_rad"].as_f64().unwrap_or(f64::NAN)
+        ));
+    }
+    Ok(msg)
+}
