@@ -75,14 +75,18 @@ pub fn run(args: &SimulateArgs) -> Result<String, SimError> {
         record.len(),
         record.columns.len(),
         record.metadata["wall_time_s"].as_f64().unwrap_or(f64::NAN),
-        record.metadata["wall_time_per_simulated_s"].as_f64().unwrap_or(f64::NAN),
+        record.metadata["wall_time_per_simulated_s"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
         csv.display(),
         json.display()
     );
     if let Some(e) = derived["max_loop_error_m"].as_f64() {
         msg.push_str(&format!(
             "\n  max loop-closure error {e:.3e} m, max platform rotation {:.3e} rad",
-            derived["max_platform_rotation_rad"].as_f64().unwrap_or(f64::NAN)
+            derived["max_platform_rotation_rad"]
+                .as_f64()
+                .unwrap_or(f64::NAN)
         ));
     }
     Ok(msg)

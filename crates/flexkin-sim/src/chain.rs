@@ -79,12 +79,20 @@ impl ChainLayout {
 
     /// Start of segment `j` (0 = root half segment) along the link, m.
     pub fn seg_start(&self, j: usize) -> f64 {
-        if j == 0 { 0.0 } else { (j as f64 - 0.5) * self.pitch }
+        if j == 0 {
+            0.0
+        } else {
+            (j as f64 - 0.5) * self.pitch
+        }
     }
 
     /// Length of segment `j` in m: `l/2` for the root (j = 0) and tip (j = N), `l` otherwise.
     pub fn seg_len(&self, j: usize) -> f64 {
-        if j == 0 || j == self.n { 0.5 * self.pitch } else { self.pitch }
+        if j == 0 || j == self.n {
+            0.5 * self.pitch
+        } else {
+            self.pitch
+        }
     }
 
     /// Mass properties of segment `j` in its own frame (origin at the segment start, x along it).
@@ -147,10 +155,10 @@ pub(crate) fn build_chain(
             .multibody_joints
             .insert(parent, h, joint, true)
             .expect("a new chain segment always forms a valid multibody link");
-        if let Some((mb, id)) = world.multibody_joints.get_mut(jh) {
-            if let Some(link) = mb.link_mut(id) {
-                link.joint.set_spring(3, layout.k, 0.0);
-            }
+        if let Some((mb, id)) = world.multibody_joints.get_mut(jh)
+            && let Some(link) = mb.link_mut(id)
+        {
+            link.joint.set_spring(3, layout.k, 0.0);
         }
         bodies.push(h);
         joints.push(jh);
@@ -180,7 +188,11 @@ pub(crate) fn set_chain_damping(world: &mut PhysicsWorld, chain: &ChainHandles, 
 }
 
 /// Coordinate (rad) and rate (rad/s) of the single-DOF multibody joint `jh`.
-pub(crate) fn joint_state(world: &PhysicsWorld, jh: MultibodyJointHandle, axis: usize) -> (f64, f64) {
+pub(crate) fn joint_state(
+    world: &PhysicsWorld,
+    jh: MultibodyJointHandle,
+    axis: usize,
+) -> (f64, f64) {
     match world.multibody_joints.get(jh) {
         Some((mb, id)) => match mb.link(id) {
             Some(link) => (link.joint().coords()[axis], mb.joint_velocity(link)[0]),
@@ -192,7 +204,11 @@ pub(crate) fn joint_state(world: &PhysicsWorld, jh: MultibodyJointHandle, axis: 
 
 /// Spring coordinates `q_j` and rates of a chain, j = 1..=N, in rad and rad/s.
 pub(crate) fn chain_state(world: &PhysicsWorld, chain: &ChainHandles) -> (Vec<f64>, Vec<f64>) {
-    chain.joints.iter().map(|&jh| joint_state(world, jh, 3)).unzip()
+    chain
+        .joints
+        .iter()
+        .map(|&jh| joint_state(world, jh, 3))
+        .unzip()
 }
 
 /// Link quantities at the FEM nodes `x_j = j l_T / n`, j = 0..=n (DESIGN.md §4), with their
@@ -221,7 +237,12 @@ pub struct NodeQuantities {
 /// Positions are exact for the segment chain (arc length = undeformed x); slopes are linearly
 /// interpolated between segment centres `x = j l` (exact there), with the tip segment's angle
 /// at `x = l_T`.
-pub fn node_quantities(layout: &ChainLayout, q: &[f64], qd: &[f64], nodes: usize) -> NodeQuantities {
+pub fn node_quantities(
+    layout: &ChainLayout,
+    q: &[f64],
+    qd: &[f64],
+    nodes: usize,
+) -> NodeQuantities {
     let n = layout.n;
     // Segment tangent angles θ (toward +z) and rates; index 0 = root segment.
     let mut th = vec![0.0; n + 1];
@@ -248,7 +269,13 @@ pub fn node_quantities(layout: &ChainLayout, q: &[f64], qd: &[f64], nodes: usize
     };
     let slope = |s: f64| -> (f64, f64) {
         // knots at x_k = k l (k < N) and x_N = l_T
-        let knot = |k: usize| if k == n { layout.length } else { k as f64 * layout.pitch };
+        let knot = |k: usize| {
+            if k == n {
+                layout.length
+            } else {
+                k as f64 * layout.pitch
+            }
+        };
         let mut k = ((s / layout.pitch).floor() as usize).min(n - 1);
         while k + 1 < n && knot(k + 1) < s {
             k += 1;
@@ -274,7 +301,8 @@ pub fn node_quantities(layout: &ChainLayout, q: &[f64], qd: &[f64], nodes: usize
         out.theta_base.push(t);
         out.theta_base_rate.push(td);
         out.w_chord.push(-sg * x + cg * z);
-        out.w_chord_rate.push(-cg * gamma_d * x - sg * xd - sg * gamma_d * z + cg * zd);
+        out.w_chord_rate
+            .push(-cg * gamma_d * x - sg * xd - sg * gamma_d * z + cg * zd);
         out.theta_chord.push(t - gamma);
         out.theta_chord_rate.push(td - gamma_d);
     }

@@ -75,7 +75,11 @@ impl LinkSpec {
     /// Analytic Euler–Bernoulli clamped-free natural frequency of mode `k` (0-based, k < 3)
     /// in rad/s: `(β_k L)² √(EI / ρA L⁴)`.
     pub fn clamped_free_omega(&self, k: usize) -> f64 {
-        const BETA_L: [f64; 3] = [1.875_104_068_711_961, 4.694_091_132_974_175, 7.854_757_438_237_613];
+        const BETA_L: [f64; 3] = [
+            1.875_104_068_711_961,
+            4.694_091_132_974_175,
+            7.854_757_438_237_613,
+        ];
         BETA_L[k].powi(2) * (self.ei() / (self.rho_a() * self.length.powi(4))).sqrt()
     }
 
@@ -109,7 +113,6 @@ pub struct Numerics {
     /// Encoder resolution in counts per revolution for the quantised tip-slope reading.
     pub encoder_counts_per_rev: u64,
 }
-
 
 /// Clamped cantilever: root clamped to the fixed world at the origin, link along world +x,
 /// bending in the x–z plane (gravity, when on, along −z, i.e. in the bending plane).
@@ -466,20 +469,38 @@ impl Config {
         match self {
             Config::Cantilever(c) => {
                 c.link.validate("link")?;
-                common(c.segments, c.duration, c.damping_ratio, c.sample_rate, &c.numerics())?;
+                common(
+                    c.segments,
+                    c.duration,
+                    c.damping_ratio,
+                    c.sample_rate,
+                    &c.numerics(),
+                )?;
                 finite("tip_load", c.tip_load)?;
                 finite("initial_tip_load", c.initial_tip_load)
             }
             Config::Hub(c) => {
                 c.link.validate("link")?;
-                common(c.segments, c.duration, c.damping_ratio, c.sample_rate, &c.numerics())?;
+                common(
+                    c.segments,
+                    c.duration,
+                    c.damping_ratio,
+                    c.sample_rate,
+                    &c.numerics(),
+                )?;
                 non_negative("hub_radius", c.hub_radius)?;
                 finite("amplitude", c.amplitude)?;
                 non_negative("frequency_hz", c.frequency_hz)
             }
             Config::Delta(c) => {
                 c.link.validate("link")?;
-                common(c.segments, c.duration, c.damping_ratio, c.sample_rate, &c.numerics())?;
+                common(
+                    c.segments,
+                    c.duration,
+                    c.damping_ratio,
+                    c.sample_rate,
+                    &c.numerics(),
+                )?;
                 let g = &c.geometry;
                 positive("geometry.base_radius", g.base_radius)?;
                 positive("geometry.upper_arm_length", g.upper_arm_length)?;
@@ -562,7 +583,10 @@ pub(crate) fn finite(field: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(SimError::invalid(field, format!("must be finite (got {v})")))
+        Err(SimError::invalid(
+            field,
+            format!("must be finite (got {v})"),
+        ))
     }
 }
 
@@ -570,7 +594,10 @@ pub(crate) fn positive(field: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(SimError::invalid(field, format!("must be finite and > 0 (got {v})")))
+        Err(SimError::invalid(
+            field,
+            format!("must be finite and > 0 (got {v})"),
+        ))
     }
 }
 
@@ -578,6 +605,9 @@ pub(crate) fn non_negative(field: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(SimError::invalid(field, format!("must be finite and ≥ 0 (got {v})")))
+        Err(SimError::invalid(
+            field,
+            format!("must be finite and ≥ 0 (got {v})"),
+        ))
     }
 }

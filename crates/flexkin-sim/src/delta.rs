@@ -47,7 +47,13 @@ fn assembly_id(world: &PhysicsWorld, jh: MultibodyJointHandle) -> Option<usize> 
     mb.link(id).map(|l| l.assembly_id())
 }
 
-fn set_coord_and_rate(world: &mut PhysicsWorld, disp: &mut [f64], jh: MultibodyJointHandle, q: f64, v: f64) {
+fn set_coord_and_rate(
+    world: &mut PhysicsWorld,
+    disp: &mut [f64],
+    jh: MultibodyJointHandle,
+    q: f64,
+    v: f64,
+) {
     if let Some(idx) = assembly_id(world, jh) {
         disp[idx] = q;
         if let Some((mb, _)) = world.multibody_joints.get_mut(jh) {
@@ -60,18 +66,34 @@ fn set_coord_and_rate(world: &mut PhysicsWorld, disp: &mut [f64], jh: MultibodyJ
 pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<DeltaSim, SimError> {
     let g = &cfg.geometry;
     let kin = DeltaKinematics::new(g, cfg.link.length);
-    let q0 = [cfg.motors[0].angle(0.0), cfg.motors[1].angle(0.0), cfg.motors[2].angle(0.0)];
+    let q0 = [
+        cfg.motors[0].angle(0.0),
+        cfg.motors[1].angle(0.0),
+        cfg.motors[2].angle(0.0),
+    ];
     let qd0 = if cfg.consistent_initial_velocity {
-        [cfg.motors[0].rate(0.0), cfg.motors[1].rate(0.0), cfg.motors[2].rate(0.0)]
+        [
+            cfg.motors[0].rate(0.0),
+            cfg.motors[1].rate(0.0),
+            cfg.motors[2].rate(0.0),
+        ]
     } else {
         [0.0; 3]
     };
     let pose = kin.inverse_passive(q0)?;
     let (pd, qnad, alphad) = kin.rigid_velocities(q0, qd0)?;
     let layout = ChainLayout::new(&cfg.link, cfg.segments, cfg.damping_ratio);
-    world.gravity = if cfg.gravity { DVec3::new(0.0, 0.0, -GRAVITY) } else { DVec3::ZERO };
+    world.gravity = if cfg.gravity {
+        DVec3::new(0.0, 0.0, -GRAVITY)
+    } else {
+        DVec3::ZERO
+    };
 
-    let platform_mp = MassProperties::new(DVec3::ZERO, g.platform_mass, DVec3::from_array(g.platform_inertia));
+    let platform_mp = MassProperties::new(
+        DVec3::ZERO,
+        g.platform_mass,
+        DVec3::from_array(g.platform_inertia),
+    );
     let platform = world.bodies.insert(
         RigidBodyBuilder::dynamic()
             .translation(pose.p)
@@ -81,7 +103,11 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
             .build(),
     );
     let mut bodies = vec![BodyInfo::new(platform, &platform_mp)];
-    let cross_mp = MassProperties::new(DVec3::ZERO, g.joint_cross_mass, DVec3::splat(g.joint_cross_inertia));
+    let cross_mp = MassProperties::new(
+        DVec3::ZERO,
+        g.joint_cross_mass,
+        DVec3::splat(g.joint_cross_inertia),
+    );
     let mut arms = Vec::new();
     for i in 0..3 {
         let beta = arm_angle(i);
@@ -107,20 +133,50 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
         let a_i = crate::geometry::rot_z(beta, DVec3::new(g.base_radius, 0.0, 0.0));
         let mj = &mut world.multibody_joints;
         let motor = mj
-            .insert_kinematic(ground, ua, revolute(a_i, rb * axis_y(), DVec3::ZERO, axis_y()), true)
+            .insert_kinematic(
+                ground,
+                ua,
+                revolute(a_i, rb * axis_y(), DVec3::ZERO, axis_y()),
+                true,
+            )
             .ok_or_else(|| SimError::Unreachable("cannot insert the motor joint".into()))?;
         let elbow_qna = mj
-            .insert(ua, ec, revolute(DVec3::new(g.upper_arm_length, 0.0, 0.0), axis_y(), DVec3::ZERO, axis_y()), true)
+            .insert(
+                ua,
+                ec,
+                revolute(
+                    DVec3::new(g.upper_arm_length, 0.0, 0.0),
+                    axis_y(),
+                    DVec3::ZERO,
+                    axis_y(),
+                ),
+                true,
+            )
             .ok_or_else(|| SimError::Unreachable("cannot insert the elbow joint".into()))?;
         let elbow_alpha = mj
-            .insert(ec, r0, revolute(DVec3::ZERO, axis_z(), DVec3::ZERO, axis_z()), true)
+            .insert(
+                ec,
+                r0,
+                revolute(DVec3::ZERO, axis_z(), DVec3::ZERO, axis_z()),
+                true,
+            )
             .ok_or_else(|| SimError::Unreachable("cannot insert the elbow joint".into()))?;
         let chain = build_chain(world, r0, Pose::IDENTITY, &layout);
         let tc = world.bodies.insert(dynamic(cross_mp));
         let tip = *chain.bodies.last().expect("N ≥ 1");
         let tip_joint = world
             .multibody_joints
-            .insert(tip, tc, revolute(DVec3::new(layout.seg_len(layout.n), 0.0, 0.0), axis_z(), DVec3::ZERO, axis_z()), true)
+            .insert(
+                tip,
+                tc,
+                revolute(
+                    DVec3::new(layout.seg_len(layout.n), 0.0, 0.0),
+                    axis_z(),
+                    DVec3::ZERO,
+                    axis_z(),
+                ),
+                true,
+            )
             .ok_or_else(|| SimError::Unreachable("cannot insert the platform joint".into()))?;
         let d_i = kin.platform_offset(i);
         world.impulse_joints.insert(
@@ -132,7 +188,10 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
         chain::zero_multibody_damping(world, motor);
         chain::set_chain_damping(world, &chain, layout.c);
         // Initial rigid pose and velocities.
-        let ndofs = world.multibody_joints.get(motor).map_or(0, |(mb, _)| mb.ndofs());
+        let ndofs = world
+            .multibody_joints
+            .get(motor)
+            .map_or(0, |(mb, _)| mb.ndofs());
         let mut disp = vec![0.0; ndofs];
         set_coord_and_rate(world, &mut disp, motor, q0[i], qd0[i]);
         set_coord_and_rate(world, &mut disp, elbow_qna, pose.q_na[i], qnad[i]);
@@ -163,7 +222,11 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
     // Body velocities of the multibody links follow from the generalized velocities at the first
     // step; set them now too so the t = 0 sample and energy are consistent.
     for arm in &arms {
-        let PhysicsWorld { bodies: b, multibody_joints, .. } = world;
+        let PhysicsWorld {
+            bodies: b,
+            multibody_joints,
+            ..
+        } = world;
         if let Some((mb, _)) = multibody_joints.get_mut(arm.motor) {
             mb.update_rigid_bodies(b, true);
         }
@@ -196,7 +259,11 @@ impl DeltaSim {
     /// inside a step; before the first one we do it ourselves for the t = 0 sample).
     fn sync_link_velocities(&mut self, world: &mut PhysicsWorld) {
         for arm in &self.arms {
-            let PhysicsWorld { bodies, multibody_joints, .. } = world;
+            let PhysicsWorld {
+                bodies,
+                multibody_joints,
+                ..
+            } = world;
             if let Some((mb, _)) = multibody_joints.get_mut(arm.motor) {
                 mb.forward_kinematics(bodies, false);
                 mb.update_rigid_bodies(bodies, true);
@@ -266,24 +333,56 @@ impl Scenario for DeltaSim {
         let n = self.cfg.nodes;
         c.push("t", "s", "simulated time");
         for a in ["x", "y", "z"] {
-            c.push_with_derivatives(&format!("tcp_{a}"), "m", &format!("platform centre (TCP) {a}, world frame"));
+            c.push_with_derivatives(
+                &format!("tcp_{a}"),
+                "m",
+                &format!("platform centre (TCP) {a}, world frame"),
+            );
         }
         for a in ["x", "y", "z"] {
-            c.push(format!("platform_rot_{a}"), "rad", format!("platform rotation vector (axis·angle) {a} component, world frame"));
+            c.push(
+                format!("platform_rot_{a}"),
+                "rad",
+                format!("platform rotation vector (axis·angle) {a} component, world frame"),
+            );
         }
-        c.push("platform_rot_angle", "rad", "platform rotation angle (never suppressed)");
+        c.push(
+            "platform_rot_angle",
+            "rad",
+            "platform rotation angle (never suppressed)",
+        );
         for i in 1..=3 {
             let l = format!("l{i}_");
-            c.push_with_derivatives(&format!("{l}tip_deflection"), "m", &format!("link {i} tip deflection δ along its base frame +z (root tangent frame T_0^i4)"));
-            c.push_with_derivatives(&format!("{l}tip_slope"), "rad", &format!("link {i} tip slope relative to the root tangent, positive toward base +z"));
+            c.push_with_derivatives(
+                &format!("{l}tip_deflection"),
+                "m",
+                &format!(
+                    "link {i} tip deflection δ along its base frame +z (root tangent frame T_0^i4)"
+                ),
+            );
+            c.push_with_derivatives(
+                &format!("{l}tip_slope"),
+                "rad",
+                &format!(
+                    "link {i} tip slope relative to the root tangent, positive toward base +z"
+                ),
+            );
             for j in 0..=n {
                 for (q, unit, d) in [
                     ("w_base", "m", "deflection along the base frame +z"),
                     ("theta_base", "rad", "slope relative to the root tangent"),
-                    ("w_chord", "m", "deflection perpendicular to the root→tip chord"),
+                    (
+                        "w_chord",
+                        "m",
+                        "deflection perpendicular to the root→tip chord",
+                    ),
                     ("theta_chord", "rad", "slope relative to the chord"),
                 ] {
-                    c.push_with_derivatives(&format!("{l}{q}_{j}"), unit, &format!("link {i} FEM node {j} (x = {j}/{n} l_T): {d}"));
+                    c.push_with_derivatives(
+                        &format!("{l}{q}_{j}"),
+                        unit,
+                        &format!("link {i} FEM node {j} (x = {j}/{n} l_T): {d}"),
+                    );
                 }
             }
             c.push_with_derivatives(&format!("{l}motor_angle"), "rad", &format!("arm {i} motor angle q_a (prescribed), about the arm's y, positive moves the elbow down"));
@@ -291,16 +390,47 @@ impl Scenario for DeltaSim {
             c.push_with_derivatives(&format!("{l}elbow_alpha"), "rad", &format!("arm {i} elbow joint angle α (link root relative to the elbow cross, about its z)"));
             c.push_with_derivatives(&format!("{l}platform_joint_z"), "rad", &format!("arm {i} platform joint angle about the link's tip z (cross relative to the tip segment; rigid value −α)"));
             c.push_with_derivatives(&format!("{l}platform_joint_y"), "rad", &format!("arm {i} platform joint angle about the arm's y (cross relative to the platform; rigid value q_a + q_na)"));
-            c.push(format!("{l}tip_encoder"), "rad", format!("arm {i} platform-joint encoder reading (= {l}platform_joint_y), exact"));
-            c.push(format!("{l}tip_encoder_quantised"), "rad", format!("{l}tip_encoder rounded to {} counts/rev", self.cfg.encoder_counts_per_rev));
-            c.push(format!("{l}loop_error"), "m", format!("arm {i} loop-closure position error at the platform joint"));
-            c.push(format!("{l}loop_angle_error"), "rad", format!("arm {i} loop-closure axis misalignment at the platform joint"));
+            c.push(
+                format!("{l}tip_encoder"),
+                "rad",
+                format!("arm {i} platform-joint encoder reading (= {l}platform_joint_y), exact"),
+            );
+            c.push(
+                format!("{l}tip_encoder_quantised"),
+                "rad",
+                format!(
+                    "{l}tip_encoder rounded to {} counts/rev",
+                    self.cfg.encoder_counts_per_rev
+                ),
+            );
+            c.push(
+                format!("{l}loop_error"),
+                "m",
+                format!("arm {i} loop-closure position error at the platform joint"),
+            );
+            c.push(
+                format!("{l}loop_angle_error"),
+                "rad",
+                format!("arm {i} loop-closure axis misalignment at the platform joint"),
+            );
         }
-        c.push("loop_error_max", "m", "largest loop-closure position error of the three arms");
+        c.push(
+            "loop_error_max",
+            "m",
+            "largest loop-closure position error of the three arms",
+        );
         c.push("energy_kinetic", "J", "kinetic energy of every moving body");
         c.push("energy_spring", "J", "elastic energy of the three links");
-        c.push("energy_gravity", "J", "gravitational potential Σ m g z_com (0 without gravity)");
-        c.push("energy", "J", "kinetic + spring + gravity (not conserved: the motors do work)");
+        c.push(
+            "energy_gravity",
+            "J",
+            "gravitational potential Σ m g z_com (0 without gravity)",
+        );
+        c.push(
+            "energy",
+            "J",
+            "kinetic + spring + gravity (not conserved: the motors do work)",
+        );
         c.specs
     }
 
@@ -308,10 +438,10 @@ impl Scenario for DeltaSim {
         for (i, arm) in self.arms.iter().enumerate() {
             let (q, _) = chain::joint_state(world, arm.motor, 3);
             let target = self.cfg.motors[i].angle(t + dt);
-            if let Some(idx) = assembly_id(world, arm.motor) {
-                if let Some((mb, _)) = world.multibody_joints.get_mut(arm.motor) {
-                    mb.generalized_velocity_mut()[idx] = (target - q) / dt;
-                }
+            if let Some(idx) = assembly_id(world, arm.motor)
+                && let Some((mb, _)) = world.multibody_joints.get_mut(arm.motor)
+            {
+                mb.generalized_velocity_mut()[idx] = (target - q) / dt;
             }
         }
     }
@@ -377,7 +507,10 @@ impl Scenario for DeltaSim {
         put(loop_max, false);
         let ke: f64 = self.bodies.iter().map(|b| b.kinetic(world)).sum();
         let ge: f64 = if self.cfg.gravity {
-            self.bodies.iter().map(|b| b.mass * GRAVITY * b.com_z(world)).sum()
+            self.bodies
+                .iter()
+                .map(|b| b.mass * GRAVITY * b.com_z(world))
+                .sum()
         } else {
             0.0
         };

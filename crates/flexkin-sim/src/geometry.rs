@@ -63,7 +63,11 @@ impl DeltaKinematics {
         let (s, c) = q.sin_cos();
         rot_z(
             arm_angle(i),
-            DVec3::new(self.base_radius + self.upper_arm_length * c, 0.0, -self.upper_arm_length * s),
+            DVec3::new(
+                self.base_radius + self.upper_arm_length * c,
+                0.0,
+                -self.upper_arm_length * s,
+            ),
         )
     }
 
@@ -92,7 +96,9 @@ impl DeltaKinematics {
         let d12 = c[1] - c[0];
         let d = d12.length();
         if d < 1e-12 {
-            return Err(SimError::Unreachable("sphere centres 1 and 2 coincide".into()));
+            return Err(SimError::Unreachable(
+                "sphere centres 1 and 2 coincide".into(),
+            ));
         }
         let ex = d12 / d;
         let d13 = c[2] - c[0];
@@ -107,7 +113,7 @@ impl DeltaKinematics {
         let x = (r1 * r1 - r2 * r2 + d * d) / (2.0 * d);
         let y = (r1 * r1 - r3 * r3 + i * i + j * j) / (2.0 * j) - i * x / j;
         let z2 = r1 * r1 - x * x - y * y;
-        if !(z2 >= 0.0) {
+        if z2.is_nan() || z2 < 0.0 {
             return Err(SimError::Unreachable(format!(
                 "the lower-arm spheres do not intersect (motor angles {q:?} rad)"
             )));
@@ -161,7 +167,9 @@ impl DeltaKinematics {
         }
         let m = crate::glam::DMat3::from_cols(rows[0], rows[1], rows[2]).transpose();
         if m.determinant().abs() < 1e-14 {
-            return Err(SimError::Unreachable("singular pose (Jacobian not invertible)".into()));
+            return Err(SimError::Unreachable(
+                "singular pose (Jacobian not invertible)".into(),
+            ));
         }
         let pd = m.inverse() * DVec3::from_array(rhs);
         let mut qna_d = [0.0; 3];

@@ -62,9 +62,30 @@ pub fn simulate_with_progress(
     config.validate()?;
     let mut world = PhysicsWorld::new();
     let (numerics, duration, sample_rate, link, zeta1, segments) = match config {
-        Config::Cantilever(c) => (c.numerics(), c.duration, c.sample_rate, &c.link, c.damping_ratio, c.segments),
-        Config::Hub(c) => (c.numerics(), c.duration, c.sample_rate, &c.link, c.damping_ratio, c.segments),
-        Config::Delta(c) => (c.numerics(), c.duration, c.sample_rate, &c.link, c.damping_ratio, c.segments),
+        Config::Cantilever(c) => (
+            c.numerics(),
+            c.duration,
+            c.sample_rate,
+            &c.link,
+            c.damping_ratio,
+            c.segments,
+        ),
+        Config::Hub(c) => (
+            c.numerics(),
+            c.duration,
+            c.sample_rate,
+            &c.link,
+            c.damping_ratio,
+            c.segments,
+        ),
+        Config::Delta(c) => (
+            c.numerics(),
+            c.duration,
+            c.sample_rate,
+            &c.link,
+            c.damping_ratio,
+            c.segments,
+        ),
     };
     world.integration_parameters = runner::integration_parameters(numerics.dt, numerics.substeps);
     let every = (1.0 / (numerics.dt * sample_rate)).round() as u64;

@@ -59,7 +59,11 @@ pub fn metadata_json(record: &Record) -> String {
 
 /// Writes `dir/<stem>.csv` and `dir/<stem>.json` (creating `dir`), data first, metadata last, each
 /// atomically. Returns the two paths.
-pub fn write_record(record: &Record, dir: &Path, stem: &str) -> Result<(PathBuf, PathBuf), SimError> {
+pub fn write_record(
+    record: &Record,
+    dir: &Path,
+    stem: &str,
+) -> Result<(PathBuf, PathBuf), SimError> {
     fs::create_dir_all(dir)?;
     let csv = dir.join(format!("{stem}.csv"));
     let json = dir.join(format!("{stem}.json"));
@@ -82,7 +86,11 @@ pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), SimError> {
     for (ln, line) in lines.enumerate() {
         for (i, v) in line.split(',').enumerate() {
             let x: f64 = v.parse().map_err(|_| {
-                SimError::Parse(format!("{}: line {}: bad number `{v}`", path.display(), ln + 2))
+                SimError::Parse(format!(
+                    "{}: line {}: bad number `{v}`",
+                    path.display(),
+                    ln + 2
+                ))
             })?;
             if let Some(c) = cols.get_mut(i) {
                 c.push(x);

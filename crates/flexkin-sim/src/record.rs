@@ -71,7 +71,11 @@ pub(crate) struct ColumnSpec {
 }
 
 impl ColumnSpec {
-    pub(crate) fn state(name: impl Into<String>, unit: &str, description: impl Into<String>) -> Self {
+    pub(crate) fn state(
+        name: impl Into<String>,
+        unit: &str,
+        description: impl Into<String>,
+    ) -> Self {
         ColumnSpec {
             name: name.into(),
             unit: unit.into(),

@@ -62,12 +62,12 @@ pub(crate) fn run(
                     what: bad.1.name.clone(),
                 });
             }
-            if k == 1 {
-                if let Some(mut r0) = first_row.take() {
-                    fill_acc(&specs, &mut r0, &prev, &row, dt);
-                    for (c, v) in data.iter_mut().zip(&r0) {
-                        c.push(*v);
-                    }
+            if k == 1
+                && let Some(mut r0) = first_row.take()
+            {
+                fill_acc(&specs, &mut r0, &prev, &row, dt);
+                for (c, v) in data.iter_mut().zip(&r0) {
+                    c.push(*v);
                 }
             }
             if sample {

@@ -168,7 +168,10 @@ pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLin
             for (j, &jh) in chain.joints.iter().enumerate() {
                 let x = layout.seg_start(j + 1);
                 let _ = jh;
-                if let Some(link) = mb.links().find(|l| l.rigid_body_handle() == chain.bodies[j]) {
+                if let Some(link) = mb
+                    .links()
+                    .find(|l| l.rigid_body_handle() == chain.bodies[j])
+                {
                     disp[link.assembly_id()] =
                         -p.initial_tip_load * (layout.length - x) * layout.pitch / ei;
                 }
@@ -207,21 +210,22 @@ pub(crate) fn sync_poses(world: &mut PhysicsWorld, jh: MultibodyJointHandle) {
 
 impl SingleLink {
     fn set_hub_rate(&self, world: &mut PhysicsWorld, v: f64) {
-        if let Some(jh) = self.hub_joint {
-            if let Some((mb, id)) = world.multibody_joints.get_mut(jh) {
-                if let Some(idx) = mb.link(id).map(|l| l.assembly_id()) {
-                    mb.generalized_velocity_mut()[idx] = v;
-                }
-            }
+        if let Some(jh) = self.hub_joint
+            && let Some((mb, id)) = world.multibody_joints.get_mut(jh)
+            && let Some(idx) = mb.link(id).map(|l| l.assembly_id())
+        {
+            mb.generalized_velocity_mut()[idx] = v;
         }
     }
 
     /// The world point of the link tip.
     fn tip_point(&self, world: &PhysicsWorld) -> DVec3 {
         let tip = *self.chain.bodies.last().expect("N ≥ 1");
-        world.bodies[tip]
-            .position()
-            .transform_point(DVec3::new(self.layout.seg_len(self.layout.n), 0.0, 0.0))
+        world.bodies[tip].position().transform_point(DVec3::new(
+            self.layout.seg_len(self.layout.n),
+            0.0,
+            0.0,
+        ))
     }
 }
 
@@ -243,7 +247,10 @@ impl Scenario for SingleLink {
             c.push_with_derivatives(
                 &format!("w_base_{j}"),
                 "m",
-                &format!("deflection of FEM node {j} (x = {j}/{} l_T) along the base frame's +z", self.nodes),
+                &format!(
+                    "deflection of FEM node {j} (x = {j}/{} l_T) along the base frame's +z",
+                    self.nodes
+                ),
             );
             c.push_with_derivatives(
                 &format!("theta_base_{j}"),
@@ -261,16 +268,28 @@ impl Scenario for SingleLink {
                 &format!("slope at FEM node {j} relative to the chord"),
             );
         }
-        c.push("tip_encoder", "rad", "tip-slope encoder reading (exact): tip tangent relative to the clamp");
+        c.push(
+            "tip_encoder",
+            "rad",
+            "tip-slope encoder reading (exact): tip tangent relative to the clamp",
+        );
         c.push(
             "tip_encoder_quantised",
             "rad",
             format!("tip_encoder rounded to {} counts/rev", self.counts),
         );
-        c.push_with_derivatives("hub_angle", "rad", "prescribed root (hub) angle, right-handed about world +y");
+        c.push_with_derivatives(
+            "hub_angle",
+            "rad",
+            "prescribed root (hub) angle, right-handed about world +y",
+        );
         c.push("energy_kinetic", "J", "kinetic energy of the moving bodies");
         c.push("energy_spring", "J", "elastic energy Σ ½ k q²");
-        c.push("energy_gravity", "J", "gravitational potential Σ m g z_com (0 without gravity)");
+        c.push(
+            "energy_gravity",
+            "J",
+            "gravitational potential Σ m g z_com (0 without gravity)",
+        );
         c.push("energy", "J", "kinetic + spring + gravity");
         c.specs
     }

@@ -13,14 +13,29 @@ fn field_of(toml: &str) -> String {
 
 #[test]
 fn bad_values_name_their_field() {
-    assert_eq!(field_of("scenario = \"cantilever\"\n[link]\nyoungs_modulus = -1.0\n"), "link.youngs_modulus");
+    assert_eq!(
+        field_of("scenario = \"cantilever\"\n[link]\nyoungs_modulus = -1.0\n"),
+        "link.youngs_modulus"
+    );
     assert_eq!(field_of("scenario = \"hub\"\nsegments = 0\n"), "segments");
     assert_eq!(field_of("scenario = \"hub\"\ndt = 0.0\n"), "dt");
     assert_eq!(field_of("scenario = \"hub\"\ndt = -1e-4\n"), "dt");
-    assert_eq!(field_of("scenario = \"delta\"\ndamping_ratio = -0.1\n"), "damping_ratio");
-    assert_eq!(field_of("scenario = \"cantilever\"\nsample_rate = 3000.0\ndt = 1e-3\n"), "sample_rate");
-    assert_eq!(field_of("scenario = \"cantilever\"\n[link]\nplatens = 3\n"), "link.platens");
-    assert_eq!(field_of("scenario = \"delta\"\n[geometry]\nplatform_mass = 0.0\n"), "geometry.platform_mass");
+    assert_eq!(
+        field_of("scenario = \"delta\"\ndamping_ratio = -0.1\n"),
+        "damping_ratio"
+    );
+    assert_eq!(
+        field_of("scenario = \"cantilever\"\nsample_rate = 3000.0\ndt = 1e-3\n"),
+        "sample_rate"
+    );
+    assert_eq!(
+        field_of("scenario = \"cantilever\"\n[link]\nplatens = 3\n"),
+        "link.platens"
+    );
+    assert_eq!(
+        field_of("scenario = \"delta\"\n[geometry]\nplatform_mass = 0.0\n"),
+        "geometry.platform_mass"
+    );
 }
 
 #[test]
@@ -48,6 +63,9 @@ fn unreachable_initial_pose_is_rejected() {
 
 #[test]
 fn errors_display_the_field() {
-    let e = Config::from_toml_str("scenario = \"hub\"\nsegments = 0\n").unwrap().validate().unwrap_err();
+    let e = Config::from_toml_str("scenario = \"hub\"\nsegments = 0\n")
+        .unwrap()
+        .validate()
+        .unwrap_err();
     assert!(e.to_string().contains("`segments`"), "{e}");
 }

@@ -20,7 +20,12 @@ fn static_run(n: usize) -> (f64, f64, f64, f64) {
     let w = *r.get("tip_deflection").unwrap().last().unwrap();
     let th = *r.get("tip_slope").unwrap().last().unwrap();
     let rate = r.get("tip_deflection_rate").unwrap().last().unwrap().abs();
-    (w / (P * l.powi(3) / (3.0 * ei)) - 1.0, th / (P * l * l / (2.0 * ei)) - 1.0, rate, w)
+    (
+        w / (P * l.powi(3) / (3.0 * ei)) - 1.0,
+        th / (P * l * l / (2.0 * ei)) - 1.0,
+        rate,
+        w,
+    )
 }
 
 #[test]
@@ -72,7 +77,10 @@ fn pluck_frequencies_match_beam_theory_and_converge() {
     assert!(e1.abs() < 2e-3 && e2.abs() < 2e-3);
     let (e1c, e2c) = frequencies(10, 1e-4);
     eprintln!("N = 10, dt = 1e-4: f1 error {e1c:+.3e}, f2 error {e2c:+.3e}");
-    assert!(e1.abs() < e1c.abs() && e2.abs() < e2c.abs(), "errors must shrink with N");
+    assert!(
+        e1.abs() < e1c.abs() && e2.abs() < e2c.abs(),
+        "errors must shrink with N"
+    );
     let (e1d, e2d) = frequencies(20, 1e-3);
     eprintln!("N = 20, dt = 1e-3: f1 error {e1d:+.3e}, f2 error {e2d:+.3e}");
     assert!(e2.abs() < e2d.abs(), "f2 error must shrink with dt");
@@ -85,7 +93,11 @@ fn undamped_pluck_energy_never_grows() {
     let e = r.get("energy").unwrap();
     let e0 = e[0];
     let emax = e.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    eprintln!("E0 = {e0:e} J, max E / E0 − 1 = {:+.3e}, E(5 s)/E0 = {:.4}", emax / e0 - 1.0, e.last().unwrap() / e0);
+    eprintln!(
+        "E0 = {e0:e} J, max E / E0 − 1 = {:+.3e}, E(5 s)/E0 = {:.4}",
+        emax / e0 - 1.0,
+        e.last().unwrap() / e0
+    );
     assert!(emax <= e0 * (1.0 + 1e-3));
 }
 
@@ -96,13 +108,17 @@ fn damped_decay_matches_reported_zeta() {
     let (r, c) = pluck(10, dt, 1.5, zeta);
     let w = r.get("tip_deflection").unwrap();
     // mode-1 peaks after the faster higher modes have died out
-    let pk: Vec<(usize, f64)> = common::peaks(w).into_iter().filter(|(i, _)| *i as f64 * dt > 0.2).collect();
+    let pk: Vec<(usize, f64)> = common::peaks(w)
+        .into_iter()
+        .filter(|(i, _)| *i as f64 * dt > 0.2)
+        .collect();
     assert!(pk.len() > 8);
     let (i0, a0) = pk[0];
     let (i1, a1) = *pk.last().unwrap();
     let cycles = (pk.len() - 1) as f64;
     let delta = (a0 / a1).ln() / cycles;
-    let zeta_meas = delta / (4.0 * std::f64::consts::PI * std::f64::consts::PI + delta * delta).sqrt();
+    let zeta_meas =
+        delta / (4.0 * std::f64::consts::PI * std::f64::consts::PI + delta * delta).sqrt();
     let reported = r.metadata["derived"]["total_zeta1"].as_f64().unwrap();
     let omega1 = c.link.clamped_free_omega(0);
     eprintln!(

@@ -5,8 +5,10 @@ use flexkin_sim::{Config, DeltaConfig, MotorProfile, simulate};
 
 #[test]
 fn paper_preset_short_horizon_closes_loops_and_follows_the_motors() {
-    let mut c = DeltaConfig::default();
-    c.duration = 0.15;
+    let c = DeltaConfig {
+        duration: 0.15,
+        ..Default::default()
+    };
     let r = simulate(&Config::Delta(c.clone())).unwrap();
     let kin = DeltaKinematics::new(&c.geometry, c.link.length);
     let t = r.get("t").unwrap();
@@ -43,7 +45,9 @@ fn paper_preset_short_horizon_closes_loops_and_follows_the_motors() {
         let tilt = r.get("platform_rot_angle").unwrap()[k];
         // bound: δ²/l per link, plus the tilt moving the three joint points by tilt · d, amplified
         // by the leg geometry (factor 3 allowance)
-        let bound = 3.0 * (delta_max * delta_max / c.link.length + tilt * c.geometry.platform_radius) + 1e-9;
+        let bound = 3.0
+            * (delta_max * delta_max / c.link.length + tilt * c.geometry.platform_radius)
+            + 1e-9;
         worst = worst.max(e / bound);
     }
     eprintln!("max |tcp − rigid| / bound = {worst:.3}");
@@ -76,7 +80,11 @@ fn robot_at_rest_without_gravity_stays_at_rest() {
             // the platform encoder reads q_a + q_na for a rigid, untilted robot
             let py = r.get(&format!("l{i}_platform_joint_y")).unwrap()[k];
             let qa = r.get(&format!("l{i}_motor_angle")).unwrap()[k];
-            assert!((py - (qa + qna)).abs() < 1e-8, "arm {i}: {py} vs {}", qa + qna);
+            assert!(
+                (py - (qa + qna)).abs() < 1e-8,
+                "arm {i}: {py} vs {}",
+                qa + qna
+            );
         }
     }
 }

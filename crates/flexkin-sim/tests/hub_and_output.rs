@@ -69,9 +69,19 @@ fn recorded_rates_and_accelerations_match_finite_differences() {
             let fd = (v[k + 1] + v[k] - v[k - 1] - v[k - 2]) / (4.0 * dt);
             ea = ea.max((fd - a[k]).abs());
         }
-        eprintln!("{base}: rate err {:.2e} of max, acc err {:.2e} of max", ev / vmax, ea / amax);
-        assert!(ev < 2.5e-2 * vmax, "{base}: rate mismatch {ev} (max {vmax})");
-        assert!(ea < 3e-2 * amax, "{base}: acceleration mismatch {ea} (max {amax})");
+        eprintln!(
+            "{base}: rate err {:.2e} of max, acc err {:.2e} of max",
+            ev / vmax,
+            ea / amax
+        );
+        assert!(
+            ev < 2.5e-2 * vmax,
+            "{base}: rate mismatch {ev} (max {vmax})"
+        );
+        assert!(
+            ea < 3e-2 * amax,
+            "{base}: acceleration mismatch {ea} (max {amax})"
+        );
         checked += 1;
     }
     assert!(checked >= 12, "only {checked} series checked");
@@ -79,14 +89,22 @@ fn recorded_rates_and_accelerations_match_finite_differences() {
 
 #[test]
 fn same_config_gives_bit_identical_output_and_files_are_atomic() {
-    let c = Config::from_toml_str(&hub_toml("dt = 5e-4\n").replace("duration = 0.3", "duration = 0.1").replace("sample_rate = 5000.0", "sample_rate = 1000.0")).unwrap();
+    let c = Config::from_toml_str(
+        &hub_toml("dt = 5e-4\n")
+            .replace("duration = 0.3", "duration = 0.1")
+            .replace("sample_rate = 5000.0", "sample_rate = 1000.0"),
+    )
+    .unwrap();
     let r1 = simulate(&c).unwrap();
     let r2 = simulate(&c).unwrap();
     let dir = std::env::temp_dir().join(format!("flexkin-sim-test-{}", std::process::id()));
     let (csv1, json1) = flexkin_sim::output::write_record(&r1, &dir, "a").unwrap();
     let (csv2, _) = flexkin_sim::output::write_record(&r2, &dir, "b").unwrap();
     assert_eq!(std::fs::read(&csv1).unwrap(), std::fs::read(&csv2).unwrap());
-    assert_eq!(flexkin_sim::metadata_without_timing(&r1), flexkin_sim::metadata_without_timing(&r2));
+    assert_eq!(
+        flexkin_sim::metadata_without_timing(&r1),
+        flexkin_sim::metadata_without_timing(&r2)
+    );
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok())
@@ -99,7 +117,8 @@ fn same_config_gives_bit_identical_output_and_files_are_atomic() {
     for (c, d) in r1.columns.iter().zip(&cols) {
         assert_eq!(&c.data, d);
     }
-    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json1).unwrap()).unwrap();
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json1).unwrap()).unwrap();
     assert_eq!(meta["config"]["hub_radius"], 0.15);
     assert!(meta["columns"].as_array().unwrap().len() == names.len());
     // the metadata's config parses back to the same config
