@@ -259,30 +259,7 @@ impl DeltaSim {
     /// inside a step; before the first one we do it ourselves for the t = 0 sample).
     fn sync_link_velocities(&mut self, world: &mut PhysicsWorld) {
         for arm in &self.arms {
-            let PhysicsWorld {
-                bodies,
-                multibody_joints,
-                ..
-            } = world;
-            if let Some((mb, _)) = multibody_joints.get_mut(arm.motor) {
-                mb.forward_kinematics(bodies, false);
-                mb.update_rigid_bodies(bodies, true);
-                let v = mb.generalized_velocity().clone_owned();
-                for id in 0..mb.num_links() {
-                    let jac = mb.body_jacobian(id);
-                    let vel = jac * &v;
-                    let h = mb.link(id).map(|l| l.rigid_body_handle());
-                    if let Some(h) = h {
-                        let rb = &mut bodies[h];
-                        if rb.is_dynamic() {
-                            // jacobian rows: linear velocity of the body origin? rapier's body
-                            // jacobian maps to the centre-of-mass velocity and angular velocity.
-                            rb.set_linvel(DVec3::new(vel[0], vel[1], vel[2]), false);
-                            rb.set_angvel(DVec3::new(vel[3], vel[4], vel[5]), false);
-                        }
-                    }
-                }
-            }
+            crate::single::sync_velocities(world, arm.motor);
         }
     }
 

@@ -192,7 +192,33 @@ pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLin
     };
     s.set_hub_rate(world, s.root.rate(0.0));
     sync_poses(world, s.chain.joints[0]);
+    sync_velocities(world, s.chain.joints[0]);
     s
+}
+
+/// Sets the rigid-body velocities (centre of mass, angular) of the multibody holding `jh` from
+/// its generalized velocities through the body Jacobians (rapier does this inside a step; before
+/// the first one we do it so that the t = 0 sample and energy are consistent).
+pub(crate) fn sync_velocities(world: &mut PhysicsWorld, jh: MultibodyJointHandle) {
+    let PhysicsWorld {
+        bodies,
+        multibody_joints,
+        ..
+    } = world;
+    if let Some((mb, _)) = multibody_joints.get_mut(jh) {
+        mb.forward_kinematics(bodies, false);
+        let v = mb.generalized_velocity().clone_owned();
+        for id in 0..mb.num_links() {
+            let vel = mb.body_jacobian(id) * &v;
+            if let Some(h) = mb.link(id).map(|l| l.rigid_body_handle()) {
+                let rb = &mut bodies[h];
+                if rb.is_dynamic() {
+                    rb.set_linvel(DVec3::new(vel[0], vel[1], vel[2]), false);
+                    rb.set_angvel(DVec3::new(vel[3], vel[4], vel[5]), false);
+                }
+            }
+        }
+    }
 }
 
 /// Runs forward kinematics of the multibody holding `jh` and moves its rigid bodies there.
@@ -200,8 +226,15 @@ pub(crate) fn sync_poses(world: &mut PhysicsWorld, jh: MultibodyJointHandle) {
     let PhysicsWorld {
         bodies,
         multibody_joints,
+        colliders,
         ..
     } = world;
+    // Mass properties given with `additional_mass_properties` only take effect at the first
+    // step; apply them now so the centre-of-mass offsets (and the t = 0 sample) are right.
+    let handles: Vec<RigidBodyHandle> = bodies.iter().map(|(h, _)| h).collect();
+    for h in handles {
+        bodies[h].recompute_mass_properties_from_colliders(colliders);
+    }
     if let Some((mb, _)) = multibody_joints.get_mut(jh) {
         mb.forward_kinematics(bodies, false);
         mb.update_rigid_bodies(bodies, true);
