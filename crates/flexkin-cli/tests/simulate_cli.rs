@@ -1,0 +1,42 @@
+//! `flexkin simulate` end to end on a short hub run, and its error path.
+use std::process::Command;
+
+#[test]
+fn simulate_writes_csv_and_json_and_rejects_bad_configs() {
+    let dir = std::env::temp_dir().join(format!("flexkin-cli-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("hub.toml");
+    std::fs::write(
+        &cfg,
+        "scenario = \"hub\"\nduration = 0.05\nsegments = 4\ndt = 5e-4\nsubsteps = 4\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let st = Command::new(env!("CARGO_BIN_EXE_flexkin"))
+        .args(["simulate", "--quiet", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let csv = std::fs::read_to_string(out.join("simulation.csv")).unwrap();
+    assert!(csv.starts_with("t,tip_deflection,tip_deflection_rate,tip_deflection_acc,"));
+    assert_eq!(csv.lines().count(), 1 + 51);
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("simulation.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["config"]["scenario"], "hub");
+
+    std::fs::write(&cfg, "scenario = \"hub\"\nsegments = 0\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_flexkin"))
+        .args(["simulate", "--quiet", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`segments`"));
+    std::fs::remove_dir_all(&dir).ok();
+}
