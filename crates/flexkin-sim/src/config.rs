@@ -10,6 +10,8 @@ use crate::error::SimError;
 
 /// One simulation run. The `scenario` key selects the variant (`"cantilever"`, `"hub"`,
 /// `"delta"`); every other key belongs to that variant and unknown keys are rejected.
+// A config is built once per run; boxing the Delta variant would only complicate the API.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "scenario", rename_all = "snake_case")]
 pub enum Config {
@@ -362,6 +364,10 @@ pub struct DeltaConfig {
     pub damping_ratio: f64,
     /// Recording rate in Hz.
     pub sample_rate: f64,
+    /// Impulse-joint (loop-closure) solver iterations per substep (rapier's
+    /// `num_internal_pgs_iterations`): 1 leaves ≈ 1e-4 rad axis misalignment at the platform
+    /// joints, 8 ≈ 1e-5 rad at no measurable cost (the multibody solve dominates).
+    pub pgs_iterations: usize,
     /// Start with the rigid-kinematics velocities of the prescribed motion (true) or at rest
     /// (false; the motors then jerk to their initial rate).
     pub consistent_initial_velocity: bool,
@@ -400,6 +406,7 @@ impl Default for DeltaConfig {
             damping_ratio: 0.005,
             sample_rate: 1000.0,
             consistent_initial_velocity: true,
+            pgs_iterations: 8,
             dt: 2.0e-4,
             substeps: 8,
             nodes: 3,
@@ -502,6 +509,9 @@ impl Config {
                     &c.numerics(),
                 )?;
                 let g = &c.geometry;
+                if c.pgs_iterations == 0 {
+                    return Err(SimError::invalid("pgs_iterations", "must be ≥ 1 (got 0)"));
+                }
                 positive("geometry.base_radius", g.base_radius)?;
                 positive("geometry.upper_arm_length", g.upper_arm_length)?;
                 non_negative("geometry.platform_radius", g.platform_radius)?;

@@ -87,7 +87,12 @@ pub fn simulate_with_progress(
             c.segments,
         ),
     };
-    world.integration_parameters = runner::integration_parameters(numerics.dt, numerics.substeps);
+    let pgs = match config {
+        Config::Delta(c) => c.pgs_iterations,
+        _ => 1,
+    };
+    world.integration_parameters =
+        runner::integration_parameters(numerics.dt, numerics.substeps, pgs);
     let every = (1.0 / (numerics.dt * sample_rate)).round() as u64;
     let layout = chain::ChainLayout::new(link, segments, zeta1);
     let mut extra = serde_json::Map::new();

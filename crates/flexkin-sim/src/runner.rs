@@ -130,11 +130,17 @@ fn fill_acc(specs: &[ColumnSpec], out: &mut [f64], before: &[f64], after: &[f64]
     }
 }
 
-/// Integration parameters for step `dt` with `substeps` solver iterations.
-pub(crate) fn integration_parameters(dt: f64, substeps: usize) -> IntegrationParameters {
+/// Integration parameters for step `dt` with `substeps` solver iterations and
+/// `pgs_iterations` constraint (impulse joint) iterations per substep.
+pub(crate) fn integration_parameters(
+    dt: f64,
+    substeps: usize,
+    pgs_iterations: usize,
+) -> IntegrationParameters {
     IntegrationParameters {
         dt,
         num_solver_iterations: substeps,
+        num_internal_pgs_iterations: pgs_iterations,
         ..IntegrationParameters::default()
     }
 }

@@ -99,3 +99,34 @@ fn delta_runs_are_bit_identical() {
     let b = simulate(&c).unwrap();
     assert_eq!(a.columns, b.columns);
 }
+
+/// Rigid limit: with links 1000× stiffer the deflections shrink 1000× and the platform only
+/// translates (rotation bounded by the loop-closure solver's axis misalignment), so the TCP is
+/// the independent rigid forward kinematics of the recorded motor angles.
+#[test]
+fn stiff_links_recover_the_rigid_delta() {
+    let mut c = DeltaConfig {
+        duration: 0.1,
+        ..Default::default()
+    };
+    c.link.youngs_modulus *= 1000.0;
+    let r = simulate(&Config::Delta(c.clone())).unwrap();
+    let kin = DeltaKinematics::new(&c.geometry, c.link.length);
+    let rot = r
+        .get("platform_rot_angle")
+        .unwrap()
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for k in 0..r.len() {
+        let q = [1, 2, 3].map(|i| r.get(&format!("l{i}_motor_angle")).unwrap()[k]);
+        let p = kin.forward(q).unwrap();
+        for (a, pa) in ["tcp_x", "tcp_y", "tcp_z"].iter().zip([p.x, p.y, p.z]) {
+            worst = worst.max((r.get(a).unwrap()[k] - pa).abs());
+        }
+    }
+    eprintln!("stiff links: max platform rotation {rot:e} rad, max |tcp − rigid FK| {worst:e} m");
+    assert!(rot < 1e-4);
+    assert!(worst < 1e-5);
+}
