@@ -219,19 +219,12 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
             platform_offset: d_i,
         });
     }
-    // Body velocities of the multibody links follow from the generalized velocities at the first
-    // step; set them now too so the t = 0 sample and energy are consistent.
+    // Rigid-body velocities of the multibody links follow from the generalized velocities at the
+    // first step; set them now so the t = 0 sample and energy are consistent.
     for arm in &arms {
-        let PhysicsWorld {
-            bodies: b,
-            multibody_joints,
-            ..
-        } = world;
-        if let Some((mb, _)) = multibody_joints.get_mut(arm.motor) {
-            mb.update_rigid_bodies(b, true);
-        }
+        crate::single::sync_velocities(world, arm.motor);
     }
-    let mut sim = DeltaSim {
+    Ok(DeltaSim {
         cfg: cfg.clone(),
         layout,
         arms,
@@ -239,9 +232,7 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
         bodies,
         max_loop_error: 0.0,
         max_platform_rotation: 0.0,
-    };
-    sim.sync_link_velocities(world);
-    Ok(sim)
+    })
 }
 
 impl DeltaSim {
@@ -253,14 +244,6 @@ impl DeltaSim {
     /// Largest platform rotation angle seen at the recorded samples, rad.
     pub fn max_platform_rotation(&self) -> f64 {
         self.max_platform_rotation
-    }
-
-    /// Sets rigid-body velocities from the multibodies' generalized velocities (rapier does this
-    /// inside a step; before the first one we do it ourselves for the t = 0 sample).
-    fn sync_link_velocities(&mut self, world: &mut PhysicsWorld) {
-        for arm in &self.arms {
-            crate::single::sync_velocities(world, arm.motor);
-        }
     }
 
     fn node_q(&self, world: &PhysicsWorld, arm: &Arm) -> (NodeQuantities, Vec<f64>) {

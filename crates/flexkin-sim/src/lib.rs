@@ -161,8 +161,8 @@ fn scenario_gravity(c: &Config) -> bool {
     }
 }
 
-/// Simulated-time-independent metadata check: wall time is the only field that differs between
-/// two runs of the same config; this returns the metadata without it (for determinism checks).
+/// The record's metadata without the wall-time fields, the only ones that differ between two runs
+/// of the same config (for determinism checks).
 pub fn metadata_without_timing(record: &Record) -> serde_json::Value {
     let mut m = record.metadata.clone();
     if let Some(o) = m.as_object_mut() {

@@ -165,13 +165,9 @@ pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLin
         let ei = p.link.ei();
         if let Some((mb, _)) = world.multibody_joints.get_mut(chain.joints[0]) {
             let mut disp = vec![0.0; mb.ndofs()];
-            for (j, &jh) in chain.joints.iter().enumerate() {
+            for (j, &body) in chain.bodies.iter().enumerate() {
                 let x = layout.seg_start(j + 1);
-                let _ = jh;
-                if let Some(link) = mb
-                    .links()
-                    .find(|l| l.rigid_body_handle() == chain.bodies[j])
-                {
+                if let Some(link) = mb.links().find(|l| l.rigid_body_handle() == body) {
                     disp[link.assembly_id()] =
                         -p.initial_tip_load * (layout.length - x) * layout.pitch / ei;
                 }
