@@ -135,6 +135,7 @@ pub fn simulate_with_progress(
             "clamped_free_f2_hz": link.clamped_free_omega(1) / std::f64::consts::TAU,
             "damping_zeta1_set": zeta1,
             "numerical_zeta1": omega1 * h / 2.0,
+            "numerical_zeta_per_hz": std::f64::consts::PI * h,
             "total_zeta1": zeta1 + omega1 * h / 2.0,
             "steps": (duration / numerics.dt).round(),
             "record_every_steps": every,
