@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod modal_cmd;
+mod simulate_cmd;
 
 /// Kinematic virtual sensor for flexible links of parallel robots (Bengoa et al. 2017).
 #[derive(Parser)]
@@ -16,12 +17,17 @@ struct Cli {
 enum Command {
     /// Modal analysis of a flexible link (default: the paper's platen link, DESIGN.md §3).
     Modal(modal_cmd::ModalArgs),
+    /// Run the reference simulator (config file or --paper) and write CSV + JSON.
+    Simulate(simulate_cmd::SimulateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Modal(args) => modal_cmd::run(&args),
+    let result: Result<(), String> = match &cli.command {
+        Command::Modal(args) => modal_cmd::run(args).map_err(|e| e.to_string()),
+        Command::Simulate(args) => simulate_cmd::run(args)
+            .map(|msg| println!("{msg}"))
+            .map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
