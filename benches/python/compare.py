@@ -67,8 +67,8 @@ def machine() -> str:
     )
 
 
-def assemble(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Reduced K, M of a uniform clamped-free Hermite beam with n elements (DOFs 0, 1 removed)."""
+def assemble(n: int):
+    """Reduced sparse K, M of a uniform clamped-free Hermite beam, n elements (DOFs 0, 1 removed)."""
     le = L / n
     k = EI / le**3 * np.array(
         [
@@ -87,12 +87,12 @@ def assemble(n: int) -> tuple[np.ndarray, np.ndarray]:
         ]
     )
     nd = 2 * (n + 1)
-    kg = np.zeros((nd, nd))
-    mg = np.zeros((nd, nd))
-    for e in range(n):
-        s = slice(2 * e, 2 * e + 4)
-        kg[s, s] += k
-        mg[s, s] += m
+    rows, cols = np.meshgrid(np.arange(4), np.arange(4), indexing="ij")
+    base = 2 * np.arange(n)[:, None, None]
+    r = (base + rows).ravel()
+    c = (base + cols).ravel()
+    kg = scipy.sparse.coo_matrix((np.tile(k.ravel(), n), (r, c)), shape=(nd, nd)).tocsc()
+    mg = scipy.sparse.coo_matrix((np.tile(m.ravel(), n), (r, c)), shape=(nd, nd)).tocsc()
     return kg[2:, 2:], mg[2:, 2:]
 
 
@@ -109,41 +109,71 @@ def timeit(fn, min_time: float, max_reps: int = 1000) -> float:
 
 
 def fmt(t: float) -> str:
+    if t != t:
+        return "-"
     for unit, s in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6), ("ns", 1e-9)):
         if t >= s:
             return f"{t / s:.3g} {unit}"
     return f"{t:.3g} s"
 
 
+def criterion_median(group: str, bench: str, n: int) -> float | None:
+    """Median (s) of a criterion result under target/criterion, if `cargo bench` wrote one."""
+    import json
+
+    path = os.path.join("target", "criterion", group, bench, str(n), "new", "estimates.json")
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)["median"]["point_estimate"] * 1e-9
+    except (OSError, KeyError, ValueError):
+        return None
+
+
 def modal(sizes: list[int], min_time: float) -> None:
     print("\n## Modal analysis, platen clamped-free, first 5 modes (median wall time)\n")
+    print(
+        "Rust columns: medians from the last `cargo bench --bench modal` "
+        "(target/criterion), run just before this script.\n"
+    )
     cols = ["n", "scipy eigh all", "scipy eigh 5", "scipy eigsh SI 5"]
+    cols += ["Rust dense", "Rust banded", "eigh-5 / Rust dense", "eigsh / Rust banded"]
     if flexkin is not None:
         cols += ["flexkin LinkModel.omega(5)", "eigh all / flexkin", "eigsh / flexkin"]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for n in sizes:
-        k, m = assemble(n)
-        ks, ms = scipy.sparse.csc_matrix(k), scipy.sparse.csc_matrix(m)
-        w_ref = np.sqrt(scipy.linalg.eigh(k, m, eigvals_only=True, subset_by_index=[0, 4]))
-        t_all = timeit(lambda: scipy.linalg.eigh(k, m), min_time, 200 if n < 1000 else 3)
-        t_5 = timeit(
-            lambda: scipy.linalg.eigh(k, m, subset_by_index=[0, 4]),
-            min_time,
-            200 if n < 1000 else 3,
-        )
-        nev = min(5, k.shape[0] - 2)
+        ks, ms = assemble(n)
+        nev = min(5, ks.shape[0] - 2)
         t_si = timeit(
             lambda: scipy.sparse.linalg.eigsh(ks, k=nev, M=ms, sigma=0.0, which="LM"),
             min_time,
         )
+        w_ref = np.sqrt(
+            np.sort(scipy.sparse.linalg.eigsh(ks, k=nev, M=ms, sigma=0.0, which="LM")[0])
+        )
+        if n <= 1000:
+            k, m = ks.toarray(), ms.toarray()
+            reps = 200 if n < 1000 else 3
+            t_all = timeit(lambda: scipy.linalg.eigh(k, m), min_time, reps)
+            t_5 = timeit(lambda: scipy.linalg.eigh(k, m, subset_by_index=[0, 4]), min_time, reps)
+        else:
+            t_all = t_5 = float("nan")
         row = [str(n), fmt(t_all), fmt(t_5), fmt(t_si)]
+        rd = criterion_median("modal_first5", "dense", n)
+        rb = criterion_median("modal_first5", "banded", n)
+        row += [
+            fmt(rd) if rd else "-",
+            fmt(rb) if rb else "-",
+            f"{t_5 / rd:.1f}x" if rd else "-",
+            f"{t_si / rb:.1f}x" if rb else "-",
+        ]
         if flexkin is not None:
             link = flexkin.LinkModel(L, E, RHO, B, H, n, "clamped-free")
             kf = link.stiffness_matrix(reduced=True)
             mf = link.mass_matrix(reduced=True)
-            assert np.allclose(kf, k, rtol=1e-12, atol=1e-12 * abs(k).max()), "K differs"
-            assert np.allclose(mf, m, rtol=1e-12, atol=1e-12 * abs(m).max()), "M differs"
+            if n <= 1000:
+                assert np.allclose(kf, k, rtol=1e-12, atol=1e-12 * abs(k).max()), "K differs"
+                assert np.allclose(mf, m, rtol=1e-12, atol=1e-12 * abs(m).max()), "M differs"
             w = link.omega(5)
             assert abs(w[0] / w_ref[0] - 1) < 1e-8, (w[0], w_ref[0])
             t_fk = timeit(
@@ -157,7 +187,7 @@ def modal(sizes: list[int], min_time: float) -> None:
 def estimator(samples: int, min_time: float) -> None:
     # Gain column from an independent dense solve of the 3-element platen (scipy).
     k, m = assemble(3)
-    _, x = scipy.linalg.eigh(k, m, subset_by_index=[0, 0])
+    _, x = scipy.linalg.eigh(k.toarray(), m.toarray(), subset_by_index=[0, 0])
     x1 = np.concatenate([[0.0, 0.0], x[:, 0]])
     g = x1 / x1[-1]  # G = X_1 / X_1[tip slope]: nodal DOFs per rad of tip slope
     rng = np.random.default_rng(1)
@@ -219,7 +249,7 @@ def main() -> None:
     print(f"flexkin Python package: {'imported' if flexkin else 'not importable (columns left out)'}")
     min_time = 0.2 if args.quick else 1.0
     if not args.skip_modal:
-        modal([3, 10, 100] if args.quick else [3, 10, 100, 1000], min_time)
+        modal([3, 10, 100] if args.quick else [3, 10, 100, 1000, 10000], min_time)
     if not args.skip_estimator:
         estimator(10**5 if args.quick else 10**6, min_time)
 

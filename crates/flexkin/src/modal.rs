@@ -12,9 +12,13 @@
 //!   (free-free, pinned-free): rigid-body modes then sit at `μ = 1/σ` and are reported with
 //!   `ω = 0` exactly.
 //! * [`solve_dense`] forms `C = D^{-½} L⁻¹ M L⁻ᵀ D^{-½}` (with banded triangular solves, `O(n²)`)
-//!   and diagonalises it with faer's symmetric eigensolver (`O(n³)`): every mode.
+//!   and diagonalises it with faer's symmetric eigensolver (`O(n³)`): every mode. When only a
+//!   few modes of a larger matrix are asked for (`k ≤ n/4`, `n ≥ 40` free DOFs) it runs Lanczos
+//!   on the dense `C` instead (`O(n²)` per step, a few dozen steps), with the Sturm check below;
+//!   if that check finds a missed (repeated) eigenvalue, the full decomposition takes over.
 //! * [`solve_banded`] finds only the first `k` modes in `O(n k²)`: shift-invert block Lanczos on
-//!   `A⁻¹ M` in the `M` inner product with full reorthogonalisation, a Sturm (inertia) check that
+//!   `A⁻¹ M` in the `M` inner product with full reorthogonalisation (one Gram–Schmidt pass, a
+//!   second only where the first cancelled, the DGKS criterion), a Sturm (inertia) check that
 //!   no mode below the k-th was missed (a single Lanczos vector cannot see a repeated eigenvalue,
 //!   e.g. the two rigid modes of a free-free link; the block size grows if one was), and a final
 //!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements one subspace-iteration step with
@@ -295,7 +299,9 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         a,
         // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
         // like ε² n⁷ through rough components of the solves, faster near free ends); where
-        // `solve` is used, refine until the correction is at round-off (at most 3 steps).
+        // `solve` is used, refine until the correction is at round-off (at most 3 steps: each
+        // contracts the error only ~7× at n = 10 000; two leave ω₁ at 4e-10 there but the rigid
+        // modes of a free-free link need the third, measured).
         refine: 3,
     })
 }
@@ -455,6 +461,32 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         p.a.forward_half(col, 0);
     }
     drop(y);
+    // Few modes of a large matrix: Lanczos on C (its top is the low end of the spectrum, well
+    // separated: convergence in a few dozen O(n²) products instead of an O(n³) decomposition).
+    // A repeated eigenvalue among the first k (e.g. the rigid modes of a free-free link) is
+    // invisible to a single Lanczos vector; the Sturm count detects it and the full
+    // decomposition below takes over.
+    if n >= DENSE_KRYLOV_MIN
+        && k * 4 <= n
+        && let Some(out) = dense_krylov(&cm, n, k)?
+    {
+        let lam_k = 1.0 / out.theta[k - 1] - p.sigma;
+        let s = lam_k.max(0.0) * (1.0 + 1e-6) + 1e-6 * p.sigma;
+        let (_, below) = BandLdlt::factor(&p.k, Some((-s, &p.m)));
+        if below <= k {
+            let mut mx = std::vec![0.0; n];
+            let modes = out
+                .vectors
+                .into_iter()
+                .zip(&out.theta)
+                .map(|(mut x, &mu)| {
+                    p.a.backward_half(&mut x);
+                    p.finish(&mut x, mu * p.sigma >= RIGID_MU_SIGMA, &mut mx)
+                })
+                .collect();
+            return Ok(assemble_model(link, modes));
+        }
+    }
     let evd = MatRef::from_column_major_slice(&cm, n, n)
         .self_adjoint_eigen(Side::Lower)
         .map_err(|_| ModalError::EigenSolver)?;
@@ -471,6 +503,86 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         modes.push(p.finish(&mut x, mu * p.sigma >= RIGID_MU_SIGMA, &mut mx));
     }
     Ok(assemble_model(link, modes))
+}
+
+/// Smallest reduced dimension at which [`solve_dense`] looks for a few modes by Lanczos.
+const DENSE_KRYLOV_MIN: usize = 40;
+
+/// `y = C x` for a symmetric column-major `n × n` matrix.
+fn sym_matvec(c: &[f64], x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for (col, &xj) in c.chunks_exact(x.len()).zip(x) {
+        for (yi, ci) in y.iter_mut().zip(col) {
+            *yi += ci * xj;
+        }
+    }
+}
+
+/// Lanczos with full (DGKS) reorthogonalisation on the dense symmetric `C` of [`solve_dense`]:
+/// the top `k` Ritz pairs once converged (same test as the banded path), `None` on a breakdown or
+/// no convergence (the caller then decomposes `C` fully).
+fn dense_krylov(c: &[f64], n: usize, k: usize) -> Result<Option<KrylovOut>, ModalError> {
+    let max_basis = n.min(40 * k + 200);
+    let mut basis = Basis {
+        n,
+        v: Vec::with_capacity(n * (3 * k + 24).min(n)),
+        w: Vec::new(),
+    };
+    let mut rng = Lcg(0x9E37_79B9_7F4A_7C15);
+    let mut r = std::vec![0.0; n];
+    let mut u: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+    // Start: a random vector passed once through C (damps the mesh-scale modes).
+    sym_matvec(c, &u, &mut r);
+    let nr = dot(&r, &r).sqrt();
+    basis.v.extend(r.iter().map(|x| x / nr));
+    let mut h: Vec<Vec<f64>> = Vec::new();
+    let mut col = 0;
+    loop {
+        let ncols = basis.cols();
+        u.copy_from_slice(basis.col(col));
+        sym_matvec(c, &u, &mut r);
+        let mut hc = std::vec![0.0; ncols + 1];
+        let mut beta2 = dot(&r, &r);
+        for pass in 0..2 {
+            for (j, hj) in hc.iter_mut().enumerate().take(ncols) {
+                let cj = dot(&basis.v[j * n..(j + 1) * n], &r);
+                *hj += cj;
+                for (x, v) in r.iter_mut().zip(&basis.v[j * n..(j + 1) * n]) {
+                    *x -= cj * v;
+                }
+            }
+            let after = dot(&r, &r);
+            // DGKS: a second pass only if the first cancelled more than half of ‖r‖².
+            if pass == 1 || after >= 0.5 * beta2 {
+                beta2 = after;
+                break;
+            }
+            beta2 = after;
+        }
+        if ncols < n && ncols < max_basis {
+            let scale = hc.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let beta = beta2.sqrt();
+            if !(beta > 1e-13 * scale) {
+                return Ok(None);
+            }
+            basis.v.extend(r.iter().map(|x| x / beta));
+            hc[ncols] = beta;
+        } else {
+            hc.pop();
+        }
+        h.push(hc);
+        col += 1;
+        let m = col;
+        let complete = m == basis.cols();
+        if (complete || m >= k + 2 && m % 2 == 0)
+            && let Some(out) = ritz(&basis, &h, m, k, 1, complete)?
+        {
+            return Ok(Some(out));
+        }
+        if complete || m >= max_basis {
+            return Ok(None);
+        }
+    }
 }
 
 /// Small deterministic pseudo-random generator for Lanczos start vectors (reproducible runs).
@@ -501,29 +613,38 @@ impl Basis {
         &self.v[j * self.n..(j + 1) * self.n]
     }
 
-    /// Two passes of classical Gram–Schmidt of `r` against every column (M inner product);
-    /// the coefficients are added to `h`.
-    fn orthogonalise(&self, r: &mut [f64], h: &mut [f64]) {
+    /// One Gram–Schmidt pass of `r` against every column (M inner product), a second only if
+    /// the first cancelled more than half of `r`'s M-norm squared (Daniel–Gragg–Kaufman–Stewart
+    /// criterion: one pass is then already orthogonal to working precision). The coefficients are
+    /// added to `h`; on return `u = M r` and the result is `‖r‖_M`.
+    fn orthogonalise(&self, r: &mut [f64], h: &mut [f64], mm: &SymBand, u: &mut [f64]) -> f64 {
         let m = self.cols();
-        for _ in 0..2 {
+        let mut removed = 0.0;
+        for pass in 0..2 {
             for (j, hj) in h.iter_mut().enumerate().take(m) {
                 let c = dot(&self.w[j * self.n..(j + 1) * self.n], r);
                 *hj += c;
+                removed += c * c;
                 for (x, v) in r.iter_mut().zip(self.col(j)) {
                     *x -= c * v;
                 }
             }
+            mm.mul_vec(r, u);
+            let beta2 = dot(r, u).max(0.0);
+            // ‖r_before‖² = ‖r_after‖² + Σ c² (Pythagoras in the M inner product).
+            if pass == 1 || beta2 >= 0.5 * (beta2 + removed) {
+                return beta2.sqrt();
+            }
+            removed = 0.0;
         }
+        unreachable!("the second pass returns")
     }
 
-    /// Normalises `r` in the M norm and appends it; returns the norm. `u` is scratch.
-    fn push(&mut self, r: &[f64], mm: &SymBand, u: &mut [f64]) -> f64 {
-        mm.mul_vec(r, u);
-        let beta = dot(r, u).max(0.0).sqrt();
+    /// Appends `r / beta` with `M r = u` already computed (`beta = ‖r‖_M > 0`).
+    fn push(&mut self, r: &[f64], u: &[f64], beta: f64) {
         let s = 1.0 / beta;
         self.v.extend(r.iter().map(|x| x * s));
         self.w.extend(u.iter().map(|x| x * s));
-        beta
     }
 }
 
@@ -551,8 +672,8 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         p.m.mul_vec(&r, &mut u);
         r.copy_from_slice(&u);
         p.a.solve_in_place(&mut r);
-        basis.orthogonalise(&mut r, &mut scratch);
-        basis.push(&r, &p.m, &mut u);
+        let beta = basis.orthogonalise(&mut r, &mut scratch, &p.m, &mut u);
+        basis.push(&r, &u, beta);
     }
     // h[c] = coefficients of A⁻¹ M v_c on v_0.. (length = basis size after column c, + 1).
     let mut h: Vec<Vec<f64>> = Vec::new();
@@ -563,19 +684,18 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         r.copy_from_slice(&basis.w[c * n..(c + 1) * n]);
         p.a.solve_in_place(&mut r);
         let mut hc = std::vec![0.0; ncols + 1];
-        basis.orthogonalise(&mut r, &mut hc);
+        let beta = basis.orthogonalise(&mut r, &mut hc, &p.m, &mut u);
         if ncols < n && ncols < max_basis + b {
             let scale = hc.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            p.m.mul_vec(&r, &mut u);
-            let beta = dot(&r, &u).max(0.0).sqrt();
             if beta > 1e-13 * scale {
-                hc[ncols] = basis.push(&r, &p.m, &mut u);
+                basis.push(&r, &u, beta);
+                hc[ncols] = beta;
             } else {
                 // Invariant subspace found: continue with a fresh random direction (H entry 0).
                 r.iter_mut().for_each(|x| *x = rng.next());
                 scratch.iter_mut().for_each(|x| *x = 0.0);
-                basis.orthogonalise(&mut r, &mut scratch);
-                basis.push(&r, &p.m, &mut u);
+                let beta = basis.orthogonalise(&mut r, &mut scratch, &p.m, &mut u);
+                basis.push(&r, &u, beta);
                 hc[ncols] = 0.0;
             }
         } else {
@@ -651,19 +771,63 @@ fn ritz(
     Ok(Some(KrylovOut { theta, vectors }))
 }
 
+/// A vector's element deformations `[θ0 − ψ, θ1 − ψ]` (`ψ` the chord slope) and end moments
+/// `EI/l [4 d0 + 2 d1, 2 d0 + 4 d1]`, with its full nodal form for the springs to ground: the
+/// parts of [`Link::energy_form`], so that `aᵀ K b = Σ_e d_a · m_b + springs`.
+struct Strain {
+    d: Vec<[f64; 2]>,
+    m: Vec<[f64; 2]>,
+    full: Vec<f64>,
+}
+
+impl Strain {
+    fn new(p: &Prepared<'_>, x: &[f64]) -> Self {
+        let full = p.expand(x);
+        let els = p.link.elements();
+        let mut d = Vec::with_capacity(els.len());
+        let mut m = Vec::with_capacity(els.len());
+        for (e, el) in els.iter().enumerate() {
+            let i = 2 * e;
+            let l = el.length;
+            let psi = (full[i + 2] - full[i]) / l;
+            let (d0, d1) = (full[i + 1] - psi, full[i + 3] - psi);
+            let c = el.section.ei() / l;
+            d.push([d0, d1]);
+            m.push([c * (4.0 * d0 + 2.0 * d1), c * (2.0 * d0 + 4.0 * d1)]);
+        }
+        Self { d, m, full }
+    }
+
+    /// `aᵀ K b` for `a = self`.
+    fn energy(&self, b: &Strain, link: &Link) -> f64 {
+        let mut s = 0.0;
+        for (da, mb) in self.d.iter().zip(&b.m) {
+            s += da[0] * mb[0] + da[1] * mb[1];
+        }
+        for (j, x) in link.node_extras().iter().enumerate() {
+            s += x.k_trans * self.full[2 * j] * b.full[2 * j]
+                + x.k_rot * self.full[2 * j + 1] * b.full[2 * j + 1];
+        }
+        s
+    }
+}
+
 /// Rayleigh–Ritz on `(K, M)` over the span of `vectors` (reduced), `K` through the
 /// deformation form: returns the Ritz vectors, ascending, exactly M-orthonormal up to round-off.
 fn rayleigh_ritz(p: &Prepared<'_>, vectors: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, ModalError> {
     let k = vectors.len();
     let n = p.free.len();
-    let full: Vec<Vec<f64>> = vectors.iter().map(|x| p.expand(x)).collect();
+    // Each vector's element deformations and end moments once (O(n) per vector), then every
+    // entry of the projected stiffness as a dot product: the same deformation form as
+    // `Link::energy_form` without re-deriving the deformations for each of the k² pairs.
+    let strains: Vec<Strain> = vectors.iter().map(|x| Strain::new(p, x)).collect();
     let mut kr = std::vec![0.0; k * k];
     let mut mr = std::vec![0.0; k * k];
     let mut mx = std::vec![0.0; n];
     for j in 0..k {
         p.m.mul_vec(&vectors[j], &mut mx);
         for i in j..k {
-            kr[j * k + i] = p.link.energy_form_unchecked(&full[i], &full[j]);
+            kr[j * k + i] = strains[i].energy(&strains[j], p.link);
             mr[j * k + i] = dot(&vectors[i], &mx);
         }
     }
