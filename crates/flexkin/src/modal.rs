@@ -322,8 +322,24 @@ fn check_count(requested: usize, available: usize) -> Result<usize, ModalError> 
     }
 }
 
+/// `aᵀ b` with eight independent partial sums: a single running sum is one dependent add per
+/// element (latency-bound, no SIMD), the dominant cost of the Gram–Schmidt passes.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 8];
+    let (ac, bc) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ar.iter().zip(br) {
+        tail += x * y;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
 impl Prepared<'_> {
@@ -562,7 +578,7 @@ fn dense_krylov(c: &[f64], n: usize, k: usize) -> Result<Option<KrylovOut>, Moda
         if ncols < n && ncols < max_basis {
             let scale = hc.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             let beta = beta2.sqrt();
-            if !(beta > 1e-13 * scale) {
+            if !positive(beta - 1e-13 * scale) {
                 return Ok(None);
             }
             basis.v.extend(r.iter().map(|x| x / beta));
