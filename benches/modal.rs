@@ -1,5 +1,6 @@
 //! Modal analysis of one link (issue 8 e): first 5 modes of the paper platen, clamped-free,
-//! n = 3, 10, 100, 1000 elements by the dense and banded paths, the banded path also at
+//! n = 3, 10, 100, 1000 elements by the dense and banded paths (and every mode by the dense
+//! path, `dense_all_modes`), the banded path also at
 //! n = 10 000, against a plain nalgebra reduction (Cholesky of M, `L⁻¹ K L⁻ᵀ`, SymmetricEigen —
 //! the textbook way, dev-dependency only) on the same matrices.
 //!
@@ -67,11 +68,11 @@ fn bench_modal(c: &mut Criterion) {
         assert!(((wd - wb) / wd).abs() < 1e-9, "dense vs banded at n = {n}");
         if n >= 1000 {
             grp.sample_size(10)
-                .measurement_time(Duration::from_secs(20))
-                .warm_up_time(Duration::from_millis(1));
+                .measurement_time(Duration::from_secs(3))
+                .warm_up_time(Duration::from_millis(300));
         } else if n >= 100 {
             grp.sample_size(20)
-                .measurement_time(Duration::from_secs(3))
+                .measurement_time(Duration::from_secs(2))
                 .warm_up_time(Duration::from_millis(300));
         } else {
             grp.sample_size(50)
@@ -83,6 +84,14 @@ fn bench_modal(c: &mut Criterion) {
         });
         grp.bench_with_input(BenchmarkId::new("banded", n), &link, |b, l| {
             b.iter(|| black_box(solve_banded(black_box(l), MODES)))
+        });
+        // Every mode (the full faer decomposition), for comparison with scipy's full `eigh`.
+        if n >= 1000 {
+            grp.measurement_time(Duration::from_secs(15))
+                .warm_up_time(Duration::from_millis(1));
+        }
+        grp.bench_with_input(BenchmarkId::new("dense_all_modes", n), &link, |b, l| {
+            b.iter(|| black_box(solve_dense(black_box(l), None)))
         });
         // nalgebra's SymmetricEigen of a 2000 × 2000 matrix takes tens of seconds per call:
         // measured up to n = 100 only (keeps `cargo bench` within its budget).

@@ -108,6 +108,19 @@ def timeit(fn, min_time: float, max_reps: int = 1000) -> float:
     return statistics.median(times)
 
 
+def timeit_blas(fn, min_time: float, max_reps: int = 1000) -> float:
+    """As :func:`timeit`, the better of OpenBLAS on all cores and on one thread: on a loaded
+    machine OpenBLAS's spinning worker threads can slow it by orders of magnitude."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return timeit(fn, min_time, max_reps)
+    t_multi = timeit(fn, min_time, max_reps)
+    with threadpool_limits(limits=1, user_api="blas"):
+        t_one = timeit(fn, min_time, max_reps)
+    return min(t_multi, t_one)
+
+
 def fmt(t: float) -> str:
     if t != t:
         return "-"
@@ -131,12 +144,20 @@ def criterion_median(group: str, bench: str, n: int) -> float | None:
 
 def modal(sizes: list[int], min_time: float) -> None:
     print("\n## Modal analysis, platen clamped-free, first 5 modes (median wall time)\n")
+    print("scipy columns: the better of OpenBLAS multi-threaded and single-threaded.\n")
     print(
         "Rust columns: medians from the last `cargo bench --bench modal` "
         "(target/criterion), run just before this script.\n"
     )
     cols = ["n", "scipy eigh all", "scipy eigh 5", "scipy eigsh SI 5"]
-    cols += ["Rust dense", "Rust banded", "eigh-5 / Rust dense", "eigsh / Rust banded"]
+    cols += [
+        "Rust dense 5",
+        "Rust dense all",
+        "Rust banded 5",
+        "eigh-5 / Rust dense",
+        "eigh-all / Rust dense-all",
+        "eigsh / Rust banded",
+    ]
     if flexkin is not None:
         cols += ["flexkin LinkModel.omega(5)", "eigh all / flexkin", "eigsh / flexkin"]
     print("| " + " | ".join(cols) + " |")
@@ -144,7 +165,7 @@ def modal(sizes: list[int], min_time: float) -> None:
     for n in sizes:
         ks, ms = assemble(n)
         nev = min(5, ks.shape[0] - 2)
-        t_si = timeit(
+        t_si = timeit_blas(
             lambda: scipy.sparse.linalg.eigsh(ks, k=nev, M=ms, sigma=0.0, which="LM"),
             min_time,
         )
@@ -154,18 +175,24 @@ def modal(sizes: list[int], min_time: float) -> None:
         if n <= 1000:
             k, m = ks.toarray(), ms.toarray()
             reps = 200 if n < 1000 else 3
-            t_all = timeit(lambda: scipy.linalg.eigh(k, m), min_time, reps)
-            t_5 = timeit(lambda: scipy.linalg.eigh(k, m, subset_by_index=[0, 4]), min_time, reps)
+            t_all = timeit_blas(lambda: scipy.linalg.eigh(k, m), min_time, reps)
+            t_5 = timeit_blas(
+                lambda: scipy.linalg.eigh(k, m, subset_by_index=[0, 4]), min_time, reps
+            )
         else:
             t_all = t_5 = float("nan")
         row = [str(n), fmt(t_all), fmt(t_5), fmt(t_si)]
         rd = criterion_median("modal_first5", "dense", n)
         rb = criterion_median("modal_first5", "banded", n)
+        ra = criterion_median("modal_first5", "dense_all_modes", n)
+        ratio = lambda a, b: f"{a / b:.1f}x" if b and a == a else "-"  # noqa: E731
         row += [
             fmt(rd) if rd else "-",
+            fmt(ra) if ra else "-",
             fmt(rb) if rb else "-",
-            f"{t_5 / rd:.1f}x" if rd else "-",
-            f"{t_si / rb:.1f}x" if rb else "-",
+            ratio(t_5, rd),
+            ratio(t_all, ra),
+            ratio(t_si, rb),
         ]
         if flexkin is not None:
             link = flexkin.LinkModel(L, E, RHO, B, H, n, "clamped-free")
