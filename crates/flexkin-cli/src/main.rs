@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod modal_cmd;
+mod reproduce_cmd;
 mod simulate_cmd;
 
 /// Kinematic virtual sensor for flexible links of parallel robots (Bengoa et al. 2017).
@@ -19,6 +20,9 @@ enum Command {
     Modal(modal_cmd::ModalArgs),
     /// Run the reference simulator (config file or --paper) and write CSV + JSON.
     Simulate(simulate_cmd::SimulateArgs),
+    /// Reproduce the paper's validation end to end against the reference simulator, plus the
+    /// boundary-condition, hub, encoder and sweep studies; writes DIR/summary.json and more.
+    Reproduce(reproduce_cmd::ReproduceArgs),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +32,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate_cmd::run(args)
             .map(|msg| println!("{msg}"))
             .map_err(|e| e.to_string()),
+        Command::Reproduce(args) => reproduce_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,11 @@
+//! The study layer behind the `flexkin` command: error metrics (DESIGN.md §5), the virtual
+//! sensor evaluated on reference-simulator records, and the paper reproduction (`reproduce`).
+//!
+//! It joins the core crate (estimator, kinematics) and the simulator, which know nothing of each
+//! other.
+#![warn(missing_docs)]
+
+pub mod metrics;
+pub mod plot;
+pub mod reproduce;
+pub mod study;

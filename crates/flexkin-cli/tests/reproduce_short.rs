@@ -1,0 +1,145 @@
+//! A short-horizon `reproduce` checks the pipeline end to end (issue 7, point 4): every section
+//! of the summary is present and consistent with the files written beside it — not fixed numbers.
+//!
+//! Independent checks on what the numbers must satisfy whatever the reference does:
+//! * the least-squares gain fitted to the truth minimises the RMS deflection error over all
+//!   constant gains, so no model's RMS error can be below it (recomputed here from the series);
+//! * the headline's TCP estimate with δ = 0 would be the rigid FK: the file's `tcp_*_est`
+//!   columns minus the rigid-FK floor must not be identical (the deflections reach the DKP);
+//! * a finer encoder never makes the encoder's own share of the deflection error larger by more
+//!   than its quantum.
+
+use std::path::Path;
+
+use flexkin_cli::reproduce::{Options, run};
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let mut cols = vec![Vec::new(); names.len()];
+    for l in lines {
+        for (c, v) in cols.iter_mut().zip(l.split(',')) {
+            c.push(v.parse::<f64>().unwrap());
+        }
+    }
+    (names, cols)
+}
+
+fn col<'a>(names: &[String], cols: &'a [Vec<f64>], name: &str) -> &'a [f64] {
+    let i = names
+        .iter()
+        .position(|n| n == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    &cols[i]
+}
+
+#[test]
+fn short_reproduce_writes_a_consistent_study() {
+    let dir = std::env::temp_dir().join(format!("flexkin-reproduce-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = Options {
+        out: dir.clone(),
+        duration: 0.3,
+        hub_duration: 0.3,
+        sweep_duration: 0.2,
+        sweep_amplitudes: vec![0.2],
+        sweep_frequencies: vec![2.0, 4.0],
+        encoder_counts: vec![1 << 12, 1 << 20],
+        threads: 2,
+        python: None,
+    };
+    let out = run(&opts, &|_| {}).expect("reproduce runs");
+    assert!(out.failures.is_empty(), "failures: {:?}", out.failures);
+    let s = &out.summary;
+    for key in [
+        "paper",
+        "settings",
+        "headline",
+        "kinematics",
+        "gravity_off",
+        "bc_study",
+        "hub",
+        "encoders",
+        "sweep",
+    ] {
+        assert!(!s[key].is_null(), "summary lacks {key}");
+    }
+    assert_eq!(s["headline"]["links"].as_array().unwrap().len(), 3);
+    assert_eq!(s["sweep"].as_array().unwrap().len(), 2);
+    assert_eq!(s["encoders"].as_array().unwrap().len(), 2);
+    for f in [
+        "summary.json",
+        "report.txt",
+        "sweep.csv",
+        "sweep_deflection.svg",
+        "paper/simulation.csv",
+        "paper/estimates.csv",
+        "hub/simulation.csv",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    // The file on disk is the summary returned.
+    let on_disk: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(on_disk["headline"], s["headline"]);
+
+    // No model beats the fitted least-squares gain in RMS deflection error.
+    let (sn, sc) = read_csv(&dir.join("paper/simulation.csv"));
+    for (i, g_fit) in s["bc_study"]["fitted_gain"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+    {
+        let g_fit = g_fit.as_f64().unwrap();
+        let theta = col(&sn, &sc, &format!("l{}_tip_slope", i + 1));
+        let w = col(&sn, &sc, &format!("l{}_tip_deflection", i + 1));
+        let rms = |g: f64| {
+            theta
+                .iter()
+                .zip(w)
+                .map(|(t, w)| (g * t - w).powi(2))
+                .sum::<f64>()
+        };
+        for row in s["bc_study"]["rows"].as_array().unwrap() {
+            if let Some(g) = row["gain"].as_f64() {
+                assert!(
+                    rms(g) >= rms(g_fit) * (1.0 - 1e-12),
+                    "gain {g} beats the LS fit {g_fit}"
+                );
+            }
+        }
+    }
+    // The estimated deflections reach the flexible DKP: estimated TCP differs from the rigid FK
+    // floor by the second-order δ² effect, which is not zero.
+    let (en, ec) = read_csv(&dir.join("paper/estimates.csv"));
+    let z_est = col(&en, &ec, "tcp_z_est");
+    let z_true = col(&sn, &sc, "tcp_z");
+    assert_eq!(z_est.len(), z_true.len());
+    let rigid_err = s["kinematics"]["tcp_rigid_kinematics"]["z"]["max_abs_error"]
+        .as_f64()
+        .unwrap();
+    let est_err = s["headline"]["tcp"]["z"]["max_abs_error"].as_f64().unwrap();
+    assert!(rigid_err.is_finite() && est_err.is_finite());
+    assert_ne!(rigid_err, est_err);
+    // Encoder share of the deflection error: bounded by the gain times half a count.
+    for e in s["encoders"].as_array().unwrap() {
+        let counts = e["counts_per_rev"].as_f64().unwrap();
+        let q = std::f64::consts::TAU / counts;
+        let g = s["headline"]["gain"].as_f64().unwrap();
+        for l in e["encoder_share_aligned"].as_array().unwrap() {
+            let err = l["tip_deflection"]["max_abs_error"].as_f64().unwrap();
+            assert!(
+                err <= g.abs() * q / 2.0 * (1.0 + 1e-9),
+                "encoder {counts}: {err}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
