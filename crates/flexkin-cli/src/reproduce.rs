@@ -264,9 +264,10 @@ fn sweep_motors(amplitude: f64, f: f64) -> [MotorProfile; 3] {
 }
 
 /// The hub-driven link (paper Fig. 2 setting): clamped root on a 0.15 m hub, θ = 0.5 sin(2π·3 t).
-fn hub_config(duration: f64) -> HubConfig {
+fn hub_config(duration: f64, gravity: bool) -> HubConfig {
     HubConfig {
         duration,
+        gravity,
         ..HubConfig::default()
     }
 }
@@ -314,7 +315,7 @@ fn run_all(
 /// Total simulated seconds of a full run with `opts` (for a progress bar).
 pub fn simulated_seconds(opts: &Options) -> f64 {
     2.0 * opts.duration
-        + opts.hub_duration
+        + 2.0 * opts.hub_duration
         + opts.sweep_duration * (opts.sweep_amplitudes.len() * opts.sweep_frequencies.len()) as f64
 }
 
@@ -451,11 +452,15 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
     let mut failures = Vec::new();
     let paper_cfg = delta_config(opts.duration, true, None);
     let nograv_cfg = delta_config(opts.duration, false, None);
-    let hub_cfg = hub_config(opts.hub_duration);
+    let hub_cfgs = [
+        hub_config(opts.hub_duration, true),
+        hub_config(opts.hub_duration, false),
+    ];
     let mut jobs = vec![
         Config::Delta(paper_cfg.clone()),
         Config::Delta(nograv_cfg.clone()),
-        Config::Hub(hub_cfg.clone()),
+        Config::Hub(hub_cfgs[0].clone()),
+        Config::Hub(hub_cfgs[1].clone()),
     ];
     let mut sweep_points = Vec::new();
     for &a in &opts.sweep_amplitudes {
@@ -476,7 +481,10 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         .unwrap_or_else(|| Err("not run".into()))
         .map_err(|e| StudyError(format!("headline simulation failed: {e}")))?;
     let nograv_rec = records.next().unwrap_or_else(|| Err("not run".into()));
-    let hub_rec = records.next().unwrap_or_else(|| Err("not run".into()));
+    let hub_recs = [
+        records.next().unwrap_or_else(|| Err("not run".into())),
+        records.next().unwrap_or_else(|| Err("not run".into())),
+    ];
     let sweep_recs: Vec<_> = records.collect();
 
     // Headline.
@@ -650,37 +658,29 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         best.as_deref().unwrap_or("none")
     );
 
-    // Hub-driven link.
-    let hub = match hub_rec {
-        Ok(rec) => {
-            let r = (|| -> Result<Value, StudyError> {
-                let designed = design(&hub_cfg.link, &paper_model)?;
-                let s = link_series(&rec, "")?;
-                let ev = link_errors(&apply_gain(designed.gain, &s.slope), &s.deflection)?;
-                save_run(&opts.out.join("hub"), "simulation", &rec)?;
-                let _ = writeln!(
-                    report,
-                    "\nHub-driven link (paper Fig. 2 setting): clamped on a {} m hub, θ_hub = {} sin(2π·{} t), gravity {}, {} s, N = {}:",
-                    hub_cfg.hub_radius,
-                    hub_cfg.amplitude,
-                    hub_cfg.frequency_hz,
-                    if hub_cfg.gravity { "on" } else { "off" },
-                    hub_cfg.duration,
-                    hub_cfg.segments
-                );
-                link_rows(&mut report, "hub", std::slice::from_ref(&ev));
-                Ok(json!({"config": hub_cfg, "gain": designed.gain, "link": ev}))
-            })();
-            r.unwrap_or_else(|e| {
-                failures.push(format!("hub evaluation: {e}"));
-                Value::Null
-            })
+    // Hub-driven link, with and without gravity (gravity switched on at t = 0 on a straight link
+    // rings every mode; without it only the hub motion excites the link).
+    let mut hub = Vec::new();
+    for (hub_cfg, rec) in hub_cfgs.iter().zip(hub_recs) {
+        let grav = if hub_cfg.gravity { "on" } else { "off" };
+        let r = rec.map_err(StudyError).and_then(|rec| {
+            let designed = design(&hub_cfg.link, &paper_model)?;
+            let s = link_series(&rec, "")?;
+            let ev = link_errors(&apply_gain(designed.gain, &s.slope), &s.deflection)?;
+            save_run(&opts.out.join(format!("hub_gravity_{grav}")), "simulation", &rec)?;
+            let _ = writeln!(
+                report,
+                "\nHub-driven link (paper Fig. 2 setting): clamped on a {} m hub, θ_hub = {} sin(2π·{} t), gravity {grav}, {} s, N = {}:",
+                hub_cfg.hub_radius, hub_cfg.amplitude, hub_cfg.frequency_hz, hub_cfg.duration, hub_cfg.segments
+            );
+            link_rows(&mut report, "hub", std::slice::from_ref(&ev));
+            Ok(json!({"config": hub_cfg, "gain": designed.gain, "link": ev}))
+        });
+        match r {
+            Ok(v) => hub.push(v),
+            Err(e) => failures.push(format!("hub (gravity {grav}): {e}")),
         }
-        Err(e) => {
-            failures.push(format!("hub simulation: {e}"));
-            Value::Null
-        }
-    };
+    }
 
     // Real encoders.
     let _ = writeln!(

@@ -103,7 +103,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), String> {
         }
     }
     println!(
-        "wrote {} (summary.json, report.txt, paper/, gravity_off/, hub/, sweep.csv, sweep_*.svg)",
+        "wrote {} (summary.json, report.txt, paper/, gravity_off/, hub_gravity_on/, hub_gravity_off/, sweep.csv, sweep_*.svg)",
         opts.out.display()
     );
     if failures.is_empty() {

@@ -72,6 +72,7 @@ fn short_reproduce_writes_a_consistent_study() {
     }
     assert_eq!(s["headline"]["links"].as_array().unwrap().len(), 3);
     assert_eq!(s["sweep"].as_array().unwrap().len(), 2);
+    assert_eq!(s["hub"].as_array().unwrap().len(), 2);
     assert_eq!(s["encoders"].as_array().unwrap().len(), 2);
     for f in [
         "summary.json",
