@@ -81,7 +81,8 @@ fn short_reproduce_writes_a_consistent_study() {
         "sweep_deflection.svg",
         "paper/simulation.csv",
         "paper/estimates.csv",
-        "hub/simulation.csv",
+        "hub_gravity_on/simulation.csv",
+        "hub_gravity_off/simulation.csv",
     ] {
         assert!(dir.join(f).is_file(), "missing {f}");
     }
