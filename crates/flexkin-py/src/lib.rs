@@ -1,10 +1,19 @@
 //! Python bindings: the private native module `flexkin._native`, re-exported by
-//! `python/flexkin/__init__.py`.
+//! `python/flexkin/__init__.py`. The user-facing documentation (units, frames, shapes) lives in
+//! `python/flexkin/_native.pyi`; this crate only adapts the core crates' public APIs to numpy and
+//! maps their typed errors onto the `flexkin.FlexkinError` hierarchy. No physics is implemented
+//! here.
 use pyo3::prelude::*;
+
+mod arrays;
+mod delta;
+mod errors;
 
 /// The native module. Its public names are re-exported (with `__all__`) by the `flexkin` package.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<delta::Delta>()?;
     Ok(())
 }
