@@ -23,6 +23,9 @@ pub struct Delta {
     g: DeltaGeometry,
 }
 
+/// A float64 array result.
+type Arr<'py> = Bound<'py, PyArrayDyn<f64>>;
+
 /// Failure of one row: its index and the core error.
 type RowErr = (usize, DeltaError);
 
@@ -357,7 +360,7 @@ impl Delta {
         delta: Option<&Bound<'py, PyAny>>,
         delta_dot: Option<&Bound<'py, PyAny>>,
         delta_ddot: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    ) -> PyResult<(Arr<'py>, Arr<'py>)> {
         let q = Rows::new(q, "q", 3)?;
         let qdot = Rows::new(qdot, "qdot", 3)?;
         let qddot = Rows::new(qddot, "qddot", 3)?;
