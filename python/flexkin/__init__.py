@@ -2,9 +2,38 @@
 
 Python front of a Rust library implementing (and extending) Bengoa et al., "Virtual Sensor for
 Kinematic Estimation of Flexible Links in Parallel Robots", Sensors 2017, 17, 1934.
-Units are SI throughout (m, rad, s, kg, N); arrays are float64 numpy arrays.
+
+Units are SI throughout (m, rad, s, kg, N). Array arguments must be float64 numpy arrays (other
+dtypes raise :class:`DtypeError`; Python numbers and sequences are converted); results are new
+float64 arrays. Every error derives from :class:`FlexkinError`; those caused by a bad argument
+also derive from ``ValueError``. See ``flexkin/_native.pyi`` for units, frames and shapes of
+each function.
 """
 
-from flexkin._native import __version__
+from flexkin._native import (
+    ConvergenceError,
+    Delta,
+    DtypeError,
+    FlexkinError,
+    InvalidParameterError,
+    NonFiniteError,
+    ShapeError,
+    SimulationError,
+    SingularError,
+    UnreachableError,
+    __version__,
+)
 
-__all__ = ["__version__"]
+__all__ = [
+    "ConvergenceError",
+    "Delta",
+    "DtypeError",
+    "FlexkinError",
+    "InvalidParameterError",
+    "NonFiniteError",
+    "ShapeError",
+    "SimulationError",
+    "SingularError",
+    "UnreachableError",
+    "__version__",
+]

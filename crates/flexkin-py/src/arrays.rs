@@ -84,9 +84,11 @@ impl<'py> F64Arg<'py> {
 
     /// The data in C order, borrowed when contiguous, copied otherwise.
     pub fn data(&self) -> Cow<'_, [f64]> {
+        // `as_slice` also succeeds for Fortran-contiguous arrays, whose memory order is not the
+        // logical C order the callers index by.
         match self.arr.as_slice() {
-            Ok(s) => Cow::Borrowed(s),
-            Err(_) => Cow::Owned(self.arr.as_array().iter().copied().collect()),
+            Ok(s) if self.arr.is_c_contiguous() => Cow::Borrowed(s),
+            _ => Cow::Owned(self.arr.as_array().iter().copied().collect()),
         }
     }
 
