@@ -1,0 +1,191 @@
+//! `#![no_std]` build check for flexkin's online path (issue 3 point 6): a C-callable control-loop
+//! step that reads an encoder count, differentiates it and runs the virtual sensor, with no heap
+//! and no `std`; and the Delta robot's flexible direct kinematics from three tip-slope readings
+//! (issue 4 point 6). Gains are stored numbers, as on a motion controller without the FEM code.
+#![no_std]
+
+use flexkin::delta::DeltaGeometry;
+use flexkin::encoder::{ModalKalman, OscillatorMode, SavitzkyGolay};
+use flexkin::estimator::{Estimator, Sample, TipSensor};
+
+/// Tip-deflection gain of the platen (DESIGN.md §3, 3 elements, clamped-free), m/rad.
+const TIP_GAIN: f64 = 0.290_59;
+
+/// Per-link state of the controller: differentiator and full nodal estimator (3 elements).
+#[repr(C)]
+pub struct LinkState {
+    sg: SavitzkyGolay<7>,
+    kf: ModalKalman<4>,
+    est: Estimator<8, 1>,
+    tip: TipSensor,
+}
+
+/// Platen f1, f2 (DESIGN.md §3, 3-element FEM), rad/s.
+const OMEGA: [f64; 2] = [96.885, 609.10];
+
+/// Output of one step: tip deflection (m), its rate (m/s) and acceleration (m/s²); `ok = 0` when
+/// no estimate is available yet (window filling) or the input was rejected.
+#[repr(C)]
+pub struct TipOut {
+    pub deflection: f64,
+    pub rate: f64,
+    pub acceleration: f64,
+    pub ok: i32,
+}
+
+/// Initialises `state` for an encoder of `counts_per_rev` at `sample_rate` Hz with the stored
+/// gains `gains[8]` (nodal DOFs per rad of tip slope). Returns 0 on success, −1 on bad input.
+///
+/// # Safety
+/// `state` must point to writable memory for a `LinkState`; `gains` to 8 readable `f64`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_link_init(
+    state: *mut LinkState,
+    counts_per_rev: u64,
+    sample_rate: f64,
+    gains: *const f64,
+) -> i32 {
+    if state.is_null() || gains.is_null() || counts_per_rev == 0 {
+        return -1;
+    }
+    let q = 2.0 * core::f64::consts::PI / counts_per_rev as f64;
+    let mut g = [[0.0; 1]; 8];
+    for (i, row) in g.iter_mut().enumerate() {
+        // SAFETY: caller guarantees 8 readable values.
+        row[0] = unsafe { *gains.add(i) };
+    }
+    let modes = OMEGA.map(|omega| OscillatorMode {
+        omega,
+        zeta: 0.0,
+        accel_noise: 0.1,
+    });
+    let (Ok(sg), Ok(kf), Ok(est), Ok(tip)) = (
+        SavitzkyGolay::<7>::new(q, sample_rate, 4, 3),
+        ModalKalman::<4>::new(&modes, q, sample_rate, 0.0),
+        Estimator::new(g),
+        TipSensor::new(TIP_GAIN),
+    ) else {
+        return -1;
+    };
+    // SAFETY: caller guarantees `state` is valid for writes.
+    unsafe { state.write(LinkState { sg, kf, est, tip }) };
+    0
+}
+
+/// One control-loop step from the newest encoder count: Savitzky–Golay differentiator and nodal
+/// estimator (delayed output), plus the no-delay modal observer through the tip sensor. Returns
+/// the estimator's tip kinematics; see [`flexkin_link_step_observer`] for the observer's.
+///
+/// # Safety
+/// `state` must have been initialised by [`flexkin_link_init`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_link_step(state: *mut LinkState, counts: i64) -> TipOut {
+    let none = TipOut {
+        deflection: 0.0,
+        rate: 0.0,
+        acceleration: 0.0,
+        ok: 0,
+    };
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return none;
+    };
+    let Some(d) = s.sg.push(counts) else {
+        return none;
+    };
+    let sample = Sample {
+        position: [d.angle],
+        rate: Some([d.rate]),
+        acceleration: Some([d.acceleration]),
+    };
+    let Ok(e) = s.est.step(&sample) else {
+        return none;
+    };
+    let Ok(t) = s.tip.kinematics(d.angle, d.rate, d.acceleration) else {
+        return none;
+    };
+    TipOut {
+        deflection: e.tip_deflection(),
+        rate: e.tip_deflection_rate().unwrap_or(t.rate),
+        acceleration: e.tip_deflection_acceleration().unwrap_or(t.acceleration),
+        ok: 1,
+    }
+}
+
+/// The modal observer's tip kinematics (no delay, mode-1 share through the mode-1 gain).
+///
+/// # Safety
+/// `state` must have been initialised by [`flexkin_link_init`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_link_step_observer(state: *mut LinkState, counts: i64) -> TipOut {
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return TipOut {
+            deflection: 0.0,
+            rate: 0.0,
+            acceleration: 0.0,
+            ok: 0,
+        };
+    };
+    s.kf.push(counts);
+    let m1 = s.kf.mode(0).unwrap_or([0.0; 3]);
+    match s.tip.kinematics(m1[0], m1[1], m1[2]) {
+        Ok(t) => TipOut {
+            deflection: t.deflection,
+            rate: t.rate,
+            acceleration: t.acceleration,
+            ok: 1,
+        },
+        Err(_) => TipOut {
+            deflection: 0.0,
+            rate: 0.0,
+            acceleration: 0.0,
+            ok: 0,
+        },
+    }
+}
+
+/// TCP of the paper's Delta robot (m, world frame) from motor angles `q[3]` (rad) and the three
+/// links' tip slopes `tip_slope[3]` (rad): tip sensor → δ_i → flexible direct kinematics
+/// (paper eq. 42). Returns 0 and writes `p_out[3]`, or −1 on bad input / no solution.
+///
+/// # Safety
+/// `q` and `tip_slope` must point to 3 readable `f64`, `p_out` to 3 writable `f64`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_delta_tcp(
+    q: *const f64,
+    tip_slope: *const f64,
+    p_out: *mut f64,
+) -> i32 {
+    if q.is_null() || tip_slope.is_null() || p_out.is_null() {
+        return -1;
+    }
+    let Ok(tip) = TipSensor::new(TIP_GAIN) else {
+        return -1;
+    };
+    let mut qa = [0.0; 3];
+    let mut delta = [0.0; 3];
+    for i in 0..3 {
+        // SAFETY: caller guarantees 3 readable values each.
+        qa[i] = unsafe { *q.add(i) };
+        let Ok(d) = tip.deflection(unsafe { *tip_slope.add(i) }) else {
+            return -1;
+        };
+        delta[i] = d;
+    }
+    match DeltaGeometry::paper().forward_flex(qa, delta) {
+        Ok(pose) => {
+            for i in 0..3 {
+                // SAFETY: caller guarantees 3 writable values.
+                unsafe { p_out.add(i).write(pose.p[i]) };
+            }
+            0
+        }
+        Err(_) => -1,
+    }
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    loop {}
+}
