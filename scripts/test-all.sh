@@ -22,3 +22,6 @@ fi
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 "$venv/bin/python" -m pip install --quiet ".[test]"
 "$venv/bin/python" -m pytest
+echo "== mypy --strict: the package (against its stubs) and the tests"
+"$venv/bin/python" -m mypy
+"$venv/bin/python" -m mypy --strict --ignore-missing-imports python/tests

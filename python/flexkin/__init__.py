@@ -13,27 +13,38 @@ each function.
 from flexkin._native import (
     ConvergenceError,
     Delta,
+    Differentiator,
     DtypeError,
+    Encoder,
     FlexkinError,
     InvalidParameterError,
+    LinkModel,
     NonFiniteError,
     ShapeError,
     SimulationError,
     SingularError,
     UnreachableError,
+    VirtualSensor,
     __version__,
 )
+from flexkin._record import Record, load_run
 
 __all__ = [
     "ConvergenceError",
     "Delta",
+    "Differentiator",
     "DtypeError",
+    "Encoder",
     "FlexkinError",
     "InvalidParameterError",
+    "LinkModel",
     "NonFiniteError",
+    "Record",
     "ShapeError",
     "SimulationError",
     "SingularError",
     "UnreachableError",
+    "VirtualSensor",
     "__version__",
+    "load_run",
 ]

@@ -13,6 +13,7 @@ Conventions for every function here:
 """
 
 from collections.abc import Sequence
+from typing import TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -235,3 +236,386 @@ class Delta:
         """Dimensionless singularity measures ``[direct, inverse_0, inverse_1, inverse_2]`` in
         [0, 1] at the pose of (q, delta): ``direct = |det[û_1 û_2 û_3]|`` of the unit chords,
         ``inverse_i = |û_i · b̂_i|`` with ``b̂_i`` the unit elbow velocity. Shape (4,) or (N, 4)."""
+
+class LinkModel:
+    """Euler–Bernoulli finite-element model of one flexible link (paper §2.2, DESIGN.md §2).
+
+    ``n_elements`` equal Hermite beam elements, nodes ``j = 0..n`` at ``x_j = j L / n`` from the
+    root. Nodal DOF ``2j`` is the deflection ``w_j`` (m, along the link frame's +z), DOF
+    ``2j + 1`` the slope ``θ_j = dw/dx`` (rad). Bending in the link's x–z plane only (the thin
+    direction for a platen). An optional lumped mass and rotary inertia sit at the tip node.
+    """
+
+    def __init__(
+        self,
+        length: float,
+        youngs_modulus: float,
+        density: float,
+        width: float,
+        thickness: float,
+        n_elements: int,
+        bc: str | Sequence[int] = "clamped-free",
+        tip_mass: float = 0.0,
+        tip_inertia: float = 0.0,
+    ) -> None:
+        """A uniform link with a solid rectangular section bending about its thin axis
+        (``I = b h³ / 12``, ``A = b h``).
+
+        Args:
+            length: link length ``L``, m, > 0.
+            youngs_modulus: ``E``, Pa, > 0.
+            density: ``ρ``, kg/m³, > 0.
+            width: section width ``b``, m, > 0.
+            thickness: section thickness ``h`` (the bending direction), m, > 0.
+            n_elements: number of elements, >= 1.
+            bc: boundary conditions, root first: ``"clamped-free"`` (the paper's),
+                ``"pinned-pinned"``, ``"clamped-pinned"``, ``"clamped-clamped"``,
+                ``"free-free"``, ``"pinned-free"`` (case-insensitive, ``_`` or space allowed),
+                or a sequence of constrained nodal DOF indices.
+            tip_mass: lumped mass at the tip node, kg, >= 0.
+            tip_inertia: lumped rotary inertia at the tip node about the bending axis, kg m², >= 0.
+
+        Raises:
+            InvalidParameterError: a parameter is non-finite, out of range, or ``bc`` unknown.
+
+        Example: the paper's platen (Table 2), 3 elements, clamped-free::
+
+            >>> LinkModel(0.4, 71e9, 2740, 0.015, 0.003, 3, "clamped-free").frequencies_hz(2)
+            array([15.41982467, 96.94194273])
+        """
+
+    @classmethod
+    def from_section(
+        cls,
+        length: float,
+        ei: float,
+        rho_a: float,
+        n_elements: int,
+        bc: str | Sequence[int] = "clamped-free",
+        tip_mass: float = 0.0,
+        tip_inertia: float = 0.0,
+    ) -> LinkModel:
+        """A uniform link from its bending stiffness ``ei`` (N m², > 0) and mass per unit length
+        ``rho_a`` (kg/m, > 0); other arguments as for the constructor. Strain sensors on such a
+        model need an explicit half-thickness."""
+
+    @property
+    def length(self) -> float:
+        """Link length, m."""
+    @property
+    def ei(self) -> float:
+        """Bending stiffness ``E I``, N m²."""
+    @property
+    def rho_a(self) -> float:
+        """Mass per unit length ``ρ A``, kg/m."""
+    @property
+    def n_elements(self) -> int:
+        """Number of elements ``n``."""
+    @property
+    def n_nodes(self) -> int:
+        """Number of nodes ``n + 1``."""
+    @property
+    def n_dofs(self) -> int:
+        """Number of nodal DOFs ``2 (n + 1)``."""
+    @property
+    def bc(self) -> str:
+        """Boundary conditions, e.g. ``"clamped-free"``."""
+    @property
+    def tip_mass(self) -> float:
+        """Lumped tip mass, kg."""
+    @property
+    def tip_inertia(self) -> float:
+        """Lumped tip rotary inertia, kg m²."""
+    @property
+    def total_mass(self) -> float:
+        """Distributed plus lumped mass, kg."""
+    @property
+    def node_x(self) -> FloatArray:
+        """Node positions from the root, m, shape (nodes,)."""
+    @property
+    def free_dofs(self) -> list[int]:
+        """Unconstrained nodal DOFs, ascending (the rows/columns of the reduced matrices)."""
+    @property
+    def constrained_dofs(self) -> list[int]:
+        """Constrained nodal DOFs, ascending."""
+
+    def frequencies_hz(self, k: int) -> FloatArray:
+        """The first ``k`` natural frequencies ``ω / 2π`` in Hz, ascending, shape (k,), from the
+        generalised eigenproblem ``K X = ω² M X`` on the free DOFs (paper eq. 24–32). Rigid-body
+        modes are exactly 0.
+
+        Raises:
+            InvalidParameterError: ``k`` not in 1..=len(free_dofs).
+        """
+
+    def omega(self, k: int) -> FloatArray:
+        """The first ``k`` circular natural frequencies in rad/s, shape (k,)."""
+
+    def mode_shapes(self, k: int, reference: str = "undeformed") -> FloatArray:
+        """The first ``k`` mode shapes over all nodes, shape (k, nodes, 2): ``[..., 0]`` the
+        deflection, ``[..., 1]`` the slope; constrained DOFs are exactly 0.
+
+        With ``reference="undeformed"`` (default) they are mass-normalised,
+        ``Xᵀ M X = I`` with the full :meth:`mass_matrix` (units m·kg^-½ and rad·kg^-½), the
+        sign fixed so the largest deflection entry is positive. ``"root-tangent"`` or
+        ``"chord"`` describe the same modes relative to the deformed link's root tangent or
+        root→tip chord (DESIGN.md §4, §6); those are no longer mass-normalised.
+        """
+
+    def mass_matrix(self, reduced: bool = False) -> FloatArray:
+        """Consistent mass matrix (plus lumped masses), dense, (n_dofs, n_dofs); with
+        ``reduced=True`` only the free DOFs, (len(free_dofs), len(free_dofs)). Units kg,
+        kg m, kg m² by DOF pair."""
+
+    def stiffness_matrix(self, reduced: bool = False) -> FloatArray:
+        """Stiffness matrix assembled from the element matrices, dense, (n_dofs, n_dofs) or
+        reduced to the free DOFs. Units N/m, N/rad, N m/rad by DOF pair."""
+
+Sensor = str | tuple[str, float] | tuple[str, float, float]
+
+class Estimate(TypedDict, total=False):
+    """One sample's estimate (:meth:`VirtualSensor.estimate`); the ``_rate`` / ``_acc`` keys are
+    present only when the rates / accelerations were given."""
+
+    tip_deflection: float
+    deflection: FloatArray
+    slope: FloatArray
+    tip_deflection_rate: float
+    deflection_rate: FloatArray
+    slope_rate: FloatArray
+    tip_deflection_acc: float
+    deflection_acc: FloatArray
+    slope_acc: FloatArray
+
+class BatchEstimate(TypedDict, total=False):
+    """A batch estimate (:meth:`VirtualSensor.estimate_batch`); keys as in :class:`Estimate`,
+    values arrays over the samples (and links); nodal keys only with ``nodal=True``."""
+
+    tip_deflection: FloatArray
+    deflection: FloatArray
+    slope: FloatArray
+    tip_deflection_rate: FloatArray
+    deflection_rate: FloatArray
+    slope_rate: FloatArray
+    tip_deflection_acc: FloatArray
+    deflection_acc: FloatArray
+    slope_acc: FloatArray
+
+class VirtualSensor:
+    """The kinematic virtual sensor of one link (paper §2, eq. 3–4, 39).
+
+    The flexible DOFs are approximated by retained modes, ``q ≈ X_r ε``; ``k ≥ r`` measurements
+    ``y = S q`` fix ``ε`` in the least-squares sense, so every nodal DOF follows from one constant
+    gain matrix ``G = X_r (S X_r)⁺`` (n_dofs, k): ``q = G y``, and, because ``G`` is constant,
+    ``q̇ = G ẏ`` and ``q̈ = G ÿ``. The paper's case is one mode and the tip slope
+    (``G = X_1 / X_1[tip slope]``; for the platen, clamped-free, 3 elements, the tip gain is
+    0.29059 m/rad ≈ 0.7265 L).
+
+    Inputs are the measured quantities relative to the link's base frame (DESIGN.md §4): the tip
+    slope ``θ_n`` in rad is the slope of the tip tangent relative to the root tangent.
+    """
+
+    def __init__(
+        self,
+        model: LinkModel,
+        modes: int | Sequence[int] = 1,
+        sensors: Sequence[Sensor] | str = ("tip_slope",),
+        reference: str = "root-tangent",
+    ) -> None:
+        """Designs the gains.
+
+        Args:
+            model: the link model whose modes are used.
+            modes: number of retained modes (the first ``modes``), or their indices.
+            sensors: the measurements, in the order of ``y``: ``"tip_slope"`` (rad),
+                ``"tip_deflection"`` (m), ``("slope", node)``, ``("deflection", node)``,
+                ``("deflection_at", x_m)`` (Hermite-interpolated), or
+                ``("strain", x_m[, half_thickness_m])`` (surface strain ``−c w''(x)`` on the +z
+                face; ``c`` defaults to thickness / 2 of a rectangular model).
+            reference: the line the modes are described from before designing the gains:
+                ``"root-tangent"`` (default; the base frame of DESIGN.md §4 — identity for
+                clamped-free), ``"chord"`` or ``"undeformed"``.
+
+        Raises:
+            InvalidParameterError: bad modes or sensors (the message names the sensor index).
+            SingularError: a retained mode no sensor sees, or an ill-conditioned sensor set.
+        """
+
+    @property
+    def model(self) -> LinkModel:
+        """The link model."""
+    @property
+    def gains(self) -> FloatArray:
+        """Gain matrix ``G`` (n_dofs, k): DOF unit per measurement unit (row ``2j`` to the
+        deflection of node ``j``, row ``2j + 1`` to its slope)."""
+    @property
+    def tip_gains(self) -> FloatArray:
+        """Row of ``G`` for the tip deflection, shape (k,); m/rad for the tip slope."""
+    @property
+    def modes(self) -> list[int]:
+        """Retained mode indices."""
+    @property
+    def sensors(self) -> tuple[str, ...]:
+        """Canonical names of the measurements, in order."""
+    @property
+    def reference(self) -> str:
+        """Reference line of the modes used."""
+    @property
+    def condition(self) -> float:
+        """2-norm condition number of the row- and column-equilibrated ``S X_r``."""
+    @property
+    def frequencies_hz(self) -> FloatArray:
+        """Natural frequencies of the retained modes, Hz."""
+
+    def estimate(
+        self,
+        y: ArrayLike,
+        y_rate: ArrayLike | None = None,
+        y_acc: ArrayLike | None = None,
+    ) -> Estimate:
+        """One sample: measurements ``y`` (a float for one sensor, else shape (k,)) and
+        optionally their rates and accelerations.
+
+        Returns:
+            ``tip_deflection`` (float, m), ``deflection`` and ``slope`` (nodes,) in m and rad;
+            with ``y_rate``: ``tip_deflection_rate``, ``deflection_rate``, ``slope_rate``
+            (m/s, rad/s); with ``y_acc``: the ``_acc`` keys (m/s², rad/s²).
+        """
+
+    def estimate_batch(
+        self,
+        slope: ArrayLike,
+        slope_rate: ArrayLike | None = None,
+        slope_acc: ArrayLike | None = None,
+        nodal: bool = True,
+    ) -> BatchEstimate:
+        """Many samples (and links) in one call, GIL released, bit-for-bit equal to calling
+        :meth:`estimate` per sample.
+
+        Args:
+            slope: measurements; for one sensor (the paper's tip slope, rad) shape (N,) or
+                (N, links); for ``k`` sensors (N, k) or (N, links, k).
+            slope_rate: their rates (same shape), optional.
+            slope_acc: their accelerations (same shape), optional.
+            nodal: also return the nodal arrays (set False to save memory).
+
+        Returns:
+            ``tip_deflection`` shaped like the samples ((N,) or (N, links)), m; with ``nodal``,
+            ``deflection`` and ``slope`` shaped (..., nodes) in m and rad. With rates given, the
+            same keys with ``_rate`` (m/s, rad/s); with accelerations, ``_acc`` (m/s², rad/s²).
+            Keys whose input was not given are absent.
+        """
+
+IntArray = npt.NDArray[np.int64]
+
+class Derivatives(TypedDict):
+    """Output of :meth:`Differentiator.differentiate`."""
+
+    angle: FloatArray
+    rate: FloatArray
+    acc: FloatArray
+    index: IntArray
+    delay: float
+
+class Encoder:
+    """An ideal incremental encoder: ``counts = round(angle / q + n)``, ``q = 2π / counts_per_rev``
+    rad, ``n`` optional seeded Gaussian noise in counts. Multi-turn, rounding (zero-mean error,
+    ``|e| ≤ q/2`` without noise)."""
+
+    def __init__(
+        self, counts_per_rev: int, sample_rate: float, noise_counts: float = 0.0, seed: int = 0
+    ) -> None:
+        """Args: counts per revolution (>= 1), sample rate in Hz (> 0), noise standard deviation
+        in counts (>= 0) and its seed."""
+
+    @property
+    def counts_per_rev(self) -> int:
+        """Counts per revolution."""
+    @property
+    def quantum(self) -> float:
+        """``q = 2π / counts_per_rev``, rad per count."""
+    @property
+    def sample_rate(self) -> float:
+        """Sample rate, Hz."""
+    @property
+    def noise_counts(self) -> float:
+        """Noise standard deviation, counts."""
+    @property
+    def seed(self) -> int:
+        """Noise seed (link column ``l`` of a 2-D series uses ``seed + l``)."""
+
+    def read(self, angle: ArrayLike) -> IntArray:
+        """Counts (int64) for a series of true angles in rad, shape (samples,) or
+        (samples, links), read in sample order from the seeded state (every call restarts the
+        noise stream, so the same input gives the same counts)."""
+
+    def quantise(self, angle: ArrayLike) -> FloatArray:
+        """The angle (rad) the counts of :meth:`read` stand for, same shape."""
+
+    def angle(self, counts: IntArray) -> FloatArray:
+        """The angle (rad) that int64 counts stand for, same shape."""
+
+class Differentiator:
+    """Savitzky–Golay differentiator on the last ``window`` encoder counts: a polynomial of
+    ``order`` (2..=4) fitted by least squares, evaluated ``lag`` samples before the newest
+    (default the centre, ``(window − 1) // 2``: linear phase, lowest noise; ``lag = 0`` is causal).
+    Output delay ``lag / sample_rate`` s. Supported windows: 3–11, 13, 15, 17, 19, 21, 25, 31,
+    41, 51."""
+
+    def __init__(
+        self,
+        quantum: float,
+        sample_rate: float,
+        window: int = 9,
+        order: int = 4,
+        lag: int | None = None,
+    ) -> None:
+        """Args: quantum in rad per count, sample rate in Hz, window length, polynomial order,
+        lag in samples (< window)."""
+
+    @staticmethod
+    def for_encoder(
+        encoder: Encoder, window: int = 9, order: int = 4, lag: int | None = None
+    ) -> Differentiator:
+        """A differentiator matched to ``encoder``'s quantum and sample rate."""
+
+    @property
+    def window(self) -> int:
+        """Window length, samples."""
+    @property
+    def order(self) -> int:
+        """Polynomial order."""
+    @property
+    def lag(self) -> int:
+        """Lag of the output, samples."""
+    @property
+    def delay(self) -> float:
+        """Delay of the output, s."""
+    @property
+    def sample_rate(self) -> float:
+        """Sample rate, Hz."""
+    @property
+    def quantum(self) -> float:
+        """Quantum, rad per count."""
+
+    def coefficients(self, d: int) -> FloatArray:
+        """Weights for derivative ``d`` (0 angle, 1 rate, 2 acceleration), oldest sample first,
+        in rad/s^d per rad of input, shape (window,)."""
+
+    def response_error(self, d: int, omega: float) -> float:
+        """Bias of derivative ``d`` for a unit-amplitude sinusoid of circular frequency
+        ``omega`` (rad/s), in rad/s^d."""
+
+    def bandwidth(self, d: int, tolerance: float) -> float:
+        """Frequency in Hz (up to Nyquist) below which derivative ``d``'s relative error stays
+        under ``tolerance``."""
+
+    def differentiate(self, counts: IntArray) -> Derivatives:
+        """Angle (rad), rate (rad/s) and acceleration (rad/s²) from int64 counts shaped
+        (samples,) or (samples, links).
+
+        Returns:
+            ``angle``, ``rate``, ``acc`` of shape (samples − window + 1, ...), output ``i``
+            referring to sample ``index[i] = i + window − 1 − lag`` (int64, shape (M,)), and
+            ``delay`` in s. The first ``window − 1`` samples give no output (nothing is padded).
+        """

@@ -11,6 +11,7 @@ stack ``tcp_x``, ``tcp_y``, ``tcp_z`` (and their derivatives) into (samples, 3) 
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -111,6 +112,26 @@ class Record(Mapping[str, FloatArray]):
                 return int(self._data[m.group(2)].shape[1])
         return 0
 
+    def save(self, directory: str | Path, stem: str = "simulation") -> tuple[Path, Path]:
+        """Writes ``directory/<stem>.csv`` and ``<stem>.json`` in the layout of
+        ``flexkin simulate`` (header of column names, shortest round-trip floats; metadata with a
+        ``columns`` list), each atomically (temporary file, then rename), data first."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        cols = [self.column(n) for n in self.columns]
+        lines = [",".join(self.columns)]
+        for row in zip(*cols):
+            lines.append(",".join(repr(float(v)) for v in row))
+        meta = dict(self.metadata)
+        meta["columns"] = [
+            {"name": n, "unit": self.units.get(n, ""), "description": self.descriptions.get(n, "")}
+            for n in self.columns
+        ]
+        csv_path, json_path = out / f"{stem}.csv", out / f"{stem}.json"
+        _write_atomic(csv_path, "\n".join(lines) + "\n")
+        _write_atomic(json_path, json.dumps(meta, indent=2) + "\n")
+        return csv_path, json_path
+
     def column(self, name: str) -> FloatArray:
         """An original column by its file name, e.g. ``l2_tip_slope`` or ``tcp_x``."""
         if name not in self._index:
@@ -119,6 +140,15 @@ class Record(Mapping[str, FloatArray]):
         if m and m.group(2) in self._data and name not in self._data:
             return self._data[m.group(2)][:, int(m.group(1)) - 1]
         return self._data[name]
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
 
 
 def _find_stem(directory: Path, stem: str | None) -> str:

@@ -58,7 +58,7 @@ def test_not_numbers_names_the_argument(delta: flexkin.Delta) -> None:
     with pytest.raises(flexkin.DtypeError, match=r"argument 'p'"):
         delta.inverse(["a", "b", "c"])
     with pytest.raises(flexkin.DtypeError, match=r"argument 'delta'"):
-        delta.forward_flexible(np.zeros(3), {"x": 1})
+        delta.forward_flexible(np.zeros(3), {"x": 1})  # type: ignore[arg-type]
 
 
 def test_sequences_are_converted(delta: flexkin.Delta) -> None:

@@ -7,7 +7,10 @@ use pyo3::prelude::*;
 
 mod arrays;
 mod delta;
+mod encoder;
 mod errors;
+mod link;
+mod sensor;
 
 /// The native module. Its public names are re-exported (with `__all__`) by the `flexkin` package.
 #[pymodule]
@@ -15,5 +18,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     m.add_class::<delta::Delta>()?;
+    m.add_class::<link::LinkModel>()?;
+    m.add_class::<sensor::VirtualSensor>()?;
+    m.add_class::<encoder::Encoder>()?;
+    m.add_class::<encoder::Differentiator>()?;
     Ok(())
 }

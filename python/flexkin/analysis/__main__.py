@@ -119,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if "tcp" in ev.metrics:
         m = ev.metrics["tcp"]
         cells = ", ".join(
-            f"{a} {e:.3g} m ({100 * r:.4f}%)" for a, e, r in zip("xyz", m["max_abs_error"], m["relative_error"])
+            f"{a} {e:.3g} m ({100 * r:.3g}%)" for a, e, r in zip("xyz", m["max_abs_error"], m["relative_error"])
         )
         print(f"{'tcp':>22}: {cells}")
     return 0

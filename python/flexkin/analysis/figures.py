@@ -84,22 +84,23 @@ def plot_tcp_trajectory(
     tt = _time(t)
     p = _as_2d("tcp", tcp, tt.size)
     est = None if tcp_estimate is None else _as_2d("tcp_estimate", tcp_estimate, tt.size)
-    fig = Figure(figsize=(11.0, 6.0), layout="constrained")
-    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    fig = Figure(figsize=(12.0, 6.0), layout="constrained")
+    gs = fig.add_gridspec(3, 2, width_ratios=[1.1, 1.0], wspace=0.08)
+    ax3 = fig.add_subplot(gs[:, 0], projection="3d")
     ax3.plot(p[:, 0], p[:, 1], p[:, 2], lw=0.8, label="reference")
     if est is not None:
         ax3.plot(est[:, 0], est[:, 1], est[:, 2], "--", lw=0.8, label="estimate")
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
-    ax3.set_zlabel("z [m]")  # type: ignore[attr-defined]
+    ax3.set_zlabel("z [m]", labelpad=8)
     ax3.set_title("TCP trajectory (Fig. 8)")
-    ax3.legend()
+    ax3.legend(loc="upper left")
     for k in range(3):
-        ax = fig.add_subplot(3, 2, 2 * k + 2)
+        ax = fig.add_subplot(gs[k, 1])
         ax.plot(tt, p[:, k], lw=0.8, label="reference")
         if est is not None:
             ax.plot(tt, est[:, k], "--", lw=0.8, label="estimate")
-        ax.set_ylabel(f"{AXES[k]} [m]")
+        ax.set_ylabel(f"TCP {AXES[k]} [m]")
         ax.grid(True, alpha=0.3)
         if k == 2:
             ax.set_xlabel("t [s]")
@@ -224,7 +225,7 @@ def plot_tcp_error(
         rel = 100.0 * mx / rng if rng > 0 else float("nan")
         axes[k].plot(tt, err, lw=0.8, color="C3")
         axes[k].set_ylabel(f"{AXES[k]} error [m]")
-        axes[k].set_title(f"max |error| {mx:.3g} m = {rel:.4f}% of range {rng:.3g} m", fontsize="small")
+        axes[k].set_title(f"max |error| {mx:.3g} m = {rel:.3g}% of range {rng:.3g} m", fontsize="small")
         axes[k].grid(True, alpha=0.3)
     axes[2].set_xlabel("t [s]")
     fig.suptitle("TCP estimation error (Fig. 13)")

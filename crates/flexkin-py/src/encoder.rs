@@ -1,0 +1,431 @@
+//! `flexkin.Encoder` and `flexkin.Differentiator`: the encoder model and the Savitzky–Golay
+//! differentiator of `flexkin::encoder`, over whole series.
+
+use flexkin::encoder::{Derivatives, Encoder as CoreEncoder, EncoderError, SavitzkyGolay};
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays::{F64Arg, array};
+use crate::errors::{Kind, err};
+
+fn enc_err(context: &str, e: &EncoderError) -> PyErr {
+    let kind = match e {
+        EncoderError::NonFiniteAngle => Kind::NonFinite,
+        _ => Kind::InvalidParameter,
+    };
+    err(kind, format!("{context}: {e}"))
+}
+
+/// An incremental encoder (see the stub).
+#[pyclass(module = "flexkin", name = "Encoder", frozen)]
+pub struct Encoder {
+    enc: CoreEncoder,
+    noise_counts: f64,
+    seed: u64,
+}
+
+/// Series of shape (samples,) or (samples, links): the leading count and the number of columns.
+fn series_shape(shape: &[usize], what: &str, name: &str) -> PyResult<(usize, usize)> {
+    match shape {
+        [n] => Ok((*n, 1)),
+        [n, l] => Ok((*n, *l)),
+        _ => Err(err(
+            Kind::Shape,
+            format!(
+                "argument '{name}' of {what} must have shape (samples,) or (samples, links), got {shape:?}"
+            ),
+        )),
+    }
+}
+
+#[pymethods]
+impl Encoder {
+    #[new]
+    #[pyo3(signature = (counts_per_rev, sample_rate, noise_counts = 0.0, seed = 0))]
+    fn new(counts_per_rev: u64, sample_rate: f64, noise_counts: f64, seed: u64) -> PyResult<Self> {
+        let enc = CoreEncoder::new(counts_per_rev, sample_rate)
+            .and_then(|e| e.with_noise(noise_counts, seed))
+            .map_err(|e| enc_err("Encoder", &e))?;
+        Ok(Self {
+            enc,
+            noise_counts,
+            seed,
+        })
+    }
+
+    #[getter]
+    fn counts_per_rev(&self) -> u64 {
+        self.enc.counts_per_rev()
+    }
+    #[getter]
+    fn quantum(&self) -> f64 {
+        self.enc.quantum()
+    }
+    #[getter]
+    fn sample_rate(&self) -> f64 {
+        self.enc.sample_rate()
+    }
+    #[getter]
+    fn noise_counts(&self) -> f64 {
+        self.noise_counts
+    }
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Encoder(counts_per_rev={}, sample_rate={}, noise_counts={}, seed={})",
+            self.enc.counts_per_rev(),
+            self.enc.sample_rate(),
+            self.noise_counts,
+            self.seed
+        )
+    }
+
+    /// Counts for a series of true angles (rad); see the stub.
+    fn read<'py>(
+        &self,
+        py: Python<'py>,
+        angle: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
+        let a = F64Arg::new(angle, "angle")?;
+        let shape = a.shape().to_vec();
+        let (n, links) = series_shape(&shape, "Encoder.read", "angle")?;
+        a.check_finite()?;
+        let data = a.data();
+        let base = self.enc;
+        let seed = self.seed;
+        let noise = self.noise_counts;
+        let counts = py
+            .detach(|| -> Result<Vec<i64>, (usize, EncoderError)> {
+                let mut out = vec![0i64; n * links];
+                for l in 0..links {
+                    // Each link column gets its own noise stream (seed + link index).
+                    let mut enc = base
+                        .with_noise(noise, seed.wrapping_add(l as u64))
+                        .map_err(|e| (0, e))?;
+                    for s in 0..n {
+                        out[s * links + l] = enc
+                            .read(data[s * links + l])
+                            .map_err(|e| (s * links + l, e))?;
+                    }
+                }
+                Ok(out)
+            })
+            .map_err(|(i, e)| {
+                enc_err(
+                    &format!("Encoder.read: argument 'angle' at flat index {i}"),
+                    &e,
+                )
+            })?;
+        let arr = ArrayD::from_shape_vec(IxDyn(&shape), counts)
+            .map_err(|e| err(Kind::Shape, format!("internal shape error: {e}")))?;
+        Ok(arr.into_pyarray(py))
+    }
+
+    /// The quantised angle (rad) for a series of true angles: `angle(read(angle))`.
+    fn quantise<'py>(
+        &self,
+        py: Python<'py>,
+        angle: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let counts = self.read(py, angle)?;
+        let shape = counts.shape().to_vec();
+        let c = counts.readonly();
+        let q: Vec<f64> = c.as_array().iter().map(|&k| self.enc.angle(k)).collect();
+        array(py, &shape, q)
+    }
+
+    /// The angle (rad) that integer counts stand for.
+    fn angle<'py>(
+        &self,
+        py: Python<'py>,
+        counts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let c = int_counts(counts)?;
+        let shape = c.shape().to_vec();
+        let q: Vec<f64> = c.as_array().iter().map(|&k| self.enc.angle(k)).collect();
+        array(py, &shape, q)
+    }
+}
+
+/// An int64 counts array (other integer dtypes and floats are refused).
+fn int_counts<'py>(obj: &Bound<'py, PyAny>) -> PyResult<numpy::PyReadonlyArrayDyn<'py, i64>> {
+    if let Ok(a) = obj.cast::<PyArrayDyn<i64>>() {
+        return a.try_readonly().map_err(|e| {
+            err(
+                Kind::InvalidParameter,
+                format!("argument 'counts' is being written elsewhere: {e}"),
+            )
+        });
+    }
+    let got = match obj.cast::<PyUntypedArray>() {
+        Ok(a) => format!("dtype {}", a.dtype().str()?),
+        Err(_) => obj
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_default(),
+    };
+    Err(err(
+        Kind::Dtype,
+        format!("argument 'counts' must be an int64 numpy array (from Encoder.read), got {got}"),
+    ))
+}
+
+macro_rules! sg_enum {
+    ($($v:ident = $n:literal),* $(,)?) => {
+        /// A Savitzky–Golay differentiator of one of the supported window lengths.
+        // Sizes differ by window; every variant is a plain Copy array, boxing buys nothing.
+        #[allow(clippy::large_enum_variant)]
+        #[derive(Clone, Copy)]
+        enum SgAny { $($v(SavitzkyGolay<$n>)),* }
+
+        /// Window lengths supported by `Differentiator`.
+        const WINDOWS: &[usize] = &[$($n),*];
+
+        impl SgAny {
+            fn new(window: usize, quantum: f64, rate: f64, order: usize, lag: usize) -> Result<Option<Self>, EncoderError> {
+                Ok(match window {
+                    $($n => Some(SgAny::$v(SavitzkyGolay::<$n>::new(quantum, rate, order, lag)?)),)*
+                    _ => None,
+                })
+            }
+            fn push(&mut self, c: i64) -> Option<Derivatives> {
+                match self { $(SgAny::$v(s) => s.push(c)),* }
+            }
+            fn delay(&self) -> f64 {
+                match self { $(SgAny::$v(s) => s.delay()),* }
+            }
+            fn lag(&self) -> usize {
+                match self { $(SgAny::$v(s) => s.lag()),* }
+            }
+            fn order(&self) -> usize {
+                match self { $(SgAny::$v(s) => s.order()),* }
+            }
+            fn coefficients(&self, d: usize) -> Option<Vec<f64>> {
+                match self { $(SgAny::$v(s) => s.coefficients(d).map(|c| c.to_vec())),* }
+            }
+            fn response_error(&self, d: usize, omega: f64) -> Option<f64> {
+                match self { $(SgAny::$v(s) => s.response_error(d, omega)),* }
+            }
+            fn bandwidth(&self, d: usize, tol: f64) -> Option<f64> {
+                match self { $(SgAny::$v(s) => s.bandwidth(d, tol)),* }
+            }
+            fn reset(&mut self) {
+                match self { $(SgAny::$v(s) => s.reset()),* }
+            }
+        }
+    };
+}
+
+sg_enum!(
+    W3 = 3,
+    W4 = 4,
+    W5 = 5,
+    W6 = 6,
+    W7 = 7,
+    W8 = 8,
+    W9 = 9,
+    W10 = 10,
+    W11 = 11,
+    W13 = 13,
+    W15 = 15,
+    W17 = 17,
+    W19 = 19,
+    W21 = 21,
+    W25 = 25,
+    W31 = 31,
+    W41 = 41,
+    W51 = 51,
+);
+
+/// A Savitzky–Golay differentiator (see the stub).
+#[pyclass(module = "flexkin", name = "Differentiator", frozen)]
+pub struct Differentiator {
+    sg: SgAny,
+    window: usize,
+    sample_rate: f64,
+    quantum: f64,
+}
+
+fn build_sg(
+    window: usize,
+    quantum: f64,
+    sample_rate: f64,
+    order: usize,
+    lag: Option<usize>,
+) -> PyResult<Differentiator> {
+    let lag = lag.unwrap_or(window.saturating_sub(1) / 2);
+    let sg = SgAny::new(window, quantum, sample_rate, order, lag)
+        .map_err(|e| enc_err("Differentiator", &e))?
+        .ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                format!("parameter 'window' must be one of {WINDOWS:?}, got {window}"),
+            )
+        })?;
+    Ok(Differentiator {
+        sg,
+        window,
+        sample_rate,
+        quantum,
+    })
+}
+
+#[pymethods]
+impl Differentiator {
+    #[new]
+    #[pyo3(signature = (quantum, sample_rate, window = 9, order = 4, lag = None))]
+    fn new(
+        quantum: f64,
+        sample_rate: f64,
+        window: usize,
+        order: usize,
+        lag: Option<usize>,
+    ) -> PyResult<Self> {
+        build_sg(window, quantum, sample_rate, order, lag)
+    }
+
+    /// Matched to an encoder's quantum and sample rate.
+    #[staticmethod]
+    #[pyo3(signature = (encoder, window = 9, order = 4, lag = None))]
+    fn for_encoder(
+        encoder: &Encoder,
+        window: usize,
+        order: usize,
+        lag: Option<usize>,
+    ) -> PyResult<Self> {
+        build_sg(
+            window,
+            encoder.enc.quantum(),
+            encoder.enc.sample_rate(),
+            order,
+            lag,
+        )
+    }
+
+    #[getter]
+    fn window(&self) -> usize {
+        self.window
+    }
+    #[getter]
+    fn order(&self) -> usize {
+        self.sg.order()
+    }
+    #[getter]
+    fn lag(&self) -> usize {
+        self.sg.lag()
+    }
+    #[getter]
+    fn delay(&self) -> f64 {
+        self.sg.delay()
+    }
+    #[getter]
+    fn sample_rate(&self) -> f64 {
+        self.sample_rate
+    }
+    #[getter]
+    fn quantum(&self) -> f64 {
+        self.quantum
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Differentiator(quantum={}, sample_rate={}, window={}, order={}, lag={})",
+            self.quantum,
+            self.sample_rate,
+            self.window,
+            self.sg.order(),
+            self.sg.lag()
+        )
+    }
+
+    /// Coefficients for derivative `d` (0, 1, 2), oldest sample first, rad/s^d per rad.
+    fn coefficients<'py>(
+        &self,
+        py: Python<'py>,
+        d: usize,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let c = self.sg.coefficients(d).ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                format!("argument 'd' must be 0, 1 or 2, got {d}"),
+            )
+        })?;
+        array(py, &[c.len()], c)
+    }
+
+    /// Bias of derivative `d` for a unit sinusoid of circular frequency `omega` (rad/s).
+    fn response_error(&self, d: usize, omega: f64) -> PyResult<f64> {
+        self.sg.response_error(d, omega).ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                format!("arguments 'd' (0..=2) and 'omega' (finite, >= 0) invalid: d = {d}, omega = {omega}"),
+            )
+        })
+    }
+
+    /// Frequency (Hz) up to which the relative error of derivative `d` stays below `tolerance`.
+    fn bandwidth(&self, d: usize, tolerance: f64) -> PyResult<f64> {
+        self.sg.bandwidth(d, tolerance).ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                format!("arguments 'd' (0..=2) and 'tolerance' (finite, > 0) invalid: d = {d}, tolerance = {tolerance}"),
+            )
+        })
+    }
+
+    /// Angle, rate and acceleration from a series of counts; see the stub.
+    fn differentiate<'py>(
+        &self,
+        py: Python<'py>,
+        counts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let c = int_counts(counts)?;
+        let shape = c.shape().to_vec();
+        let (n, links) = series_shape(&shape, "Differentiator.differentiate", "counts")?;
+        let data: Vec<i64> = c.as_array().iter().copied().collect();
+        let w = self.window;
+        let m = n.saturating_sub(w - 1);
+        let base = self.sg;
+        let (angle, rate, acc) = py.detach(|| {
+            let mut angle = vec![0.0; m * links];
+            let mut rate = vec![0.0; m * links];
+            let mut acc = vec![0.0; m * links];
+            for l in 0..links {
+                let mut sg = base;
+                sg.reset();
+                for s in 0..n {
+                    if let Some(d) = sg.push(data[s * links + l]) {
+                        let o = (s + 1 - w) * links + l;
+                        angle[o] = d.angle;
+                        rate[o] = d.rate;
+                        acc[o] = d.acceleration;
+                    }
+                }
+            }
+            (angle, rate, acc)
+        });
+        let mut out_shape = shape.clone();
+        out_shape[0] = m;
+        let lag = self.sg.lag();
+        let index: Vec<i64> = (0..m).map(|i| (i + w - 1 - lag) as i64).collect();
+        let out = PyDict::new(py);
+        out.set_item("angle", array(py, &out_shape, angle)?)?;
+        out.set_item("rate", array(py, &out_shape, rate)?)?;
+        out.set_item("acc", array(py, &out_shape, acc)?)?;
+        out.set_item(
+            "index",
+            ArrayD::from_shape_vec(IxDyn(&[m]), index)
+                .map_err(|e| err(Kind::Shape, format!("internal shape error: {e}")))?
+                .into_pyarray(py),
+        )?;
+        out.set_item("delay", self.sg.delay())?;
+        Ok(out)
+    }
+}
