@@ -28,6 +28,7 @@ from flexkin._native import (
     __version__,
 )
 from flexkin._record import Record, load_run
+from flexkin._sim import preset, simulate, validate_config
 
 __all__ = [
     "ConvergenceError",
@@ -47,4 +48,7 @@ __all__ = [
     "VirtualSensor",
     "__version__",
     "load_run",
+    "preset",
+    "simulate",
+    "validate_config",
 ]

@@ -12,7 +12,7 @@ Conventions for every function here:
 - Long loops run in Rust with the GIL released.
 """
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TypedDict
 
 import numpy as np
@@ -619,3 +619,16 @@ class Differentiator:
             referring to sample ``index[i] = i + window − 1 − lag`` (int64, shape (M,)), and
             ``delay`` in s. The first ``window − 1`` samples give no output (nothing is padded).
         """
+
+def sim_preset_json(name: str) -> str:
+    """A preset simulator config as JSON text (private; use :func:`flexkin.preset`)."""
+
+def sim_validate(kind: str, text: str) -> str:
+    """Parses (``kind`` "json" or "toml") and validates a config; returns normalised JSON
+    (private; use :func:`flexkin.validate_config`)."""
+
+def sim_run(
+    kind: str, text: str, progress: Callable[[float, float], object] | None = None
+) -> tuple[list[str], FloatArray, str]:
+    """Runs a config; returns (column names, data (samples, columns), metadata JSON) (private;
+    use :func:`flexkin.simulate`)."""

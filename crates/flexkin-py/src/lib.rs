@@ -11,6 +11,7 @@ mod encoder;
 mod errors;
 mod link;
 mod sensor;
+mod sim;
 
 /// The native module. Its public names are re-exported (with `__all__`) by the `flexkin` package.
 #[pymodule]
@@ -22,5 +23,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sensor::VirtualSensor>()?;
     m.add_class::<encoder::Encoder>()?;
     m.add_class::<encoder::Differentiator>()?;
+    m.add_function(wrap_pyfunction!(sim::sim_preset_json, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::sim_validate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::sim_run, m)?)?;
     Ok(())
 }
