@@ -74,7 +74,10 @@ def _write_json_atomic(path: Path, obj: Any) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
-    ap = argparse.ArgumentParser(prog="python -m flexkin.analysis", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m flexkin.analysis",
+        description="The paper's figures (Fig. 8, 10-13) and error metrics from a simulation run.",
+    )
     ap.add_argument("run_dir", type=Path, help="directory written by 'flexkin simulate --out'")
     ap.add_argument("out_dir", type=Path, help="where to write the figures (created)")
     ap.add_argument("--stem", default=None, help="file stem of the run (default: simulation)")
