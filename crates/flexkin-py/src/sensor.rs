@@ -169,18 +169,38 @@ impl VirtualSensor {
         let k = self.k();
         let nodes = self.n_nodes;
         let gm = &self.gm;
+        // The gain rows are borrowed once; each sample is then a few dot products written straight
+        // into the output buffers (no per-sample allocation). The dot product is the same
+        // expression as `GainMatrix::estimate`, so the batch equals the per-sample path bit for
+        // bit.
+        let rows: Vec<&[f64]> = (0..2 * nodes).filter_map(|d| gm.row(d)).collect();
         py.detach(|| {
             let mut out = Outputs {
                 tip: Vec::with_capacity(count),
                 deflection: Vec::with_capacity(if nodal { count * nodes } else { 0 }),
                 slope: Vec::with_capacity(if nodal { count * nodes } else { 0 }),
             };
+            let dot =
+                |row: &[f64], ys: &[f64]| -> f64 { row.iter().zip(ys).map(|(g, v)| g * v).sum() };
             for s in 0..count {
-                let q = gm.estimate(&y[s * k..(s + 1) * k]).map_err(|e| (s, e))?;
-                out.tip.push(q[2 * nodes - 2]);
+                let ys = &y[s * k..(s + 1) * k];
+                if let Some(index) = ys.iter().position(|v| !v.is_finite()) {
+                    return Err((s, EstimatorError::NonFiniteInput { index }));
+                }
+                let tip = dot(rows[2 * nodes - 2], ys);
+                if !tip.is_finite() {
+                    return Err((s, EstimatorError::Overflow));
+                }
+                out.tip.push(tip);
                 if nodal {
-                    out.deflection.extend(q.iter().step_by(2));
-                    out.slope.extend(q.iter().skip(1).step_by(2));
+                    for j in 0..nodes {
+                        let (w, t) = (dot(rows[2 * j], ys), dot(rows[2 * j + 1], ys));
+                        if !(w.is_finite() && t.is_finite()) {
+                            return Err((s, EstimatorError::Overflow));
+                        }
+                        out.deflection.push(w);
+                        out.slope.push(t);
+                    }
                 }
             }
             Ok(out)
