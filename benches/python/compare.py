@@ -39,6 +39,8 @@ except ImportError:  # the Python package is optional for this script
 E, RHO, B, H, L = 71e9, 2740.0, 0.015, 0.003, 0.400
 EI = E * B * H**3 / 12.0
 RHO_A = RHO * B * H
+# Euler-Bernoulli clamped-free ω1 = (β1 L)² √(EI / (ρA L⁴)), β1 L = 1.87510407 (rad/s).
+W1_EXACT = 1.87510407**2 * np.sqrt(EI / (RHO_A * L**4))
 
 
 def machine() -> str:
@@ -149,7 +151,7 @@ def modal(sizes: list[int], min_time: float) -> None:
         "Rust columns: medians from the last `cargo bench --bench modal` "
         "(target/criterion), run just before this script.\n"
     )
-    cols = ["n", "scipy eigh all", "scipy eigh 5", "scipy eigsh SI 5"]
+    cols = ["n", "scipy eigsh ω1 rel. err", "scipy eigh all", "scipy eigh 5", "scipy eigsh SI 5"]
     cols += [
         "Rust dense 5",
         "Rust dense all",
@@ -159,7 +161,11 @@ def modal(sizes: list[int], min_time: float) -> None:
         "eigsh / Rust banded",
     ]
     if flexkin is not None:
-        cols += ["flexkin LinkModel.omega(5)", "eigh all / flexkin", "eigsh / flexkin"]
+        cols += [
+            "flexkin LinkModel.omega(5)",
+            "eigh-5 / flexkin",
+            "eigsh / flexkin",
+        ]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for n in sizes:
@@ -181,7 +187,7 @@ def modal(sizes: list[int], min_time: float) -> None:
             )
         else:
             t_all = t_5 = float("nan")
-        row = [str(n), fmt(t_all), fmt(t_5), fmt(t_si)]
+        row = [str(n), f"{w_ref[0] / W1_EXACT - 1:.1e}", fmt(t_all), fmt(t_5), fmt(t_si)]
         rd = criterion_median("modal_first5", "dense", n)
         rb = criterion_median("modal_first5", "banded", n)
         ra = criterion_median("modal_first5", "dense_all_modes", n)
@@ -202,11 +208,14 @@ def modal(sizes: list[int], min_time: float) -> None:
                 assert np.allclose(kf, k, rtol=1e-12, atol=1e-12 * abs(k).max()), "K differs"
                 assert np.allclose(mf, m, rtol=1e-12, atol=1e-12 * abs(m).max()), "M differs"
             w = link.omega(5)
-            assert abs(w[0] / w_ref[0] - 1) < 1e-8, (w[0], w_ref[0])
+            # Coarse meshes: same discrete problem as scipy; fine meshes: the analytic ω1 (scipy's
+            # own ω1 loses digits there, see its error column).
+            w_check = w_ref[0] if n < 100 else W1_EXACT
+            assert abs(w[0] / w_check - 1) < 1e-8, (w[0], w_check)
             t_fk = timeit(
                 lambda: flexkin.LinkModel(L, E, RHO, B, H, n, "clamped-free").omega(5), min_time
             )
-            row += [fmt(t_fk), f"{t_all / t_fk:.1f}x", f"{t_si / t_fk:.1f}x"]
+            row += [fmt(t_fk), ratio(t_5, t_fk), ratio(t_si, t_fk)]
         print("| " + " | ".join(row) + " |")
         sys.stdout.flush()
 
