@@ -8,6 +8,7 @@ Rust metric code, from `paper/simulation.csv` (the reference's truth) and `paper
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -20,9 +21,14 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("reproduce")
+    # The binary `cargo test --workspace` already built (scripts/test-all.sh runs it first);
+    # `cargo run -p flexkin-cli` would rebuild it with another feature set.
+    built = ROOT / "target" / "debug" / "flexkin"
+    exe = os.environ.get("FLEXKIN_BIN") or (str(built) if built.is_file() else None)
+    command = [exe] if exe else ["cargo", "run", "-q", "-p", "flexkin-cli", "--"]
     subprocess.run(
         [
-            "cargo", "run", "-q", "-p", "flexkin-cli", "--", "reproduce",
+            *command, "reproduce",
             "--out", str(out), "--duration", "0.3", "--hub-duration", "0.2",
             "--sweep-duration", "0.2", "--sweep-amplitudes", "0.2", "--sweep-frequencies", "3",
             "--quiet", "--no-figures",
