@@ -4,12 +4,19 @@
 //! link along +x, bending in the x–z plane (spring axes along y), gravity along −z. The base
 //! frame of DESIGN.md §4 is the clamp (cantilever: world; hub: the hub frame, i.e. world rotated
 //! by the hub angle about y). The tip-slope encoder reads the tip slope relative to the clamp.
+//!
+//! The hub-driven link is simulated **in the hub frame**: the clamp is fixed and every segment
+//! carries the exact fictitious loads of the prescribed rotation ω = θ̇ ŷ, α = θ̈ ŷ about the hub
+//! axis — Euler `−m α×r`, centrifugal `−m ω×(ω×r)`, Coriolis `−2m ω×v` at its centre of mass and
+//! the Euler torque `−I_yy θ̈ ŷ` — plus gravity rotated into the hub frame, `Ry(−θ) g`. (Driving a
+//! kinematic hub joint by overwriting its velocity instead leaves the chain's relative
+//! coordinates untouched, so the hub's acceleration never reaches the link: with gravity off that
+//! link did not bend at all.) The motion is planar, so the gyroscopic cross terms vanish.
 
 use rapier3d_f64::prelude::*;
 
 use crate::chain::{
-    self, ChainHandles, ChainLayout, axis_y, build_chain, chain_state, node_quantities, revolute,
-    spring_energy,
+    self, ChainHandles, ChainLayout, build_chain, chain_state, node_quantities, spring_energy,
 };
 use crate::config::{CantileverConfig, HubConfig, LinkSpec, Numerics};
 use crate::energy::{BodyInfo, GRAVITY};
@@ -54,6 +61,19 @@ impl Root {
             }
         }
     }
+    fn acceleration(&self, t: f64) -> f64 {
+        match *self {
+            Root::Fixed => 0.0,
+            Root::Hub {
+                amplitude,
+                frequency_hz,
+                ..
+            } => {
+                let w = std::f64::consts::TAU * frequency_hz;
+                -amplitude * w * w * (w * t).sin()
+            }
+        }
+    }
 }
 
 /// A built single-link world.
@@ -61,7 +81,6 @@ pub(crate) struct SingleLink {
     pub layout: ChainLayout,
     chain: ChainHandles,
     root: Root,
-    hub_joint: Option<MultibodyJointHandle>,
     tip_load: f64,
     nodes: usize,
     counts: u64,
@@ -116,42 +135,17 @@ impl SingleParams<'_> {
 /// Builds the world of a single-link scenario.
 pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLink {
     let layout = ChainLayout::new(p.link, p.segments, p.damping_ratio);
-    world.gravity = if p.gravity {
+    // In the hub frame gravity turns with the hub: it is applied per body in `before_step`.
+    world.gravity = if p.gravity && matches!(p.root, Root::Fixed) {
         DVec3::new(0.0, 0.0, -GRAVITY)
     } else {
         DVec3::ZERO
     };
     let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
     let mut bodies = Vec::new();
-    let (root_body, root_frame, hub_joint) = match p.root {
-        Root::Fixed => (ground, Pose::IDENTITY, None),
-        Root::Hub { radius, .. } => {
-            // The hub body carries the link's root half segment (its motion is prescribed, so
-            // its mass only enters the reported energy).
-            let mp0 = layout.seg_mass_props(0);
-            let mp = MassProperties::new(
-                mp0.local_com + DVec3::new(radius, 0.0, 0.0),
-                mp0.mass(),
-                mp0.principal_inertia(),
-            );
-            let hub = world.bodies.insert(
-                RigidBodyBuilder::dynamic()
-                    .can_sleep(false)
-                    .additional_mass_properties(mp)
-                    .build(),
-            );
-            bodies.push(BodyInfo::new(hub, &mp));
-            let j = revolute(DVec3::ZERO, axis_y(), DVec3::ZERO, axis_y());
-            let jh = world
-                .multibody_joints
-                .insert_kinematic(ground, hub, j, true)
-                .expect("hub joint");
-            (
-                hub,
-                Pose::from_translation(DVec3::new(radius, 0.0, 0.0)),
-                Some(jh),
-            )
-        }
+    let (root_body, root_frame) = match p.root {
+        Root::Fixed => (ground, Pose::IDENTITY),
+        Root::Hub { radius, .. } => (ground, Pose::from_translation(DVec3::new(radius, 0.0, 0.0))),
     };
     let chain = build_chain(world, root_body, root_frame, &layout);
     for (j, &h) in chain.bodies.iter().enumerate() {
@@ -179,14 +173,12 @@ pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLin
         layout,
         chain,
         root: p.root.clone(),
-        hub_joint,
         tip_load: p.tip_load,
         nodes: p.numerics.nodes,
         counts: p.numerics.encoder_counts_per_rev,
         gravity: p.gravity,
         bodies,
     };
-    s.set_hub_rate(world, s.root.rate(0.0));
     sync_poses(world, s.chain.joints[0]);
     sync_velocities(world, s.chain.joints[0]);
     s
@@ -238,12 +230,33 @@ pub(crate) fn sync_poses(world: &mut PhysicsWorld, jh: MultibodyJointHandle) {
 }
 
 impl SingleLink {
-    fn set_hub_rate(&self, world: &mut PhysicsWorld, v: f64) {
-        if let Some(jh) = self.hub_joint
-            && let Some((mb, id)) = world.multibody_joints.get_mut(jh)
-            && let Some(idx) = mb.link(id).map(|l| l.assembly_id())
-        {
-            mb.generalized_velocity_mut()[idx] = v;
+    /// Loads of the hub frame's rotation on every segment at time `t` (module docs).
+    fn apply_hub_loads(&self, world: &mut PhysicsWorld, t: f64) {
+        let (theta, omega, alpha) = (
+            self.root.angle(t),
+            self.root.rate(t),
+            self.root.acceleration(t),
+        );
+        let w = DVec3::new(0.0, omega, 0.0);
+        let a = DVec3::new(0.0, alpha, 0.0);
+        let (sn, cs) = theta.sin_cos();
+        let g = if self.gravity {
+            DVec3::new(sn * GRAVITY, 0.0, -cs * GRAVITY)
+        } else {
+            DVec3::ZERO
+        };
+        for b in &self.bodies {
+            let rb = &mut world.bodies[b.handle];
+            let r = rb.center_of_mass();
+            let v = rb.linvel();
+            let m = b.mass;
+            let force = m * g - m * a.cross(r) - m * w.cross(w.cross(r)) - 2.0 * m * w.cross(v);
+            // The segment's rotational inertia about the bending (y) axis: its local y is world y.
+            let torque = DVec3::new(0.0, -b.inertia.y * alpha, 0.0);
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force(force, false);
+            rb.add_torque(torque, false);
         }
     }
 
@@ -324,10 +337,9 @@ impl Scenario for SingleLink {
     }
 
     fn before_step(&mut self, world: &mut PhysicsWorld, t: f64, dt: f64) {
-        if let Some(jh) = self.hub_joint {
-            let (q, _) = chain::joint_state(world, jh, 3);
-            let target = self.root.angle(t + dt);
-            self.set_hub_rate(world, (target - q) / dt);
+        let _ = dt;
+        if matches!(self.root, Root::Hub { .. }) {
+            self.apply_hub_loads(world, t);
         }
         if self.tip_load != 0.0 {
             let p = self.tip_point(world);
@@ -368,10 +380,7 @@ impl Scenario for SingleLink {
         }
         put(nq.theta_base[n], false);
         put(quantise(nq.theta_base[n], self.counts), false);
-        let (hq, hqd) = match self.hub_joint {
-            Some(jh) => chain::joint_state(world, jh, 3),
-            None => (0.0, 0.0),
-        };
+        let (hq, hqd) = (self.root.angle(t), self.root.rate(t));
         put(hq, false);
         put(hqd, true);
         let ke: f64 = self.bodies.iter().map(|b| b.kinetic(world)).sum();

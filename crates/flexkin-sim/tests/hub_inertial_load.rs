@@ -1,0 +1,43 @@
+//! The hub's angular acceleration must bend the link (regression: a kinematic hub joint driven
+//! by overwriting its velocity left the link straight — tip deflection ~1e-19 m with gravity off).
+//!
+//! Independent truth, quasi-static Euler–Bernoulli: in the hub frame a segment at radius `R + x`
+//! carries the Euler load `−m α×r = +ρA α (R + x) ẑ` per unit length (α = θ̈ about +y). A
+//! cantilever under `q0 + q1 x` has tip deflection `q0 L⁴/(8EI) + 11 q1 L⁵/(120 EI)` (uniform
+//! load, plus the linearly increasing load that is zero at the root), so
+//! `w_tip(t) = ρA α(t) (R L⁴/8 + 11 L⁵/120) / EI`. For a slow hub, f = 0.25 Hz = f1/60, the
+//! dynamic amplification is 1 + (f/f1)² ≈ 1.0003 and the free vibration left by the start is
+//! ~f/f1 ≈ 1.6 % of the quasi-static amplitude; the chain's discretisation error at N = 12 is
+//! ≈ 0.4 % (DESIGN.md §7). Centrifugal stiffening is (ω/ω1)² < 1e-4. Tolerance: 4 % of the peak.
+
+use flexkin_sim::{Config, HubConfig, simulate};
+
+#[test]
+fn slow_hub_bends_the_link_quasi_statically() {
+    let cfg = HubConfig {
+        duration: 1.0,
+        amplitude: 0.5,
+        frequency_hz: 0.25,
+        gravity: false,
+        ..HubConfig::default()
+    };
+    let rec = simulate(&Config::Hub(cfg.clone())).unwrap();
+    let t = rec.get("t").unwrap();
+    let w = rec.get("tip_deflection").unwrap();
+    let (l, r) = (cfg.link.length, cfg.hub_radius);
+    let c = cfg.link.rho_a() * (r * l.powi(4) / 8.0 + 11.0 * l.powi(5) / 120.0) / cfg.link.ei();
+    let om = std::f64::consts::TAU * cfg.frequency_hz;
+    let mut peak: f64 = 0.0;
+    let mut worst: f64 = 0.0;
+    for (&tk, &wk) in t.iter().zip(w) {
+        if tk < 0.2 {
+            continue;
+        }
+        let alpha = -cfg.amplitude * om * om * (om * tk).sin();
+        let expected = c * alpha;
+        peak = peak.max(expected.abs());
+        worst = worst.max((wk - expected).abs());
+    }
+    assert!(peak > 1e-5, "expected peak {peak}");
+    assert!(worst < 0.04 * peak, "max error {worst:e} m against a peak of {peak:e} m");
+}
