@@ -39,5 +39,8 @@ fn slow_hub_bends_the_link_quasi_statically() {
         worst = worst.max((wk - expected).abs());
     }
     assert!(peak > 1e-5, "expected peak {peak}");
-    assert!(worst < 0.04 * peak, "max error {worst:e} m against a peak of {peak:e} m");
+    assert!(
+        worst < 0.04 * peak,
+        "max error {worst:e} m against a peak of {peak:e} m"
+    );
 }
