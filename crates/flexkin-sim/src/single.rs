@@ -38,39 +38,18 @@ pub(crate) enum Root {
 }
 
 impl Root {
-    fn angle(&self, t: f64) -> f64 {
+    /// Prescribed root angle (rad), rate (rad/s) and acceleration (rad/s²) at time `t`.
+    fn motion(&self, t: f64) -> (f64, f64, f64) {
         match *self {
-            Root::Fixed => 0.0,
-            Root::Hub {
-                amplitude,
-                frequency_hz,
-                ..
-            } => amplitude * (std::f64::consts::TAU * frequency_hz * t).sin(),
-        }
-    }
-    fn rate(&self, t: f64) -> f64 {
-        match *self {
-            Root::Fixed => 0.0,
+            Root::Fixed => (0.0, 0.0, 0.0),
             Root::Hub {
                 amplitude,
                 frequency_hz,
                 ..
             } => {
                 let w = std::f64::consts::TAU * frequency_hz;
-                amplitude * w * (w * t).cos()
-            }
-        }
-    }
-    fn acceleration(&self, t: f64) -> f64 {
-        match *self {
-            Root::Fixed => 0.0,
-            Root::Hub {
-                amplitude,
-                frequency_hz,
-                ..
-            } => {
-                let w = std::f64::consts::TAU * frequency_hz;
-                -amplitude * w * w * (w * t).sin()
+                let (sn, cs) = (w * t).sin_cos();
+                (amplitude * sn, amplitude * w * cs, -amplitude * w * w * sn)
             }
         }
     }
@@ -232,11 +211,7 @@ pub(crate) fn sync_poses(world: &mut PhysicsWorld, jh: MultibodyJointHandle) {
 impl SingleLink {
     /// Loads of the hub frame's rotation on every segment at time `t` (module docs).
     fn apply_hub_loads(&self, world: &mut PhysicsWorld, t: f64) {
-        let (theta, omega, alpha) = (
-            self.root.angle(t),
-            self.root.rate(t),
-            self.root.acceleration(t),
-        );
+        let (theta, omega, alpha) = self.root.motion(t);
         let w = DVec3::new(0.0, omega, 0.0);
         let a = DVec3::new(0.0, alpha, 0.0);
         let (sn, cs) = theta.sin_cos();
@@ -380,7 +355,7 @@ impl Scenario for SingleLink {
         }
         put(nq.theta_base[n], false);
         put(quantise(nq.theta_base[n], self.counts), false);
-        let (hq, hqd) = (self.root.angle(t), self.root.rate(t));
+        let (hq, hqd, _) = self.root.motion(t);
         put(hq, false);
         put(hqd, true);
         let ke: f64 = self.bodies.iter().map(|b| b.kinetic(world)).sum();
