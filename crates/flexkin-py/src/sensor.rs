@@ -182,6 +182,45 @@ impl VirtualSensor {
             };
             let dot =
                 |row: &[f64], ys: &[f64]| -> f64 { row.iter().zip(ys).map(|(g, v)| g * v).sum() };
+            if k == 1 {
+                // One measurement: every output is `g · y`, which is bit-identical to the
+                // one-term sum above (f64 sums start from −0.0). Written as plain slices so the
+                // loop vectorises; bad values are looked for once, at the end.
+                if let Some(s) = y[..count].iter().position(|v| !v.is_finite()) {
+                    return Err((s, EstimatorError::NonFiniteInput { index: 0 }));
+                }
+                let col = |d: usize| rows[d][0];
+                let g_tip = col(2 * nodes - 2);
+                out.tip = y[..count].iter().map(|&v| g_tip * v).collect();
+                if nodal {
+                    let gw: Vec<f64> = (0..nodes).map(|j| col(2 * j)).collect();
+                    let gs: Vec<f64> = (0..nodes).map(|j| col(2 * j + 1)).collect();
+                    out.deflection = vec![0.0; count * nodes];
+                    out.slope = vec![0.0; count * nodes];
+                    for ((dw, ds), &v) in out
+                        .deflection
+                        .chunks_exact_mut(nodes)
+                        .zip(out.slope.chunks_exact_mut(nodes))
+                        .zip(&y[..count])
+                    {
+                        for j in 0..nodes {
+                            dw[j] = gw[j] * v;
+                            ds[j] = gs[j] * v;
+                        }
+                    }
+                }
+                let bad = out.tip.iter().position(|v| !v.is_finite()).or_else(|| {
+                    out.deflection
+                        .iter()
+                        .chain(&out.slope)
+                        .position(|v| !v.is_finite())
+                        .map(|i| (i % (count * nodes)) / nodes)
+                });
+                if let Some(s) = bad {
+                    return Err((s, EstimatorError::Overflow));
+                }
+                return Ok(out);
+            }
             for s in 0..count {
                 let ys = &y[s * k..(s + 1) * k];
                 if let Some(index) = ys.iter().position(|v| !v.is_finite()) {
