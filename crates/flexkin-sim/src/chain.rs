@@ -233,6 +233,29 @@ pub struct NodeQuantities {
     pub theta_chord_rate: Vec<f64>,
 }
 
+impl NodeQuantities {
+    /// Hands `put` the recorded link columns in their column order (`n` = FEM node count): tip
+    /// deflection and tip slope, then per node `w_base`, `theta_base`, `w_chord`, `theta_chord`;
+    /// each value is followed by its rate, passed with `true` (the runner fills the `_acc` slot
+    /// after it).
+    pub(crate) fn record_row(&self, n: usize, put: &mut impl FnMut(f64, bool)) {
+        put(self.w_base[n], false);
+        put(self.w_base_rate[n], true);
+        put(self.theta_base[n], false);
+        put(self.theta_base_rate[n], true);
+        for j in 0..=n {
+            put(self.w_base[j], false);
+            put(self.w_base_rate[j], true);
+            put(self.theta_base[j], false);
+            put(self.theta_base_rate[j], true);
+            put(self.w_chord[j], false);
+            put(self.w_chord_rate[j], true);
+            put(self.theta_chord[j], false);
+            put(self.theta_chord_rate[j], true);
+        }
+    }
+}
+
 /// Evaluates [`NodeQuantities`] for spring coordinates `q`, rates `qd` at `nodes + 1` nodes.
 /// Positions are exact for the segment chain (arc length = undeformed x); slopes are linearly
 /// interpolated between segment centres `x = j l` (exact there), with the tip segment's angle

@@ -434,20 +434,7 @@ impl Scenario for DeltaSim {
         for arm in &self.arms {
             let (nq, q) = self.node_q(world, arm);
             spring += spring_energy(&self.layout, &q);
-            put(nq.w_base[n], false);
-            put(nq.w_base_rate[n], true);
-            put(nq.theta_base[n], false);
-            put(nq.theta_base_rate[n], true);
-            for j in 0..=n {
-                put(nq.w_base[j], false);
-                put(nq.w_base_rate[j], true);
-                put(nq.theta_base[j], false);
-                put(nq.theta_base_rate[j], true);
-                put(nq.w_chord[j], false);
-                put(nq.w_chord_rate[j], true);
-                put(nq.theta_chord[j], false);
-                put(nq.theta_chord_rate[j], true);
-            }
+            nq.record_row(n, &mut put);
             for jh in [arm.motor, arm.elbow_qna, arm.elbow_alpha, arm.tip_joint] {
                 let (q, qd) = chain::joint_state(world, jh, 3);
                 put(q, false);

@@ -339,20 +339,7 @@ impl Scenario for SingleLink {
             }
         };
         put(t, false);
-        put(nq.w_base[n], false);
-        put(nq.w_base_rate[n], true);
-        put(nq.theta_base[n], false);
-        put(nq.theta_base_rate[n], true);
-        for j in 0..=n {
-            put(nq.w_base[j], false);
-            put(nq.w_base_rate[j], true);
-            put(nq.theta_base[j], false);
-            put(nq.theta_base_rate[j], true);
-            put(nq.w_chord[j], false);
-            put(nq.w_chord_rate[j], true);
-            put(nq.theta_chord[j], false);
-            put(nq.theta_chord_rate[j], true);
-        }
+        nq.record_row(n, &mut put);
         put(nq.theta_base[n], false);
         put(quantise(nq.theta_base[n], self.counts), false);
         let (hq, hqd, _) = self.root.motion(t);
