@@ -313,38 +313,7 @@ impl Scenario for DeltaSim {
         );
         for i in 1..=3 {
             let l = format!("l{i}_");
-            c.push_with_derivatives(
-                &format!("{l}tip_deflection"),
-                "m",
-                &format!(
-                    "link {i} tip deflection δ along its base frame +z (root tangent frame T_0^i4)"
-                ),
-            );
-            c.push_with_derivatives(
-                &format!("{l}tip_slope"),
-                "rad",
-                &format!(
-                    "link {i} tip slope relative to the root tangent, positive toward base +z"
-                ),
-            );
-            for j in 0..=n {
-                for (q, unit, d) in [
-                    ("w_base", "m", "deflection along the base frame +z"),
-                    ("theta_base", "rad", "slope relative to the root tangent"),
-                    (
-                        "w_chord",
-                        "m",
-                        "deflection perpendicular to the root→tip chord",
-                    ),
-                    ("theta_chord", "rad", "slope relative to the chord"),
-                ] {
-                    c.push_with_derivatives(
-                        &format!("{l}{q}_{j}"),
-                        unit,
-                        &format!("link {i} FEM node {j} (x = {j}/{n} l_T): {d}"),
-                    );
-                }
-            }
+            c.push_link(&l, &format!("link {i} "), "root tangent frame T_0^i4", n);
             c.push_with_derivatives(&format!("{l}motor_angle"), "rad", &format!("arm {i} motor angle q_a (prescribed), about the arm's y, positive moves the elbow down"));
             c.push_with_derivatives(&format!("{l}elbow_q_na"), "rad", &format!("arm {i} elbow joint angle q_na (elbow cross relative to the upper arm, about the arm's y)"));
             c.push_with_derivatives(&format!("{l}elbow_alpha"), "rad", &format!("arm {i} elbow joint angle α (link root relative to the elbow cross, about its z)"));

@@ -118,6 +118,49 @@ impl Columns {
     }
 }
 
+impl Columns {
+    /// The recorded link columns, in the order [`crate::chain::NodeQuantities::record_row`]
+    /// writes them: `{prefix}tip_deflection`, `{prefix}tip_slope`, then per FEM node `j = 0..=n`
+    /// `{prefix}w_base_j`, `theta_base_j`, `w_chord_j`, `theta_chord_j`, each with `_rate` and
+    /// `_acc`. `who` names the link in descriptions, `base` its base frame.
+    pub fn push_link(&mut self, prefix: &str, who: &str, base: &str, n: usize) {
+        self.push_with_derivatives(
+            &format!("{prefix}tip_deflection"),
+            "m",
+            &format!("{who}tip deflection δ = w_n along the base frame's +z ({base})"),
+        );
+        self.push_with_derivatives(
+            &format!("{prefix}tip_slope"),
+            "rad",
+            &format!(
+                "{who}tip slope θ_n relative to the root tangent, positive toward base +z (≈ dw/dx)"
+            ),
+        );
+        for j in 0..=n {
+            for (q, unit, d) in [
+                ("w_base", "m", "deflection along the base frame's +z"),
+                (
+                    "theta_base",
+                    "rad",
+                    "slope relative to the root tangent, positive toward +z",
+                ),
+                (
+                    "w_chord",
+                    "m",
+                    "deflection perpendicular to the root→tip chord",
+                ),
+                ("theta_chord", "rad", "slope relative to the chord"),
+            ] {
+                self.push_with_derivatives(
+                    &format!("{prefix}{q}_{j}"),
+                    unit,
+                    &format!("{who}FEM node {j} (x = {j}/{n} l_T): {d}"),
+                );
+            }
+        }
+    }
+}
+
 /// Quantises an angle (rad) to an encoder of `counts` per revolution (round to nearest count).
 pub fn quantise(angle: f64, counts: u64) -> f64 {
     let step = std::f64::consts::TAU / counts as f64;

@@ -250,41 +250,7 @@ impl Scenario for SingleLink {
     fn columns(&self) -> Vec<ColumnSpec> {
         let mut c = Columns::default();
         c.push("t", "s", "simulated time");
-        c.push_with_derivatives(
-            "tip_deflection",
-            "m",
-            "tip deflection w_n along the base (clamp) frame's +z",
-        );
-        c.push_with_derivatives(
-            "tip_slope",
-            "rad",
-            "tip slope θ_n relative to the clamp (root tangent), positive toward +z (≈ dw/dx)",
-        );
-        for j in 0..=self.nodes {
-            c.push_with_derivatives(
-                &format!("w_base_{j}"),
-                "m",
-                &format!(
-                    "deflection of FEM node {j} (x = {j}/{} l_T) along the base frame's +z",
-                    self.nodes
-                ),
-            );
-            c.push_with_derivatives(
-                &format!("theta_base_{j}"),
-                "rad",
-                &format!("slope at FEM node {j} relative to the root tangent, positive toward +z"),
-            );
-            c.push_with_derivatives(
-                &format!("w_chord_{j}"),
-                "m",
-                &format!("deflection of FEM node {j} perpendicular to the root→tip chord"),
-            );
-            c.push_with_derivatives(
-                &format!("theta_chord_{j}"),
-                "rad",
-                &format!("slope at FEM node {j} relative to the chord"),
-            );
-        }
+        c.push_link("", "", "the clamp", self.nodes);
         c.push(
             "tip_encoder",
             "rad",
