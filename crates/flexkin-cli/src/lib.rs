@@ -5,6 +5,7 @@
 //! other.
 #![warn(missing_docs)]
 
+pub mod closed_loop;
 pub mod metrics;
 pub mod plot;
 pub mod reproduce;

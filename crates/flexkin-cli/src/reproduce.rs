@@ -43,6 +43,8 @@ pub struct Options {
     pub sweep_frequencies: Vec<f64>,
     /// Encoder resolutions of the real-encoder study, counts per revolution.
     pub encoder_counts: Vec<u64>,
+    /// Encoder resolutions of the closed-loop sensor study (every joint encoder), counts/rev.
+    pub closed_loop_counts: Vec<u64>,
     /// Simulations run at once.
     pub threads: usize,
     /// Python interpreter for the figures (`python -m flexkin.analysis`), if installed.
@@ -59,6 +61,7 @@ impl Default for Options {
             sweep_amplitudes: vec![0.1, 0.3, 0.5],
             sweep_frequencies: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
             encoder_counts: vec![1 << 16, 1 << 20, 1 << 23],
+            closed_loop_counts: vec![1 << 20],
             threads: 2,
             python: Some("python3".into()),
         }
@@ -533,6 +536,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
     );
 
     // Gravity off.
+    let mut nograv_saved = None;
     let nograv = match nograv_rec {
         Ok(rec) => match evaluate_delta(&rec, &nograv_cfg, &paper_model) {
             Ok(ev) => {
@@ -541,6 +545,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
                 tcp_rows(&mut report, "no gravity", &ev.tcp);
                 save_run(&opts.out.join("gravity_off"), "simulation", &rec)?;
                 let fl = kinematic_floor(&rec, &nograv_cfg)?;
+                nograv_saved = Some(rec);
                 json!({"evaluation": ev, "kinematics": fl})
             }
             Err(e) => {
@@ -552,6 +557,44 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
             failures.push(format!("gravity-off simulation: {e}"));
             Value::Null
         }
+    };
+
+    // The closed-loop sensor (issue 9): arrangements A/B/C from real joint readings.
+    let _ = writeln!(
+        report,
+        "\nClosed-loop sensor (flexkin::closed_loop): loop closure eq. 41 with pinned-pinned link modes, \
+         platform pose (tilt included) solved from the joint readings; gravity on, same run. Variants: {}",
+        crate::closed_loop::VARIANTS
+            .iter()
+            .map(|v| format!("{} = {} mode(s), {}", v.label, v.modes, v.measured))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    let closed_loop_on = match crate::closed_loop::study(
+        &paper_rec,
+        &paper_cfg,
+        &opts.closed_loop_counts,
+        &mut report,
+    ) {
+        Ok(v) => v,
+        Err(e) => {
+            failures.push(format!("closed-loop sensor (gravity on): {e}"));
+            Value::Null
+        }
+    };
+    let closed_loop_off = match &nograv_saved {
+        Some(rec) => {
+            let _ = writeln!(report, "\nClosed-loop sensor, gravity off:");
+            match crate::closed_loop::study(rec, &nograv_cfg, &opts.closed_loop_counts, &mut report)
+            {
+                Ok(v) => v,
+                Err(e) => {
+                    failures.push(format!("closed-loop sensor (gravity off): {e}"));
+                    Value::Null
+                }
+            }
+        }
+        None => Value::Null,
     };
 
     // Boundary conditions and tip mass.
@@ -824,6 +867,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         "headline": headline,
         "kinematics": floor,
         "gravity_off": nograv,
+        "closed_loop": {"gravity_on": closed_loop_on, "gravity_off": closed_loop_off},
         "bc_study": {"rows": bc_rows, "best_model": best, "fitted_gain": fitted, "fitted_gain_errors": fitted_errors},
         "hub": hub,
         "encoders": encoder_rows,

@@ -51,6 +51,7 @@ fn short_reproduce_writes_a_consistent_study() {
         sweep_amplitudes: vec![0.2],
         sweep_frequencies: vec![2.0, 4.0],
         encoder_counts: vec![1 << 12, 1 << 20],
+        closed_loop_counts: vec![1 << 20],
         threads: 2,
         python: None,
     };
@@ -143,5 +144,61 @@ fn short_reproduce_writes_a_consistent_study() {
             );
         }
     }
+    // Closed-loop sensor: every variant ran on exact and quantised inputs.
+    let cl = &s["closed_loop"]["gravity_on"];
+    let variants = cl["exact"].as_array().expect("closed-loop rows");
+    assert_eq!(variants.len(), 4);
+    let worst = |v: &serde_json::Value, q: &str| {
+        v["links"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| l[q]["relative_error"].as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    let tcp_worst = |v: &serde_json::Value| {
+        v["tcp"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a["relative_error"].as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    let by = |label: &str| {
+        variants
+            .iter()
+            .find(|v| v["variant"]["label"] == label)
+            .unwrap_or_else(|| panic!("no variant {label}"))
+    };
+    // A second encoder per link resolves the second pinned-pinned mode that one platform
+    // encoder cannot: B2 must beat A1 on deflection.
+    assert!(
+        worst(by("B2"), "tip_deflection") < worst(by("A1"), "tip_deflection"),
+        "B2 {} vs A1 {}",
+        worst(by("B2"), "tip_deflection"),
+        worst(by("A1"), "tip_deflection")
+    );
+    // Solving the loop for the platform pose takes the tilt into account, which eq. 42 cannot:
+    // with the same idealised input (C1) the TCP error falls below eq. 42 with the TRUE
+    // deflections.
+    let eq42_true = ["x", "y", "z"]
+        .iter()
+        .map(|a| {
+            s["kinematics"]["tcp_with_true_deflections"][a]["relative_error"]
+                .as_f64()
+                .unwrap()
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        tcp_worst(by("C1")) < 0.5 * eq42_true,
+        "C1 TCP {} vs eq. 42 with true δ {eq42_true}",
+        tcp_worst(by("C1"))
+    );
+    assert_eq!(
+        cl["encoders"].as_array().unwrap().len(),
+        2,
+        "2^20 aligned and real time"
+    );
+    assert!(!s["closed_loop"]["gravity_off"].is_null());
     let _ = std::fs::remove_dir_all(&dir);
 }

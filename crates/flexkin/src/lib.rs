@@ -11,6 +11,7 @@
 //! | [`estimator`] | the virtual sensor: offline gain design (std) and the online step (no_std) | online part |
 //! | [`encoder`] | encoder quantisation model, online differentiator, resolution requirements | yes |
 //! | [`delta`] | Delta robot kinematics, rigid and flexible (paper eq. 41–42) | yes |
+//! | [`closed_loop`] | the closed-loop sensor: loop closure with pinned-pinned link modes from real joint readings (arrangements A/B/C) | yes |
 //!
 //! Units are SI throughout (m, rad, s, kg, N). Nodal DOF layout of a link with nodes `j = 0..=n`
 //! (node 0 at the root, `x_j` measured from the root along the undeformed link): DOF `2j` is the
@@ -22,6 +23,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod closed_loop;
 pub mod delta;
 pub mod encoder;
 pub mod estimator;

@@ -1,0 +1,389 @@
+//! The closed-loop sensor study (issue 9): every sensing arrangement and link model of
+//! [`flexkin::closed_loop`] evaluated on a reference Delta record, from the joint angles the
+//! simulator records (`l{i}_motor_angle`, `l{i}_platform_joint_y`, `l{i}_elbow_q_na`,
+//! `l{i}_tip_slope`, each with `_rate` and `_acc`), exact or through quantised encoders and the
+//! Savitzky–Golay differentiator.
+
+// Index loops read parallel per-link arrays.
+#![allow(clippy::needless_range_loop)]
+
+use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
+use flexkin::encoder::{Encoder, SavitzkyGolay};
+use flexkin_sim::{DeltaConfig, Record};
+use serde::Serialize;
+use serde_json::{Value, json};
+
+use crate::metrics::{AxisError, axis_error};
+use crate::study::{LinkErrors, StudyError, kinematics_for, link_errors};
+
+/// One variant of the closed-loop sensor: arrangement and number of pinned-pinned modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Variant {
+    /// Short label (A1, B1, B2, C1).
+    pub label: &'static str,
+    /// Arrangement A, B or C (DESIGN.md §4).
+    #[serde(skip)]
+    pub arrangement: Arrangement,
+    /// What is measured, in words.
+    pub measured: &'static str,
+    /// Pinned-pinned modes per link.
+    pub modes: usize,
+}
+
+/// The variants `reproduce` evaluates, best single-encoder arrangement (A) first.
+pub const VARIANTS: [Variant; 4] = [
+    Variant {
+        label: "A1",
+        arrangement: Arrangement::PlatformJoint,
+        measured: "platform-joint encoder φ_i (one per link)",
+        modes: 1,
+    },
+    Variant {
+        label: "B1",
+        arrangement: Arrangement::PlatformAndElbow,
+        measured: "platform-joint φ_i and elbow q_na,i encoders, least squares",
+        modes: 1,
+    },
+    Variant {
+        label: "B2",
+        arrangement: Arrangement::PlatformAndElbow,
+        measured: "platform-joint φ_i and elbow q_na,i encoders",
+        modes: 2,
+    },
+    Variant {
+        label: "C1",
+        arrangement: Arrangement::RootTangentSlope,
+        measured: "root-tangent tip slope θ_i (the paper's idealised input)",
+        modes: 1,
+    },
+];
+
+/// Per-sample inputs of the sensor: readings with their rates and accelerations.
+#[derive(Clone, Debug, Default)]
+pub struct LoopInputs {
+    /// Readings, rad.
+    pub value: Vec<JointReadings>,
+    /// Rates, rad/s.
+    pub rate: Vec<JointReadings>,
+    /// Accelerations, rad/s².
+    pub acc: Vec<JointReadings>,
+}
+
+/// Truth for the same samples: per link `[δ, δ̇, δ̈]` and the TCP per axis.
+#[derive(Clone, Debug, Default)]
+pub struct LoopTruth {
+    /// Per link: tip deflection, m; rate, m/s; acceleration, m/s².
+    pub links: [[Vec<f64>; 3]; 3],
+    /// TCP x, y, z, m.
+    pub tcp: [Vec<f64>; 3],
+}
+
+/// Errors of one variant on one input set.
+#[derive(Clone, Debug, Serialize)]
+pub struct VariantErrors {
+    /// The variant.
+    pub variant: Variant,
+    /// Per link 1–3.
+    pub links: Vec<LinkErrors>,
+    /// TCP per axis x, y, z.
+    pub tcp: [AxisError; 3],
+    /// Largest platform rotation estimated, rad.
+    pub max_platform_rotation: f64,
+    /// Largest Newton iteration count in a cycle.
+    pub max_iterations: usize,
+    /// Mean wall time per cycle in this run (not a benchmark; see BENCHMARKS.md), s.
+    pub wall_time_per_cycle_s: f64,
+}
+
+const CHANNELS: [&str; 4] = ["motor_angle", "platform_joint_y", "elbow_q_na", "tip_slope"];
+
+fn col<'a>(rec: &'a Record, name: &str) -> Result<&'a [f64], StudyError> {
+    rec.get(name)
+        .ok_or_else(|| StudyError(format!("the record has no column '{name}'")))
+}
+
+fn set(r: &mut JointReadings, channel: usize, link: usize, v: f64) {
+    match channel {
+        0 => r.motor[link] = v,
+        1 => r.platform[link] = v,
+        2 => r.elbow[link] = v,
+        _ => r.tip_slope[link] = v,
+    }
+}
+
+/// Exact inputs (the simulator's joint angles and their exact rates and accelerations) and the
+/// truth, all samples.
+pub fn exact_inputs(rec: &Record) -> Result<(LoopInputs, LoopTruth), StudyError> {
+    let n = col(rec, "t")?.len();
+    let mut inp = LoopInputs {
+        value: vec![JointReadings::default(); n],
+        rate: vec![JointReadings::default(); n],
+        acc: vec![JointReadings::default(); n],
+    };
+    for (c, ch) in CHANNELS.iter().enumerate() {
+        for i in 0..3 {
+            let base = format!("l{}_{ch}", i + 1);
+            for (suffix, dst) in [
+                ("", &mut inp.value),
+                ("_rate", &mut inp.rate),
+                ("_acc", &mut inp.acc),
+            ] {
+                for (k, v) in col(rec, &format!("{base}{suffix}"))?.iter().enumerate() {
+                    set(&mut dst[k], c, i, *v);
+                }
+            }
+        }
+    }
+    Ok((inp, truth(rec, 0, n)?))
+}
+
+fn truth(rec: &Record, from: usize, to: usize) -> Result<LoopTruth, StudyError> {
+    let mut t = LoopTruth::default();
+    for i in 0..3 {
+        for (m, suffix) in ["", "_rate", "_acc"].iter().enumerate() {
+            t.links[i][m] =
+                col(rec, &format!("l{}_tip_deflection{suffix}", i + 1))?[from..to].to_vec();
+        }
+    }
+    for (a, name) in ["tcp_x", "tcp_y", "tcp_z"].iter().enumerate() {
+        t.tcp[a] = col(rec, name)?[from..to].to_vec();
+    }
+    Ok(t)
+}
+
+/// Quantised inputs: every channel read by an encoder of `counts` per revolution at the
+/// record's sample rate, rates and accelerations from a Savitzky–Golay differentiator (7
+/// samples, order 4, 3-sample lag). `aligned`: angles, rates and accelerations all refer to
+/// `k − lag` and are compared with the truth there (the estimator's accuracy with real data,
+/// delay reported separately); otherwise the newest quantised angle with the delayed rates and
+/// accelerations, compared with the truth now (what a controller gets). Returns the inputs, the
+/// matching truth and the differentiator delay (s).
+pub fn encoder_inputs(
+    rec: &Record,
+    counts: u64,
+    sample_rate: f64,
+    aligned: bool,
+) -> Result<(LoopInputs, LoopTruth, f64), StudyError> {
+    let e = |x: flexkin::encoder::EncoderError| StudyError(format!("encoder {counts}: {x}"));
+    let n = col(rec, "t")?.len();
+    let proto = Encoder::new(counts, sample_rate).map_err(e)?;
+    let lag = SavitzkyGolay::<7>::for_encoder(&proto, 4, 3)
+        .map_err(e)?
+        .lag();
+    let first = 6; // the 7-sample window is full from sample 6 on
+    if n <= first {
+        return Err(StudyError(
+            "record shorter than the differentiator window".into(),
+        ));
+    }
+    let m = n - first;
+    let mut inp = LoopInputs {
+        value: vec![JointReadings::default(); m],
+        rate: vec![JointReadings::default(); m],
+        acc: vec![JointReadings::default(); m],
+    };
+    let mut delay = 0.0;
+    for (c, ch) in CHANNELS.iter().enumerate() {
+        for i in 0..3 {
+            let x = col(rec, &format!("l{}_{ch}", i + 1))?;
+            let mut enc = Encoder::new(counts, sample_rate).map_err(e)?;
+            let mut sg = SavitzkyGolay::<7>::for_encoder(&enc, 4, 3).map_err(e)?;
+            delay = sg.delay();
+            let mut angles = Vec::with_capacity(n);
+            for (k, &v) in x.iter().enumerate() {
+                let cts = enc.read(v).map_err(e)?;
+                angles.push(enc.angle(cts));
+                if let Some(d) = sg.push(cts) {
+                    let s = k - first;
+                    let angle = if aligned { angles[k - lag] } else { angles[k] };
+                    set(&mut inp.value[s], c, i, angle);
+                    set(&mut inp.rate[s], c, i, d.rate);
+                    set(&mut inp.acc[s], c, i, d.acceleration);
+                }
+            }
+        }
+    }
+    let (from, to) = if aligned {
+        (first - lag, n - lag)
+    } else {
+        (first, n)
+    };
+    Ok((inp, truth(rec, from, to)?, delay))
+}
+
+fn run_variant<const K: usize>(
+    cfg: &DeltaConfig,
+    variant: Variant,
+    inp: &LoopInputs,
+    truth: &LoopTruth,
+) -> Result<VariantErrors, StudyError> {
+    let kin = kinematics_for(&cfg.geometry, &cfg.link)?;
+    let err = |e: flexkin::closed_loop::LoopError| StudyError(format!("{}: {e}", variant.label));
+    let shape = LinkShape::<K>::pinned_pinned(cfg.link.length).map_err(err)?;
+    let mut sensor = LoopSensor::new(kin, shape, variant.arrangement).map_err(err)?;
+    let n = inp.value.len();
+    let mut est: [[Vec<f64>; 3]; 3] = Default::default();
+    let mut tcp: [Vec<f64>; 3] = Default::default();
+    let (mut rot, mut iters) = (0.0f64, 0usize);
+    let started = std::time::Instant::now();
+    for k in 0..n {
+        let e = sensor
+            .estimate(&inp.value[k], &inp.rate[k], &inp.acc[k])
+            .map_err(|e| StudyError(format!("{} at sample {k}: {e}", variant.label)))?;
+        for i in 0..3 {
+            est[i][0].push(e.deflection[i]);
+            est[i][1].push(e.deflection_rate[i]);
+            est[i][2].push(e.deflection_acc[i]);
+        }
+        for a in 0..3 {
+            tcp[a].push(e.tcp[a]);
+        }
+        rot = rot.max(e.platform_rotation.norm());
+        iters = iters.max(e.iterations);
+    }
+    let wall = started.elapsed().as_secs_f64() / n.max(1) as f64;
+    let links = (0..3)
+        .map(|i| link_errors(&est[i], &truth.links[i]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let axis = |a: usize| {
+        axis_error(&tcp[a], &truth.tcp[a]).map_err(|e| StudyError(format!("TCP axis {a}: {e}")))
+    };
+    Ok(VariantErrors {
+        variant,
+        links,
+        tcp: [axis(0)?, axis(1)?, axis(2)?],
+        max_platform_rotation: rot,
+        max_iterations: iters,
+        wall_time_per_cycle_s: wall,
+    })
+}
+
+/// Evaluates one variant.
+pub fn evaluate(
+    cfg: &DeltaConfig,
+    variant: Variant,
+    inp: &LoopInputs,
+    truth: &LoopTruth,
+) -> Result<VariantErrors, StudyError> {
+    match variant.modes {
+        1 => run_variant::<1>(cfg, variant, inp, truth),
+        2 => run_variant::<2>(cfg, variant, inp, truth),
+        m => Err(StudyError(format!(
+            "{}: {m} modes not supported",
+            variant.label
+        ))),
+    }
+}
+
+/// Rows of the report for one input set (one line per variant: worst link and per link, TCP).
+pub fn report_rows(out: &mut String, rows: &[VariantErrors]) {
+    use std::fmt::Write;
+    let _ = writeln!(
+        out,
+        "  {:<4} {:<6} {:>26} {:>26} {:>26}   {:>8} {:>8} {:>8}   {:>9} {:>9}",
+        "var",
+        "link",
+        "defl % (max |err| m)",
+        "vel % (m/s)",
+        "acc % (m/s²)",
+        "TCP x %",
+        "TCP y %",
+        "TCP z %",
+        "tilt rad",
+        "µs/cycle"
+    );
+    for r in rows {
+        for (i, l) in r.links.iter().enumerate() {
+            let f = |e: &crate::metrics::SeriesError| {
+                format!(
+                    "{:>8.3} ({:.2e})",
+                    100.0 * e.relative_error,
+                    e.max_abs_error
+                )
+            };
+            if i == 0 {
+                let _ = writeln!(
+                    out,
+                    "  {:<4} link {} {:>26} {:>26} {:>26}   {:>8.4} {:>8.4} {:>8.4}   {:>9.4} {:>9.1}",
+                    r.variant.label,
+                    i + 1,
+                    f(&l.tip_deflection),
+                    f(&l.tip_deflection_rate),
+                    f(&l.tip_deflection_acc),
+                    100.0 * r.tcp[0].relative_error,
+                    100.0 * r.tcp[1].relative_error,
+                    100.0 * r.tcp[2].relative_error,
+                    r.max_platform_rotation,
+                    1e6 * r.wall_time_per_cycle_s
+                );
+            } else {
+                let _ = writeln!(
+                    out,
+                    "  {:<4} link {} {:>26} {:>26} {:>26}",
+                    "",
+                    i + 1,
+                    f(&l.tip_deflection),
+                    f(&l.tip_deflection_rate),
+                    f(&l.tip_deflection_acc)
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        out,
+        "  TCP absolute max errors (m): {}",
+        rows.iter()
+            .map(|r| format!(
+                "{} {:.2e}/{:.2e}/{:.2e}",
+                r.variant.label,
+                r.tcp[0].max_abs_error,
+                r.tcp[1].max_abs_error,
+                r.tcp[2].max_abs_error
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+}
+
+/// The whole study on one record: exact inputs, then each encoder resolution in `counts`
+/// (aligned and real time). Returns the JSON and appends the report.
+pub fn study(
+    rec: &Record,
+    cfg: &DeltaConfig,
+    counts: &[u64],
+    out: &mut String,
+) -> Result<Value, StudyError> {
+    use std::fmt::Write;
+    let (inp, tr) = exact_inputs(rec)?;
+    let exact = VARIANTS
+        .iter()
+        .map(|v| evaluate(cfg, *v, &inp, &tr))
+        .collect::<Result<Vec<_>, _>>()?;
+    let _ = writeln!(out, "  exact joint angles, rates and accelerations:");
+    report_rows(out, &exact);
+    let mut enc = Vec::new();
+    for &c in counts {
+        for aligned in [true, false] {
+            let (inp, tr, delay) = encoder_inputs(rec, c, cfg.sample_rate, aligned)?;
+            let rows = VARIANTS
+                .iter()
+                .map(|v| evaluate(cfg, *v, &inp, &tr))
+                .collect::<Result<Vec<_>, _>>()?;
+            let _ = writeln!(
+                out,
+                "  encoders 2^{:.0} counts/rev on every joint, {} Hz, Savitzky–Golay 7/4/lag 3 (delay {:.1} ms), {}:",
+                (c as f64).log2(),
+                cfg.sample_rate,
+                1e3 * delay,
+                if aligned {
+                    "aligned (vs the truth at the filter's time stamp)"
+                } else {
+                    "real time (vs the truth now)"
+                }
+            );
+            report_rows(out, &rows);
+            enc.push(json!({"counts_per_rev": c, "aligned": aligned, "delay_s": delay, "variants": rows}));
+        }
+    }
+    Ok(json!({"exact": exact, "encoders": enc}))
+}

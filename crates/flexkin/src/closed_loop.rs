@@ -1,0 +1,942 @@
+//! The closed-loop virtual sensor: the Delta's loop-closure equations (eq. 41) with each flexible
+//! link described by pinned-pinned modes, solved online for everything a real robot does not
+//! measure — passive joint angles, mode amplitudes and the platform's full pose, tilt included —
+//! from the joint angles it does measure (DESIGN.md §4 "What an encoder can actually read", §6).
+//!
+//! # Why not the paper's constant gain alone
+//!
+//! In the closed loop the link root is pinned (the elbow turns about the bending axis) and the
+//! platform holds the tip (DESIGN.md §6), so the link's deformation is a pinned-pinned shape seen
+//! from wherever the sensor sits; and an encoder reads a *joint* angle, which also moves with the
+//! link's rigid rotation and with the platform's tilt. This module therefore keeps the paper's
+//! idea — a few constant mode shapes, amplitudes fixed by the encoder readings — but instead of a
+//! scalar gain it closes the kinematic loop exactly, with the structure of the robot:
+//!
+//! ```text
+//! arm i:  elbow_i(q_a) + F_i Ry(q_na) Rz(α) [X(a), 0, Z(a)]ᵀ = p + R_p Rz(β_i) [r, 0, 0]ᵀ      (position)
+//!         F_i Ry(q_na) Rz(α) Ry(−θ_tip(a)) Rz(ψ)          = R_p Rz(β_i) Ry(φ)                (orientation)
+//! ```
+//!
+//! with `F_i = Rz(β_i) Ry(q_a,i)` (eq. 33–34), `R_p = exp([ρ]×)` the platform rotation, `ψ` the
+//! platform joint's angle about the link's tip `z`, `φ` the platform joint's angle about the arm's
+//! `y` (the reading of a platform encoder; rigid value `q_a + q_na`), and `X, Z, θ_tip` the tip
+//! position and tangent angle of the deformed link in its root-tangent frame, from the mode
+//! amplitudes `a` ([`LinkShape`]). Eighteen equations; the unknowns depend on the
+//! [`Arrangement`]:
+//!
+//! | arrangement | measured per link | unknown per link | modes `K` | system |
+//! |---|---|---|---|---|
+//! | (A) [`Arrangement::PlatformJoint`] | `φ` | `q_na, α, ψ, a₁` | 1 | 18 × 18 |
+//! | (B) [`Arrangement::PlatformAndElbow`] | `φ`, `q_na` | `α, ψ, a₁(, a₂)` | 1 or 2 | 18 × 15 (least squares) or 18 × 18 |
+//! | (C) [`Arrangement::RootTangentSlope`] | `θ_tip` (the paper's idealised input) | `q_na, α, ψ, φ` | 1 | 18 × 18 |
+//!
+//! plus the platform position `p` and rotation vector `ρ` (6). The motor angles `q_a` are known.
+//! Newton's method (Gauss–Newton for the least-squares case) solves it, warm-started from the
+//! previous cycle (the first cycle starts from the rigid pose); rates and accelerations follow
+//! from the implicit-function theorem, `J ż = −∂R/∂u · u̇` and
+//! `J z̈ = −(∂R/∂u · ü + D²R[(ż, u̇)])`, with the measured joint rates and accelerations `u̇, ü`
+//! (from an encoder differentiator, [`crate::encoder`]).
+//!
+//! Everything is `no_std` and allocation-free (fixed-size nalgebra types); the Jacobians are
+//! forward differences on the scaled variables (the solution itself does not depend on them, and
+//! the rate mapping is accurate to ≈ 1e-7 relative).
+//!
+//! # Frames, units and signs
+//!
+//! World frame as in [`crate::delta`]. Tip deflection `δ_i = Z` (m) along the link's root-tangent
+//! frame `+z` (`T_0^{i4}` from the *actual* passive angles, DESIGN.md §4), tip slope `θ_i` (rad)
+//! the tip tangent's angle from the root tangent toward `+z`, exactly the simulator's
+//! `l{i}_tip_deflection` and `l{i}_tip_slope`. TCP `p` (m) is the platform centre; `ρ` (rad) the
+//! platform's rotation vector in the world frame (zero for a rigid robot).
+// `!(x > tol)` is deliberate: it is true for NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+use core::f64::consts::PI;
+use core::fmt;
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use crate::delta::{DeltaError, DeltaGeometry};
+use crate::math::{abs, sin_cos, sqrt};
+
+/// Gauss–Legendre points per link for the tip integrals `X = ∫cos θ dx`, `Z = ∫sin θ dx`.
+pub const QUADRATURE_POINTS: usize = 8;
+
+const GL_X: [f64; 4] = [
+    0.183_434_642_495_649_8,
+    0.525_532_409_916_329,
+    0.796_666_477_413_626_7,
+    0.960_289_856_497_536_3,
+];
+const GL_W: [f64; 4] = [
+    0.362_683_783_378_362,
+    0.313_706_645_877_887_3,
+    0.222_381_034_453_374_5,
+    0.101_228_536_290_376_3,
+];
+
+/// Quadrature abscissae (m from the root) and weights (m) on `[0, L]`.
+fn quadrature(length: f64) -> ([f64; QUADRATURE_POINTS], [f64; QUADRATURE_POINTS]) {
+    let mut x = [0.0; QUADRATURE_POINTS];
+    let mut w = [0.0; QUADRATURE_POINTS];
+    let h = 0.5 * length;
+    for k in 0..4 {
+        x[3 - k] = h * (1.0 - GL_X[k]);
+        x[4 + k] = h * (1.0 + GL_X[k]);
+        w[3 - k] = h * GL_W[k];
+        w[4 + k] = h * GL_W[k];
+    }
+    (x, w)
+}
+
+/// Errors of the closed-loop sensor. Never a NaN instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LoopError {
+    /// A shape or option parameter is non-finite or out of range.
+    InvalidParameter {
+        /// Which parameter.
+        parameter: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The arrangement cannot determine this many modes (more unknowns than equations, or the
+    /// idealised tip-slope input with more than one mode).
+    Underdetermined {
+        /// Modes asked for.
+        modes: usize,
+        /// Unknowns of the loop-closure system.
+        unknowns: usize,
+    },
+    /// A reading, rate or acceleration used by the arrangement is NaN or infinite.
+    NonFinite {
+        /// Which input.
+        argument: &'static str,
+    },
+    /// Newton's method did not converge (reading inconsistent with the model, or a jump larger
+    /// than the warm start can follow; [`LoopSensor::reset`] restarts from the rigid pose).
+    NotConverged {
+        /// Iterations taken.
+        iterations: usize,
+        /// Scaled max-norm of the last step.
+        step: f64,
+    },
+    /// The linearised loop closure is singular (a kinematic singularity, or a sensor set that
+    /// does not observe a mode here).
+    Singular,
+    /// The rigid start pose could not be computed.
+    Kinematics(DeltaError),
+}
+
+impl fmt::Display for LoopError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidParameter { parameter, value } => {
+                write!(f, "invalid parameter {parameter} = {value}")
+            }
+            Self::Underdetermined { modes, unknowns } => write!(
+                f,
+                "{modes} mode(s) per link are not determined by this sensing arrangement \
+                 ({unknowns} unknowns for 18 loop-closure equations)"
+            ),
+            Self::NonFinite { argument } => write!(f, "{argument} is not finite"),
+            Self::NotConverged { iterations, step } => write!(
+                f,
+                "loop closure did not converge in {iterations} iterations (last step {step:e})"
+            ),
+            Self::Singular => write!(f, "the linearised loop closure is singular here"),
+            Self::Kinematics(e) => write!(f, "rigid start pose: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for LoopError {}
+
+impl From<DeltaError> for LoopError {
+    fn from(e: DeltaError) -> Self {
+        Self::Kinematics(e)
+    }
+}
+
+/// The deformation model of one lower link: `K` shapes of the tangent angle relative to the root
+/// tangent, `θ(x) = Σ_k a_k ψ_k(x)`, with amplitudes `a_k` (m).
+///
+/// [`LinkShape::pinned_pinned`] gives the exact pinned-pinned modes (DESIGN.md §6: the elbow turns
+/// about the bending axis and the platform holds the tip; a tip mass on a pinned tip does not
+/// change them): in the chord frame `w_c = Σ a_k sin(kπx/L)`, so `a_k` is the chord-frame
+/// amplitude of mode `k` and, seen from the root tangent,
+/// `ψ_k(x) = (kπ/L)(cos(kπx/L) − 1)`. Mode 1 gives tip deflection / tip slope `L/2`, mid-span
+/// chord deflection / end chord slope `L/π`; mode 2 moves the tip without turning it relative to
+/// the root tangent (`θ_tip = 0`, `δ = −2π a₂`) — which is why one tip-slope reading can never see
+/// it. [`LinkShape::from_modal`] takes the shapes from the FEM instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkShape<const K: usize> {
+    length: f64,
+    weights: [f64; QUADRATURE_POINTS],
+    psi: [[f64; QUADRATURE_POINTS]; K],
+    tip_psi: [f64; K],
+}
+
+/// Tip of a deformed link in its root-tangent frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkTip {
+    /// Along the root tangent, m (`L` minus the foreshortening).
+    pub x: f64,
+    /// Tip deflection δ along the root-tangent frame's `+z`, m.
+    pub z: f64,
+    /// Tip slope θ: tip tangent angle from the root tangent toward `+z`, rad.
+    pub slope: f64,
+}
+
+/// `(sin t, cos t)`: Taylor polynomials for the small link angles (error < 1e-10 for |t| < 0.35),
+/// the library functions beyond.
+#[inline]
+fn small_sin_cos(t: f64) -> (f64, f64) {
+    if abs(t) < 0.35 {
+        let t2 = t * t;
+        let s = t * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0))));
+        let c = 1.0 - t2 / 2.0 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0)));
+        (s, c)
+    } else {
+        sin_cos(t)
+    }
+}
+
+impl<const K: usize> LinkShape<K> {
+    /// The first `K` exact pinned-pinned modes of a link of `length` m (type docs).
+    /// Errors: non-finite or non-positive length, `K` = 0.
+    pub fn pinned_pinned(length: f64) -> Result<Self, LoopError> {
+        if !(length > 0.0 && length.is_finite()) {
+            return Err(LoopError::InvalidParameter {
+                parameter: "length",
+                value: length,
+            });
+        }
+        if K == 0 {
+            return Err(LoopError::InvalidParameter {
+                parameter: "modes",
+                value: 0.0,
+            });
+        }
+        let (x, weights) = quadrature(length);
+        let mut psi = [[0.0; QUADRATURE_POINTS]; K];
+        let mut tip_psi = [0.0; K];
+        for k in 0..K {
+            let kk = (k + 1) as f64 * PI / length;
+            for q in 0..QUADRATURE_POINTS {
+                psi[k][q] = kk * (sin_cos(kk * x[q]).1 - 1.0);
+            }
+            tip_psi[k] = kk * (sin_cos(kk * length).1 - 1.0);
+        }
+        Ok(Self {
+            length,
+            weights,
+            psi,
+            tip_psi,
+        })
+    }
+
+    /// Link length `L`, m.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Tip slope per unit amplitude of each mode, rad/m (pinned-pinned: `−2π/L`, 0).
+    pub fn tip_slope_per_amplitude(&self) -> [f64; K] {
+        self.tip_psi
+    }
+
+    /// Tangent angles relative to the root tangent at the quadrature points, rad.
+    fn tangent_angles(&self, a: &[f64; K]) -> [f64; QUADRATURE_POINTS] {
+        let mut th = [0.0; QUADRATURE_POINTS];
+        for k in 0..K {
+            for q in 0..QUADRATURE_POINTS {
+                th[q] += a[k] * self.psi[k][q];
+            }
+        }
+        th
+    }
+
+    /// Tip position and slope for mode amplitudes `a` (m), root-tangent frame. Exact for the
+    /// inextensible link (`X = ∫cos θ`, `Z = ∫sin θ`, 8-point Gauss–Legendre).
+    pub fn tip(&self, a: &[f64; K]) -> LinkTip {
+        let th = self.tangent_angles(a);
+        let (mut x, mut z) = (0.0, 0.0);
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = small_sin_cos(th[q]);
+            x += self.weights[q] * c;
+            z += self.weights[q] * s;
+        }
+        let mut slope = 0.0;
+        for k in 0..K {
+            slope += a[k] * self.tip_psi[k];
+        }
+        LinkTip { x, z, slope }
+    }
+
+    /// Tip deflection with its rate and acceleration from the amplitudes and their derivatives:
+    /// `δ̇ = ∫cos θ θ̇`, `δ̈ = ∫(cos θ θ̈ − sin θ θ̇²)`, in m, m/s, m/s².
+    pub fn tip_deflection_kinematics(
+        &self,
+        a: &[f64; K],
+        a_dot: &[f64; K],
+        a_ddot: &[f64; K],
+    ) -> [f64; 3] {
+        let th = self.tangent_angles(a);
+        let thd = self.tangent_angles(a_dot);
+        let thdd = self.tangent_angles(a_ddot);
+        let mut out = [0.0; 3];
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = small_sin_cos(th[q]);
+            out[0] += self.weights[q] * s;
+            out[1] += self.weights[q] * c * thd[q];
+            out[2] += self.weights[q] * (c * thdd[q] - s * thd[q] * thd[q]);
+        }
+        out
+    }
+}
+
+#[cfg(feature = "std")]
+impl<const K: usize> LinkShape<K> {
+    /// The first `K` flexible modes of an FEM model (`modal`, any boundary conditions; modes with
+    /// `ω = 0` are skipped), seen from the root tangent ([`crate::modal::ModalModel::relative_to`])
+    /// and interpolated with the Hermite shape functions of `link`. Each mode is scaled so that
+    /// its largest chord-frame deflection over the nodes is 1 m in magnitude per unit amplitude,
+    /// with a positive chord-frame slope at the root (for the
+    /// pinned-pinned model this is [`Self::pinned_pinned`] up to the FEM's discretisation error).
+    /// Errors: fewer than `K` flexible modes, a mode with no chord-frame deflection.
+    pub fn from_modal(
+        link: &crate::fem::Link,
+        modal: &crate::modal::ModalModel,
+    ) -> Result<Self, LoopError> {
+        use crate::modal::ReferenceLine;
+        let length = link.length();
+        let rt = modal.relative_to(ReferenceLine::RootTangent);
+        let chord = modal.relative_to(ReferenceLine::Chord);
+        let flexible: std::vec::Vec<usize> = (0..modal.n_modes())
+            .filter(|&k| modal.omega[k] > 0.0)
+            .take(K)
+            .collect();
+        if flexible.len() < K || K == 0 {
+            return Err(LoopError::Underdetermined {
+                modes: K,
+                unknowns: flexible.len(),
+            });
+        }
+        let (x, weights) = quadrature(length);
+        let mut psi = [[0.0; QUADRATURE_POINTS]; K];
+        let mut tip_psi = [0.0; K];
+        let x0 = modal.node_x[0];
+        for (slot, &k) in flexible.iter().enumerate() {
+            let c = &chord.shapes[k];
+            let peak = (0..modal.n_nodes())
+                .map(|j| c[2 * j].abs())
+                .fold(0.0_f64, f64::max);
+            // Sign: positive chord-frame slope at the root (as sin(kπx/L)).
+            let scale = if c[1] < 0.0 { -peak } else { peak };
+            if !(scale.abs() > 0.0) {
+                return Err(LoopError::InvalidParameter {
+                    parameter: "mode without chord-frame deflection",
+                    value: k as f64,
+                });
+            }
+            let s = &rt.shapes[k];
+            for q in 0..QUADRATURE_POINTS {
+                let (_, slope, _) =
+                    link.interpolate(s, x0 + x[q])
+                        .map_err(|_| LoopError::InvalidParameter {
+                            parameter: "modal model does not match the link",
+                            value: x[q],
+                        })?;
+                psi[slot][q] = slope / scale;
+            }
+            tip_psi[slot] = s[2 * (modal.n_nodes() - 1) + 1] / scale;
+        }
+        Ok(Self {
+            length,
+            weights,
+            psi,
+            tip_psi,
+        })
+    }
+}
+
+/// Which joint angles the robot measures (DESIGN.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Arrangement {
+    /// (A) one encoder per link at the platform joint, reading `φ_i` about the arm's `y`
+    /// (the paper's placement, as a real encoder reads it).
+    PlatformJoint,
+    /// (B) encoders at the platform joint (`φ_i`) and at the elbow (`q_na,i`).
+    PlatformAndElbow,
+    /// (C) the paper's idealised input: the root-tangent-relative tip slope `θ_i` itself.
+    RootTangentSlope,
+}
+
+impl Arrangement {
+    fn unknowns(self, modes: usize) -> usize {
+        6 + 3 * match self {
+            Self::PlatformJoint => 3 + modes,
+            Self::PlatformAndElbow => 2 + modes,
+            Self::RootTangentSlope => 4,
+        }
+    }
+}
+
+/// One value per link of what the robot measures, in rad (or the rates / accelerations of
+/// these, rad/s, rad/s²). Only the fields the [`Arrangement`] uses are read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointReadings {
+    /// Motor angles `q_a,i` (always used).
+    pub motor: [f64; 3],
+    /// Platform-joint angles `φ_i` about the arm's `y` (A, B); rigid value `q_a + q_na`.
+    pub platform: [f64; 3],
+    /// Elbow angles `q_na,i` (B).
+    pub elbow: [f64; 3],
+    /// Root-tangent-relative tip slopes `θ_i` (C).
+    pub tip_slope: [f64; 3],
+}
+
+/// Newton options of [`LoopSensor`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopOptions {
+    /// Iteration cap per cycle.
+    pub max_iterations: usize,
+    /// Converged when the max-norm of the scaled step (angles in rad, lengths divided by `l_T`)
+    /// is at or below this.
+    pub step_tolerance: f64,
+}
+
+impl Default for LoopOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 12,
+            step_tolerance: 1e-10,
+        }
+    }
+}
+
+/// What one cycle of [`LoopSensor`] estimates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopEstimate<const K: usize> {
+    /// Tip deflection δ_i (m), root-tangent frame `+z`.
+    pub deflection: [f64; 3],
+    /// `δ̇_i`, m/s.
+    pub deflection_rate: [f64; 3],
+    /// `δ̈_i`, m/s².
+    pub deflection_acc: [f64; 3],
+    /// Tip slope θ_i relative to the root tangent, rad.
+    pub tip_slope: [f64; 3],
+    /// Mode amplitudes per link, m.
+    pub amplitudes: [[f64; K]; 3],
+    /// TCP (platform centre), m, world frame.
+    pub tcp: Vector3<f64>,
+    /// TCP velocity, m/s.
+    pub tcp_rate: Vector3<f64>,
+    /// TCP acceleration, m/s².
+    pub tcp_acc: Vector3<f64>,
+    /// Platform rotation vector, rad, world frame (0 for a rigid robot).
+    pub platform_rotation: Vector3<f64>,
+    /// Passive angles per link `[q_na, α, ψ, φ]`, rad (measured ones copied from the input).
+    pub joints: [[f64; 4]; 3],
+    /// Newton iterations this cycle.
+    pub iterations: usize,
+    /// Max-norm of the scaled loop-closure residual at the solution (≈ round-off for the square
+    /// systems; the model's misfit for the least-squares arrangement).
+    pub residual: f64,
+}
+
+/// Unknown/input slots: `[p(3), ρ(3), per link (q_na, α, ψ, φ, a₁, a₂), q_a(3)]`.
+const NZ: usize = 27;
+const NR: usize = 18;
+type Slots = [f64; NZ];
+
+const fn leg_slot(i: usize, k: usize) -> usize {
+    6 + 6 * i + k
+}
+
+/// The closed-loop virtual sensor (module docs): state (the warm start) plus the model.
+#[derive(Clone, Copy, Debug)]
+pub struct LoopSensor<const K: usize> {
+    geometry: DeltaGeometry,
+    shape: LinkShape<K>,
+    arrangement: Arrangement,
+    options: LoopOptions,
+    /// Unknown slots (true) vs measured / fixed (false).
+    active: [bool; NZ],
+    /// Slot scales: 1 for angles, `l_T` for lengths.
+    scale: Slots,
+    rz: [Matrix3<f64>; 3],
+    z: Slots,
+    warm: bool,
+}
+
+#[inline]
+fn ry(q: f64) -> Matrix3<f64> {
+    let (s, c) = sin_cos(q);
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+#[inline]
+fn rz(q: f64) -> Matrix3<f64> {
+    let (s, c) = sin_cos(q);
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// `exp([ρ]×)` (Rodrigues), series near zero.
+#[inline]
+fn rotation(rho: &Vector3<f64>) -> Matrix3<f64> {
+    let t2 = rho.norm_squared();
+    let (a, b) = if t2 < 1e-8 {
+        (1.0 - t2 / 6.0, 0.5 - t2 / 24.0)
+    } else {
+        let t = sqrt(t2);
+        let (s, c) = sin_cos(t);
+        (s / t, (1.0 - c) / t2)
+    };
+    let k = Matrix3::new(0.0, -rho.z, rho.y, rho.z, 0.0, -rho.x, -rho.y, rho.x, 0.0);
+    Matrix3::identity() + k * a + k * k * b
+}
+
+impl<const K: usize> LoopSensor<K> {
+    /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
+    /// `arrangement`. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
+    /// modes (A: `K` = 1; B: `K` ≤ 2; C: `K` = 1), [`LoopError::InvalidParameter`] for a length
+    /// mismatch or `K` > 2.
+    pub fn new(
+        geometry: DeltaGeometry,
+        shape: LinkShape<K>,
+        arrangement: Arrangement,
+    ) -> Result<Self, LoopError> {
+        if K == 0 || K > 2 {
+            return Err(LoopError::InvalidParameter {
+                parameter: "modes (1 or 2)",
+                value: K as f64,
+            });
+        }
+        let l = geometry.lower_arm();
+        if !(abs(shape.length - l) <= 1e-12 * l) {
+            return Err(LoopError::InvalidParameter {
+                parameter: "shape length (must equal the lower arm)",
+                value: shape.length,
+            });
+        }
+        let unknowns = arrangement.unknowns(K);
+        if unknowns > NR || (arrangement == Arrangement::RootTangentSlope && K != 1) {
+            return Err(LoopError::Underdetermined { modes: K, unknowns });
+        }
+        let mut active = [false; NZ];
+        let mut scale = [1.0; NZ];
+        for s in 0..6 {
+            active[s] = true;
+        }
+        for s in 0..3 {
+            scale[s] = l;
+        }
+        for i in 0..3 {
+            for k in 0..4 {
+                active[leg_slot(i, k)] = true;
+            }
+            for k in 0..K {
+                active[leg_slot(i, 4 + k)] = arrangement != Arrangement::RootTangentSlope;
+                scale[leg_slot(i, 4 + k)] = l / PI;
+            }
+            match arrangement {
+                Arrangement::PlatformJoint => active[leg_slot(i, 3)] = false,
+                Arrangement::PlatformAndElbow => {
+                    active[leg_slot(i, 3)] = false;
+                    active[leg_slot(i, 0)] = false;
+                }
+                Arrangement::RootTangentSlope => {}
+            }
+        }
+        let rz = [
+            geometry.arm_frame(0)?,
+            geometry.arm_frame(1)?,
+            geometry.arm_frame(2)?,
+        ];
+        Ok(Self {
+            geometry,
+            shape,
+            arrangement,
+            options: LoopOptions::default(),
+            active,
+            scale,
+            rz,
+            z: [0.0; NZ],
+            warm: false,
+        })
+    }
+
+    /// Replaces the Newton options. Errors: a tolerance that is not a positive finite number, or
+    /// zero iterations.
+    pub fn with_options(mut self, options: LoopOptions) -> Result<Self, LoopError> {
+        if !(options.step_tolerance > 0.0 && options.step_tolerance.is_finite()) {
+            return Err(LoopError::InvalidParameter {
+                parameter: "step_tolerance",
+                value: options.step_tolerance,
+            });
+        }
+        if options.max_iterations == 0 {
+            return Err(LoopError::InvalidParameter {
+                parameter: "max_iterations",
+                value: 0.0,
+            });
+        }
+        self.options = options;
+        Ok(self)
+    }
+
+    /// The sensing arrangement.
+    pub fn arrangement(&self) -> Arrangement {
+        self.arrangement
+    }
+
+    /// The link model.
+    pub fn shape(&self) -> &LinkShape<K> {
+        &self.shape
+    }
+
+    /// Forgets the warm start: the next cycle starts from the rigid pose of its motor angles.
+    pub fn reset(&mut self) {
+        self.warm = false;
+    }
+
+    /// Number of unknowns of the loop-closure system (18 unless least squares).
+    pub fn unknowns(&self) -> usize {
+        self.arrangement.unknowns(K)
+    }
+
+    fn amplitudes(z: &Slots, i: usize) -> [f64; K] {
+        let mut a = [0.0; K];
+        for k in 0..K {
+            a[k] = z[leg_slot(i, 4 + k)];
+        }
+        a
+    }
+
+    /// Scaled residual of link `i` (position / `l_T`, orientation in rad).
+    #[inline]
+    fn leg_residual(&self, z: &Slots, rp: &Matrix3<f64>, i: usize) -> [f64; 6] {
+        let g = &self.geometry;
+        let l = g.lower_arm();
+        let q = z[24 + i];
+        let b = leg_slot(i, 0);
+        let (qna, alpha, psi, phi) = (z[b], z[b + 1], z[b + 2], z[b + 3]);
+        let tip = self.shape.tip(&Self::amplitudes(z, i));
+        let (sq, cq) = sin_cos(q);
+        let h = g.base_radius() + g.upper_arm() * cq;
+        let rzb = &self.rz[i];
+        let elbow = rzb * Vector3::new(h, 0.0, -g.upper_arm() * sq);
+        let r0 = rzb * ry(q + qna) * rz(alpha);
+        let p = Vector3::new(z[0], z[1], z[2]);
+        let pos = elbow + r0 * Vector3::new(tip.x, 0.0, tip.z)
+            - p
+            - rp * (rzb * Vector3::new(g.platform_radius(), 0.0, 0.0));
+        let leg = r0 * ry(-tip.slope) * rz(psi);
+        let plat = rp * rzb * ry(phi);
+        let m = plat.transpose() * leg;
+        [
+            pos.x / l,
+            pos.y / l,
+            pos.z / l,
+            0.5 * (m[(2, 1)] - m[(1, 2)]),
+            0.5 * (m[(0, 2)] - m[(2, 0)]),
+            0.5 * (m[(1, 0)] - m[(0, 1)]),
+        ]
+    }
+
+    fn residual(&self, z: &Slots) -> SVector<f64, NR> {
+        let rp = rotation(&Vector3::new(z[3], z[4], z[5]));
+        let mut r = SVector::<f64, NR>::zeros();
+        for i in 0..3 {
+            let leg = self.leg_residual(z, &rp, i);
+            for k in 0..6 {
+                r[6 * i + k] = leg[k];
+            }
+        }
+        r
+    }
+
+    /// Jacobian of the residual with respect to every slot (scaled variables), by forward
+    /// differences; link slots only perturb their own link's rows.
+    fn jacobian(&self, z: &Slots, r0: &SVector<f64, NR>) -> SMatrix<f64, NR, NZ> {
+        const H: f64 = 1e-7;
+        let mut j = SMatrix::<f64, NR, NZ>::zeros();
+        let mut zp = *z;
+        let rp = rotation(&Vector3::new(z[3], z[4], z[5]));
+        for s in 0..NZ {
+            let h = H * self.scale[s];
+            zp[s] = z[s] + h;
+            if s < 6 {
+                let r = self.residual(&zp);
+                for row in 0..NR {
+                    j[(row, s)] = (r[row] - r0[row]) / H;
+                }
+            } else {
+                let i = if s >= 24 { s - 24 } else { (s - 6) / 6 };
+                let leg = self.leg_residual(&zp, &rp, i);
+                for k in 0..6 {
+                    j[(6 * i + k, s)] = (leg[k] - r0[6 * i + k]) / H;
+                }
+            }
+            zp[s] = z[s];
+        }
+        j
+    }
+
+    /// Normal-equations solve `(JᵀJ) x = −Jᵀ rhs` over the active slots (scaled); inactive slots
+    /// get 0.
+    fn solve_active(
+        &self,
+        j: &SMatrix<f64, NR, NZ>,
+        rhs: &SVector<f64, NR>,
+    ) -> Result<SVector<f64, NZ>, LoopError> {
+        let mut ja = *j;
+        for s in 0..NZ {
+            if !self.active[s] {
+                ja.column_mut(s).fill(0.0);
+            }
+        }
+        let mut n: SMatrix<f64, NZ, NZ> = ja.transpose() * ja;
+        for s in 0..NZ {
+            if !self.active[s] {
+                n[(s, s)] = 1.0;
+            }
+        }
+        let b: SVector<f64, NZ> = -(ja.transpose() * rhs);
+        let chol = n.cholesky().ok_or(LoopError::Singular)?;
+        let x = chol.solve(&b);
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(LoopError::Singular);
+        }
+        Ok(x)
+    }
+
+    fn check(values: &[f64; 3], argument: &'static str) -> Result<(), LoopError> {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LoopError::NonFinite { argument })
+        }
+    }
+
+    /// Writes the arrangement's inputs (value, rate or acceleration readings) into slots.
+    fn inputs(
+        &self,
+        u: &JointReadings,
+        out: &mut Slots,
+        what: &'static str,
+    ) -> Result<(), LoopError> {
+        Self::check(&u.motor, what)?;
+        out[24..27].copy_from_slice(&u.motor);
+        match self.arrangement {
+            Arrangement::PlatformJoint => {
+                Self::check(&u.platform, what)?;
+                for i in 0..3 {
+                    out[leg_slot(i, 3)] = u.platform[i];
+                }
+            }
+            Arrangement::PlatformAndElbow => {
+                Self::check(&u.platform, what)?;
+                Self::check(&u.elbow, what)?;
+                for i in 0..3 {
+                    out[leg_slot(i, 3)] = u.platform[i];
+                    out[leg_slot(i, 0)] = u.elbow[i];
+                }
+            }
+            Arrangement::RootTangentSlope => {
+                Self::check(&u.tip_slope, what)?;
+                let per = self.shape.tip_psi[0];
+                for i in 0..3 {
+                    out[leg_slot(i, 4)] = u.tip_slope[i] / per;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Rigid start: the rigid pose of the motor angles, zero amplitudes, `φ = q_a + q_na`,
+    /// `ψ = −α`.
+    fn rigid_start(&mut self, q: [f64; 3]) -> Result<(), LoopError> {
+        let g = &self.geometry;
+        let p = g.forward(q)?;
+        let pa = g.passive_angles(q, [0.0; 3], &p)?;
+        let mut z = [0.0; NZ];
+        z[0] = p.x;
+        z[1] = p.y;
+        z[2] = p.z;
+        for i in 0..3 {
+            z[leg_slot(i, 0)] = pa[i].q_na;
+            z[leg_slot(i, 1)] = pa[i].alpha;
+            z[leg_slot(i, 2)] = -pa[i].alpha;
+            z[leg_slot(i, 3)] = q[i] + pa[i].q_na;
+        }
+        self.z = z;
+        self.warm = true;
+        Ok(())
+    }
+
+    /// One control cycle: readings (rad), their rates (rad/s) and accelerations (rad/s²) →
+    /// [`LoopEstimate`]. The state moves to the new solution only on success.
+    ///
+    /// Errors: [`LoopError::NonFinite`] for a used input that is NaN/inf,
+    /// [`LoopError::NotConverged`], [`LoopError::Singular`], [`LoopError::Kinematics`] (rigid
+    /// start out of the workspace).
+    pub fn estimate(
+        &mut self,
+        reading: &JointReadings,
+        rate: &JointReadings,
+        acc: &JointReadings,
+    ) -> Result<LoopEstimate<K>, LoopError> {
+        let mut zin = [0.0; NZ];
+        self.inputs(reading, &mut zin, "reading")?;
+        let mut ud = [0.0; NZ];
+        self.inputs(rate, &mut ud, "rate")?;
+        let mut udd = [0.0; NZ];
+        self.inputs(acc, &mut udd, "acceleration")?;
+        if !self.warm {
+            self.rigid_start(reading.motor)?;
+        }
+        let saved = self.z;
+        let result = self.solve(&zin, &ud, &udd);
+        if result.is_err() {
+            self.z = saved;
+        }
+        result
+    }
+
+    fn solve(
+        &mut self,
+        zin: &Slots,
+        ud: &Slots,
+        udd: &Slots,
+    ) -> Result<LoopEstimate<K>, LoopError> {
+        let mut z = self.z;
+        for s in 0..NZ {
+            if !self.active[s] {
+                z[s] = zin[s];
+            }
+        }
+        // Newton / Gauss–Newton.
+        let mut iterations = 0;
+        let mut last = f64::INFINITY;
+        let (mut r, mut j);
+        loop {
+            r = self.residual(&z);
+            j = self.jacobian(&z, &r);
+            if iterations == self.options.max_iterations || last <= self.options.step_tolerance {
+                break;
+            }
+            let dx = self.solve_active(&j, &r)?;
+            last = 0.0;
+            for s in 0..NZ {
+                if self.active[s] {
+                    z[s] += dx[s] * self.scale[s];
+                    last = last.max(abs(dx[s]));
+                }
+            }
+            iterations += 1;
+        }
+        if !(last <= self.options.step_tolerance) {
+            return Err(LoopError::NotConverged {
+                iterations,
+                step: last,
+            });
+        }
+        let residual = r.amax();
+        // Rates: J ż = −R_u u̇ (central difference along u̇).
+        let dir_u = |v: &Slots| {
+            let mut d = [0.0; NZ];
+            for s in 0..NZ {
+                if !self.active[s] {
+                    d[s] = v[s];
+                }
+            }
+            d
+        };
+        let along = |d: &Slots, h: f64, sign: f64| {
+            let mut out = z;
+            for s in 0..NZ {
+                out[s] += sign * h * d[s];
+            }
+            out
+        };
+        let step_for = |d: &Slots, target: f64| {
+            let mut m = 0.0_f64;
+            for s in 0..NZ {
+                m = m.max(abs(d[s]) / self.scale[s]);
+            }
+            if m > 0.0 { target / m } else { 0.0 }
+        };
+        let first = |d: &Slots| -> SVector<f64, NR> {
+            let h = step_for(d, 1e-6);
+            if h == 0.0 {
+                return SVector::zeros();
+            }
+            (self.residual(&along(d, h, 1.0)) - self.residual(&along(d, h, -1.0))) / (2.0 * h)
+        };
+        let du = dir_u(ud);
+        let zdot_scaled = self.solve_active(&j, &first(&du))?;
+        let mut zdot = du;
+        for s in 0..NZ {
+            if self.active[s] {
+                zdot[s] = zdot_scaled[s] * self.scale[s];
+            }
+        }
+        // Accelerations: J z̈ = −(R_u ü + D²R[(ż, u̇)]).
+        let h2 = step_for(&zdot, 1e-4);
+        let second = if h2 > 0.0 {
+            (self.residual(&along(&zdot, h2, 1.0)) + self.residual(&along(&zdot, h2, -1.0))
+                - r * 2.0)
+                / (h2 * h2)
+        } else {
+            SVector::zeros()
+        };
+        let duu = dir_u(udd);
+        let zdd_scaled = self.solve_active(&j, &(first(&duu) + second))?;
+        let mut zddot = duu;
+        for s in 0..NZ {
+            if self.active[s] {
+                zddot[s] = zdd_scaled[s] * self.scale[s];
+            }
+        }
+        let finite = z.iter().chain(&zdot).chain(&zddot).all(|v| v.is_finite());
+        if !finite {
+            return Err(LoopError::NonFinite {
+                argument: "loop closure (overflow)",
+            });
+        }
+        self.z = z;
+        let mut est = LoopEstimate {
+            deflection: [0.0; 3],
+            deflection_rate: [0.0; 3],
+            deflection_acc: [0.0; 3],
+            tip_slope: [0.0; 3],
+            amplitudes: [[0.0; K]; 3],
+            tcp: Vector3::new(z[0], z[1], z[2]),
+            tcp_rate: Vector3::new(zdot[0], zdot[1], zdot[2]),
+            tcp_acc: Vector3::new(zddot[0], zddot[1], zddot[2]),
+            platform_rotation: Vector3::new(z[3], z[4], z[5]),
+            joints: [[0.0; 4]; 3],
+            iterations,
+            residual,
+        };
+        for i in 0..3 {
+            let a = Self::amplitudes(&z, i);
+            let k = self.shape.tip_deflection_kinematics(
+                &a,
+                &Self::amplitudes(&zdot, i),
+                &Self::amplitudes(&zddot, i),
+            );
+            est.deflection[i] = k[0];
+            est.deflection_rate[i] = k[1];
+            est.deflection_acc[i] = k[2];
+            est.tip_slope[i] = self.shape.tip(&a).slope;
+            est.amplitudes[i] = a;
+            for m in 0..4 {
+                est.joints[i][m] = z[leg_slot(i, m)];
+            }
+        }
+        Ok(est)
+    }
+}

@@ -1,0 +1,356 @@
+//! The closed-loop sensor (`flexkin::closed_loop`) against independent truth.
+//!
+//! * Link shape: the exact pinned-pinned modes `w_c = a sin(kπx/L)` (chord frame). Seen from the
+//!   root tangent mode 1 has tip deflection `−πa`, tip slope `−2πa/L` (ratio `L/2`) and, from the
+//!   chord, mid-span deflection / end slope `L/π`; mode 2 moves the tip by `−2πa` without turning
+//!   it; the inextensible link foreshortens by `½∫θ² = 3π²a²/(4L)` (mode 1). The FEM pinned-pinned
+//!   model must give the same shapes.
+//! * Loop closure, rigid limit: zero amplitudes must reproduce the closed-form rigid forward
+//!   kinematics and passive angles of `flexkin::delta` (a different algorithm), with no tilt.
+//! * Symmetric bending at home (α = 0 on every arm, equal amplitudes): no tilt by symmetry, and
+//!   the TCP must equal the three-sphere closed form with lower arm `X(a)` and deflection `Z(a)`.
+//! * Tilt at first order: bending about the link axis `Rz(α) y` rotates the tip by `−θ` about it;
+//!   the elbow joints (about the arm's `y` and the link's `z`) cannot take its component along
+//!   the elbow frame's `x`, `θ sin α`, so the platform must: `ρ · x_F = θ sin α` per arm.
+//! * Arrangements agree: the readings C's solution implies (φ, q_na) fed to A and B give back
+//!   the same amplitudes and TCP.
+//! * Rates and accelerations from the implicit-function theorem agree with central differences
+//!   of the solved positions along a smooth trajectory.
+#![allow(clippy::needless_range_loop)]
+
+use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopError, LoopSensor};
+use flexkin::delta::DeltaGeometry;
+use flexkin::fem::{Boundary, Link, Section};
+use flexkin::modal::solve_dense;
+use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::PI;
+
+const L: f64 = 0.4;
+
+fn rd(q: [f64; 3], slope: [f64; 3]) -> JointReadings {
+    JointReadings {
+        motor: q,
+        tip_slope: slope,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn pinned_pinned_shape_matches_the_sine_modes() {
+    let s = LinkShape::<2>::pinned_pinned(L).unwrap();
+    let a = 1e-3;
+    let t1 = s.tip(&[a, 0.0]);
+    // Root-tangent description of a sin(πx/L): δ = −πa (+ O(a³)), θ = −2πa/L.
+    assert!((t1.slope + 2.0 * PI * a / L).abs() < 1e-15, "{t1:?}");
+    assert!((t1.z + PI * a).abs() < 1e-4 * PI * a, "{t1:?}");
+    assert!((t1.z / t1.slope - L / 2.0).abs() < 1e-4 * L);
+    // Foreshortening ½∫θ² = 3π²a²/(4L) (to O(a⁴)).
+    let fs = 3.0 * PI * PI * a * a / (4.0 * L);
+    assert!(((L - t1.x) - fs).abs() < 1e-4 * fs, "{} vs {fs}", L - t1.x);
+    // Chord-frame end slope θ − atan(δ/X) = −πa/L: mid-span a over it is L/π.
+    let chord_end = t1.slope - (t1.z / t1.x).atan();
+    assert!(
+        (a / chord_end + L / PI).abs() < 1e-5 * L,
+        "{}",
+        a / chord_end
+    );
+    // Mode 2: tip moves by −2πa, no tip slope relative to the root tangent.
+    let t2 = s.tip(&[0.0, a]);
+    assert!(t2.slope.abs() < 1e-15);
+    assert!((t2.z + 2.0 * PI * a).abs() < 5e-4 * 2.0 * PI * a, "{t2:?}");
+}
+
+#[test]
+fn fem_pinned_pinned_shapes_equal_the_analytic_ones() {
+    let sec = Section::rectangular(71e9, 2740.0, 0.015, 0.003).unwrap();
+    let link = Link::uniform(L, sec, 40, Boundary::PinnedPinned).unwrap();
+    let modal = solve_dense(&link, Some(4)).unwrap();
+    let fem = LinkShape::<2>::from_modal(&link, &modal).unwrap();
+    let exact = LinkShape::<2>::pinned_pinned(L).unwrap();
+    for a in [[1e-3, 0.0], [0.0, 1e-3], [2e-3, -5e-4]] {
+        let (f, e) = (fem.tip(&a), exact.tip(&a));
+        assert!(
+            (f.z - e.z).abs() < 3e-5 * e.z.abs().max(1e-4),
+            "{f:?} {e:?}"
+        );
+        assert!(
+            (f.slope - e.slope).abs() < 3e-5 * e.slope.abs().max(1e-3),
+            "{f:?} {e:?}"
+        );
+        assert!((f.x - e.x).abs() < 5e-5 * (L - e.x), "{f:?} {e:?}");
+    }
+    // A free-free model has only two flexible modes among the first four: asking for more fails.
+    let ff = Link::uniform(L, sec, 10, Boundary::FreeFree).unwrap();
+    let m = solve_dense(&ff, Some(3)).unwrap();
+    assert!(matches!(
+        LinkShape::<2>::from_modal(&ff, &m),
+        Err(LoopError::Underdetermined { .. })
+    ));
+}
+
+fn sensor<const K: usize>(arr: Arrangement) -> LoopSensor<K> {
+    LoopSensor::new(
+        DeltaGeometry::paper(),
+        LinkShape::<K>::pinned_pinned(L).unwrap(),
+        arr,
+    )
+    .unwrap()
+}
+
+#[test]
+fn rigid_limit_is_the_closed_form_kinematics() {
+    let g = DeltaGeometry::paper();
+    for q in [[0.0, 0.0, 0.0], [0.3, -0.2, 0.45], [-0.4, 0.5, 0.1]] {
+        let mut s = sensor::<1>(Arrangement::RootTangentSlope);
+        let zero = JointReadings::default();
+        let e = s.estimate(&rd(q, [0.0; 3]), &zero, &zero).unwrap();
+        let p = g.forward(q).unwrap();
+        let pa = g.passive_angles(q, [0.0; 3], &p).unwrap();
+        assert!((e.tcp - p).amax() < 1e-12, "{} vs {p}", e.tcp);
+        assert!(e.platform_rotation.amax() < 1e-12);
+        for i in 0..3 {
+            assert!((e.joints[i][0] - pa[i].q_na).abs() < 1e-10);
+            assert!((e.joints[i][1] - pa[i].alpha).abs() < 1e-10);
+            assert!((e.joints[i][3] - (q[i] + pa[i].q_na)).abs() < 1e-10);
+            assert_eq!(e.deflection[i], 0.0);
+        }
+    }
+}
+
+#[test]
+fn symmetric_bending_at_home_is_the_three_sphere_solution() {
+    let theta = 0.03;
+    let mut s = sensor::<1>(Arrangement::RootTangentSlope);
+    let zero = JointReadings::default();
+    let e = s.estimate(&rd([0.0; 3], [theta; 3]), &zero, &zero).unwrap();
+    assert!(
+        e.platform_rotation.amax() < 1e-12,
+        "{}",
+        e.platform_rotation
+    );
+    let shape = LinkShape::<1>::pinned_pinned(L).unwrap();
+    let tip = shape.tip(&[theta / shape.tip_slope_per_amplitude()[0]]);
+    assert!((tip.slope - theta).abs() < 1e-15);
+    let g = DeltaGeometry::paper();
+    let g2 = DeltaGeometry::new(
+        g.base_radius(),
+        g.upper_arm(),
+        tip.x,
+        g.platform_radius(),
+        g.beta(),
+    )
+    .unwrap();
+    let p = g2.forward_flex([0.0; 3], [tip.z; 3]).unwrap().p;
+    assert!((e.tcp - p).amax() < 1e-12, "{} vs {p}", e.tcp);
+    for i in 0..3 {
+        assert!((e.deflection[i] - tip.z).abs() < 1e-15);
+    }
+}
+
+fn ry(q: f64) -> Matrix3<f64> {
+    let (s, c) = q.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+#[test]
+fn platform_tilt_takes_the_bending_component_the_elbow_cannot() {
+    let g = DeltaGeometry::paper();
+    let q = [0.35, -0.25, 0.1];
+    let theta = [2e-6, -1.5e-6, 1e-6];
+    let mut s = sensor::<1>(Arrangement::RootTangentSlope);
+    let zero = JointReadings::default();
+    let e = s.estimate(&rd(q, theta), &zero, &zero).unwrap();
+    let mut worst = 0.0f64;
+    for i in 0..3 {
+        let alpha = e.joints[i][1];
+        assert!(alpha.abs() > 0.05, "pose must have α ≠ 0 (α = {alpha})");
+        let f = g.arm_frame(i).unwrap() * ry(q[i] + e.joints[i][0]);
+        let x_f: Vector3<f64> = f.column(0).into();
+        let expect = theta[i] * alpha.sin();
+        let got = e.platform_rotation.dot(&x_f);
+        worst = worst.max((got - expect).abs() / 2e-6);
+    }
+    assert!(worst < 1e-4, "relative first-order mismatch {worst}");
+    assert!(e.platform_rotation.norm() > 1e-7);
+}
+
+#[test]
+fn arrangements_recover_the_same_state() {
+    let q = [0.3, -0.15, 0.42];
+    let theta = [0.02, -0.03, 0.015];
+    let zero = JointReadings::default();
+    let mut c = sensor::<1>(Arrangement::RootTangentSlope);
+    let ec = c.estimate(&rd(q, theta), &zero, &zero).unwrap();
+    let readings = JointReadings {
+        motor: q,
+        platform: [0, 1, 2].map(|i| ec.joints[i][3]),
+        elbow: [0, 1, 2].map(|i| ec.joints[i][0]),
+        tip_slope: [0.0; 3],
+    };
+    let mut a = sensor::<1>(Arrangement::PlatformJoint);
+    let mut b1 = sensor::<1>(Arrangement::PlatformAndElbow);
+    let mut b2 = sensor::<2>(Arrangement::PlatformAndElbow);
+    let ea = a.estimate(&readings, &zero, &zero).unwrap();
+    let eb1 = b1.estimate(&readings, &zero, &zero).unwrap();
+    let eb2 = b2.estimate(&readings, &zero, &zero).unwrap();
+    for i in 0..3 {
+        assert!(
+            (ea.tip_slope[i] - theta[i]).abs() < 1e-9,
+            "A {:?}",
+            ea.tip_slope
+        );
+        assert!(
+            (eb1.tip_slope[i] - theta[i]).abs() < 1e-9,
+            "B1 {:?}",
+            eb1.tip_slope
+        );
+        assert!(
+            (eb2.tip_slope[i] - theta[i]).abs() < 1e-9,
+            "B2 {:?}",
+            eb2.tip_slope
+        );
+        assert!(
+            eb2.amplitudes[i][1].abs() < 1e-9,
+            "no second mode was put in"
+        );
+        assert!((ea.deflection[i] - ec.deflection[i]).abs() < 1e-10);
+    }
+    for (tcp, rot) in [
+        (ea.tcp, ea.platform_rotation),
+        (eb1.tcp, eb1.platform_rotation),
+        (eb2.tcp, eb2.platform_rotation),
+    ] {
+        assert!((tcp - ec.tcp).amax() < 1e-10);
+        assert!((rot - ec.platform_rotation).amax() < 1e-9);
+    }
+    // The least-squares arrangement fits a consistent reading exactly.
+    assert!(eb1.residual < 1e-10, "{}", eb1.residual);
+}
+
+/// A smooth trajectory: motor angles and tip slopes as sines.
+fn traj(t: f64) -> (JointReadings, JointReadings, JointReadings) {
+    let w = [2.0 * PI * 3.0, 2.0 * PI * 2.25, 2.0 * PI * 3.6];
+    let wt = 2.0 * PI * 40.0;
+    let (mut x, mut v, mut a) = Default::default();
+    let set = |x: &mut JointReadings, v: &mut JointReadings, a: &mut JointReadings| {
+        for i in 0..3 {
+            let (s, c) = (w[i] * t).sin_cos();
+            x.motor[i] = 0.4 * s;
+            v.motor[i] = 0.4 * w[i] * c;
+            a.motor[i] = -0.4 * w[i] * w[i] * s;
+            let ph = i as f64;
+            let (s, c) = (wt * t + ph).sin_cos();
+            x.tip_slope[i] = 0.03 * s;
+            v.tip_slope[i] = 0.03 * wt * c;
+            a.tip_slope[i] = -0.03 * wt * wt * s;
+        }
+    };
+    set(&mut x, &mut v, &mut a);
+    (x, v, a)
+}
+
+#[test]
+fn rates_and_accelerations_match_central_differences() {
+    let h = 1e-5;
+    for t in [0.013, 0.21, 0.377] {
+        let mut s = sensor::<1>(Arrangement::RootTangentSlope);
+        let est = |s: &mut LoopSensor<1>, t: f64| {
+            let (x, v, a) = traj(t);
+            s.estimate(&x, &v, &a).unwrap()
+        };
+        let e0 = est(&mut s, t);
+        let ep = est(&mut s, t + h);
+        let em = est(&mut s, t - h);
+        let fd_v = (ep.tcp - em.tcp) / (2.0 * h);
+        let fd_a = (ep.tcp - e0.tcp * 2.0 + em.tcp) / (h * h);
+        let sv = e0.tcp_rate.amax();
+        assert!(
+            (e0.tcp_rate - fd_v).amax() < 1e-5 * sv,
+            "v {} vs {fd_v}",
+            e0.tcp_rate
+        );
+        assert!(
+            (e0.tcp_acc - fd_a).amax() < 1e-3 * e0.tcp_acc.amax(),
+            "a {} vs {fd_a}",
+            e0.tcp_acc
+        );
+        for i in 0..3 {
+            let dv = (ep.deflection[i] - em.deflection[i]) / (2.0 * h);
+            let da = (ep.deflection[i] - 2.0 * e0.deflection[i] + em.deflection[i]) / (h * h);
+            assert!(
+                (e0.deflection_rate[i] - dv).abs() < 1e-5 * dv.abs().max(1e-3),
+                "{} vs {dv}",
+                e0.deflection_rate[i]
+            );
+            assert!(
+                (e0.deflection_acc[i] - da).abs() < 1e-3 * da.abs().max(1.0),
+                "{} vs {da}",
+                e0.deflection_acc[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_refused_and_the_state_kept() {
+    let g = DeltaGeometry::paper();
+    assert!(matches!(
+        LoopSensor::new(
+            g,
+            LinkShape::<2>::pinned_pinned(L).unwrap(),
+            Arrangement::PlatformJoint
+        ),
+        Err(LoopError::Underdetermined { .. })
+    ));
+    assert!(matches!(
+        LoopSensor::new(
+            g,
+            LinkShape::<2>::pinned_pinned(L).unwrap(),
+            Arrangement::RootTangentSlope
+        ),
+        Err(LoopError::Underdetermined { .. })
+    ));
+    assert!(matches!(
+        LoopSensor::new(
+            g,
+            LinkShape::<1>::pinned_pinned(0.3).unwrap(),
+            Arrangement::PlatformJoint
+        ),
+        Err(LoopError::InvalidParameter { .. })
+    ));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(LinkShape::<1>::pinned_pinned(bad).is_err());
+    }
+    let mut s = sensor::<1>(Arrangement::PlatformJoint);
+    let zero = JointReadings::default();
+    let mut r = JointReadings::default();
+    let p0 = g.forward([0.0; 3]).unwrap();
+    let pa = g.passive_angles([0.0; 3], [0.0; 3], &p0).unwrap();
+    r.platform = [0, 1, 2].map(|i| pa[i].q_na);
+    let good = s.estimate(&r, &zero, &zero).unwrap();
+    let mut nan = r;
+    nan.platform[1] = f64::NAN;
+    assert!(matches!(
+        s.estimate(&nan, &zero, &zero),
+        Err(LoopError::NonFinite { .. })
+    ));
+    let mut nan_rate = zero;
+    nan_rate.motor[2] = f64::INFINITY;
+    assert!(matches!(
+        s.estimate(&r, &nan_rate, &zero),
+        Err(LoopError::NonFinite { .. })
+    ));
+    // A reading no robot can produce (platform joint 1 rad off): an error, never a NaN.
+    let mut wild = r;
+    wild.platform[0] += 1.0;
+    match s.estimate(&wild, &zero, &zero) {
+        Err(LoopError::NotConverged { .. } | LoopError::Singular) => {}
+        Ok(e) => assert!(e.tcp.iter().all(|v| v.is_finite()) && e.residual < 1e-9),
+        Err(e) => panic!("unexpected {e}"),
+    }
+    s.reset();
+    // The failed cycles left the state alone: the same reading gives the same answer.
+    let again = s.estimate(&r, &zero, &zero).unwrap();
+    assert!((again.tcp - good.tcp).amax() < 1e-14);
+    assert_eq!(again.deflection, good.deflection);
+}
