@@ -54,7 +54,7 @@
 use core::f64::consts::PI;
 use core::fmt;
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Cholesky, Const, LU, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::delta::{DeltaError, DeltaGeometry};
 use crate::math::{abs, sin_cos, sqrt};
@@ -465,9 +465,24 @@ pub struct LoopSensor<const K: usize> {
     active: [bool; NZ],
     /// Slot scales: 1 for angles, `l_T` for lengths.
     scale: Slots,
+    /// Active slots in order, `n_active` of them.
+    act: [usize; NR],
+    n_active: usize,
     rz: [Matrix3<f64>; 3],
     z: Slots,
     warm: bool,
+    /// Factor of the linearised loop closure at the last solution (the next cycle's Newton
+    /// matrix).
+    factor: Option<Factor>,
+}
+
+/// Compressed Jacobian: 18 residuals × at most 18 unknowns.
+type Jac = SMatrix<f64, NR, NR>;
+
+#[derive(Clone, Copy, Debug)]
+enum Factor {
+    Square(LU<f64, Const<NR>, Const<NR>>),
+    LeastSquares(Cholesky<f64, Const<NR>>, Jac),
 }
 
 #[inline]
@@ -549,6 +564,15 @@ impl<const K: usize> LoopSensor<K> {
                 Arrangement::RootTangentSlope => {}
             }
         }
+        let mut act = [0usize; NR];
+        let mut n_active = 0;
+        for s in 0..NZ {
+            if active[s] {
+                act[n_active] = s;
+                n_active += 1;
+            }
+        }
+        debug_assert_eq!(n_active, unknowns);
         let rz = [
             geometry.arm_frame(0)?,
             geometry.arm_frame(1)?,
@@ -561,9 +585,12 @@ impl<const K: usize> LoopSensor<K> {
             options: LoopOptions::default(),
             active,
             scale,
+            act,
+            n_active,
             rz,
             z: [0.0; NZ],
             warm: false,
+            factor: None,
         })
     }
 
@@ -599,6 +626,7 @@ impl<const K: usize> LoopSensor<K> {
     /// Forgets the warm start: the next cycle starts from the rigid pose of its motor angles.
     pub fn reset(&mut self) {
         self.warm = false;
+        self.factor = None;
     }
 
     /// Number of unknowns of the loop-closure system (18 unless least squares).
@@ -657,26 +685,27 @@ impl<const K: usize> LoopSensor<K> {
         r
     }
 
-    /// Jacobian of the residual with respect to every slot (scaled variables), by forward
-    /// differences; link slots only perturb their own link's rows.
-    fn jacobian(&self, z: &Slots, r0: &SVector<f64, NR>) -> SMatrix<f64, NR, NZ> {
+    /// Jacobian of the residual with respect to the active slots (scaled variables, column `c`
+    /// for slot `self.act[c]`), by forward differences; link slots only perturb their own
+    /// link's rows. Columns beyond the unknowns stay zero.
+    fn jacobian(&self, z: &Slots, r0: &SVector<f64, NR>) -> Jac {
         const H: f64 = 1e-7;
-        let mut j = SMatrix::<f64, NR, NZ>::zeros();
+        let mut j = Jac::zeros();
         let mut zp = *z;
         let rp = rotation(&Vector3::new(z[3], z[4], z[5]));
-        for s in 0..NZ {
-            let h = H * self.scale[s];
-            zp[s] = z[s] + h;
+        for c in 0..self.n_active {
+            let s = self.act[c];
+            zp[s] = z[s] + H * self.scale[s];
             if s < 6 {
                 let r = self.residual(&zp);
                 for row in 0..NR {
-                    j[(row, s)] = (r[row] - r0[row]) / H;
+                    j[(row, c)] = (r[row] - r0[row]) / H;
                 }
             } else {
-                let i = if s >= 24 { s - 24 } else { (s - 6) / 6 };
+                let i = (s - 6) / 6;
                 let leg = self.leg_residual(&zp, &rp, i);
                 for k in 0..6 {
-                    j[(6 * i + k, s)] = (leg[k] - r0[6 * i + k]) / H;
+                    j[(6 * i + k, c)] = (leg[k] - r0[6 * i + k]) / H;
                 }
             }
             zp[s] = z[s];
@@ -684,32 +713,47 @@ impl<const K: usize> LoopSensor<K> {
         j
     }
 
-    /// Normal-equations solve `(JᵀJ) x = −Jᵀ rhs` over the active slots (scaled); inactive slots
-    /// get 0.
-    fn solve_active(
-        &self,
-        j: &SMatrix<f64, NR, NZ>,
-        rhs: &SVector<f64, NR>,
-    ) -> Result<SVector<f64, NZ>, LoopError> {
-        let mut ja = *j;
-        for s in 0..NZ {
-            if !self.active[s] {
-                ja.column_mut(s).fill(0.0);
+    /// Factorises the linearised loop closure: LU of `J` for the square arrangements, Cholesky
+    /// of `JᵀJ` (unused columns padded with the identity) for the least-squares one.
+    fn factor(&self, j: &Jac) -> Result<Factor, LoopError> {
+        if self.n_active == NR {
+            let lu = j.lu();
+            if !lu.is_invertible() {
+                return Err(LoopError::Singular);
             }
-        }
-        let mut n: SMatrix<f64, NZ, NZ> = ja.transpose() * ja;
-        for s in 0..NZ {
-            if !self.active[s] {
-                n[(s, s)] = 1.0;
+            Ok(Factor::Square(lu))
+        } else {
+            let mut n: Jac = j.transpose() * j;
+            for c in self.n_active..NR {
+                n[(c, c)] = 1.0;
             }
+            let chol = n.cholesky().ok_or(LoopError::Singular)?;
+            Ok(Factor::LeastSquares(chol, *j))
         }
-        let b: SVector<f64, NZ> = -(ja.transpose() * rhs);
-        let chol = n.cholesky().ok_or(LoopError::Singular)?;
-        let x = chol.solve(&b);
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(LoopError::Singular);
+    }
+
+    /// `x = −J⁺ rhs` in active (scaled) coordinates.
+    fn apply(f: &Factor, rhs: &SVector<f64, NR>) -> Result<SVector<f64, NR>, LoopError> {
+        let x = match f {
+            Factor::Square(lu) => lu.solve(&(-rhs)).ok_or(LoopError::Singular)?,
+            Factor::LeastSquares(chol, j) => chol.solve(&(-(j.transpose() * rhs))),
+        };
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x)
+        } else {
+            Err(LoopError::Singular)
         }
-        Ok(x)
+    }
+
+    /// Adds the active-coordinate step `dx` (scaled) to `z`; returns its max-norm.
+    fn step(&self, z: &mut Slots, dx: &SVector<f64, NR>) -> f64 {
+        let mut m = 0.0f64;
+        for c in 0..self.n_active {
+            let s = self.act[c];
+            z[s] += dx[c] * self.scale[s];
+            m = m.max(abs(dx[c]));
+        }
+        m
     }
 
     fn check(values: &[f64; 3], argument: &'static str) -> Result<(), LoopError> {
@@ -794,13 +838,16 @@ impl<const K: usize> LoopSensor<K> {
         self.inputs(rate, &mut ud, "rate")?;
         let mut udd = [0.0; NZ];
         self.inputs(acc, &mut udd, "acceleration")?;
+        let (saved, saved_factor, saved_warm) = (self.z, self.factor, self.warm);
         if !self.warm {
             self.rigid_start(reading.motor)?;
+            self.factor = None;
         }
-        let saved = self.z;
         let result = self.solve(&zin, &ud, &udd);
         if result.is_err() {
             self.z = saved;
+            self.factor = saved_factor;
+            self.warm = saved_warm;
         }
         result
     }
@@ -817,31 +864,48 @@ impl<const K: usize> LoopSensor<K> {
                 z[s] = zin[s];
             }
         }
-        // Newton / Gauss–Newton.
+        // Newton with the factor of the previous cycle's solution (1 ms away at 1 kHz: linear
+        // convergence with a small ratio); a fresh Jacobian when that stalls. One Jacobian per
+        // cycle in the usual case — the one at the solution, needed for the rates anyway.
+        let mut factor = match self.factor {
+            Some(f) => f,
+            None => {
+                let r = self.residual(&z);
+                self.factor(&self.jacobian(&z, &r))?
+            }
+        };
         let mut iterations = 0;
         let mut last = f64::INFINITY;
-        let (mut r, mut j);
-        loop {
-            r = self.residual(&z);
-            j = self.jacobian(&z, &r);
-            if iterations == self.options.max_iterations || last <= self.options.step_tolerance {
+        let mut prev = f64::INFINITY;
+        while iterations < self.options.max_iterations {
+            let r = self.residual(&z);
+            let dx = Self::apply(&factor, &r)?;
+            last = self.step(&mut z, &dx);
+            iterations += 1;
+            if last <= self.options.step_tolerance {
                 break;
             }
-            let dx = self.solve_active(&j, &r)?;
-            last = 0.0;
-            for s in 0..NZ {
-                if self.active[s] {
-                    z[s] += dx[s] * self.scale[s];
-                    last = last.max(abs(dx[s]));
-                }
+            if last > 0.25 * prev {
+                let r = self.residual(&z);
+                factor = self.factor(&self.jacobian(&z, &r))?;
             }
-            iterations += 1;
+            prev = last;
         }
         if !(last <= self.options.step_tolerance) {
             return Err(LoopError::NotConverged {
                 iterations,
                 step: last,
             });
+        }
+        let mut r = self.residual(&z);
+        let j = self.jacobian(&z, &r);
+        let factor = self.factor(&j)?;
+        if self.n_active < NR {
+            // Gauss–Newton: one step with the Jacobian at the solution, so that Jᵀr = 0 holds
+            // for this Jacobian and not the previous cycle's.
+            let dx = Self::apply(&factor, &r)?;
+            self.step(&mut z, &dx);
+            r = self.residual(&z);
         }
         let residual = r.amax();
         // Rates: J ż = −R_u u̇ (central difference along u̇).
@@ -876,12 +940,11 @@ impl<const K: usize> LoopSensor<K> {
             (self.residual(&along(d, h, 1.0)) - self.residual(&along(d, h, -1.0))) / (2.0 * h)
         };
         let du = dir_u(ud);
-        let zdot_scaled = self.solve_active(&j, &first(&du))?;
         let mut zdot = du;
-        for s in 0..NZ {
-            if self.active[s] {
-                zdot[s] = zdot_scaled[s] * self.scale[s];
-            }
+        let x = Self::apply(&factor, &first(&du))?;
+        for c in 0..self.n_active {
+            let s = self.act[c];
+            zdot[s] = x[c] * self.scale[s];
         }
         // Accelerations: J z̈ = −(R_u ü + D²R[(ż, u̇)]).
         let h2 = step_for(&zdot, 1e-4);
@@ -893,12 +956,11 @@ impl<const K: usize> LoopSensor<K> {
             SVector::zeros()
         };
         let duu = dir_u(udd);
-        let zdd_scaled = self.solve_active(&j, &(first(&duu) + second))?;
         let mut zddot = duu;
-        for s in 0..NZ {
-            if self.active[s] {
-                zddot[s] = zdd_scaled[s] * self.scale[s];
-            }
+        let x = Self::apply(&factor, &(first(&duu) + second))?;
+        for c in 0..self.n_active {
+            let s = self.act[c];
+            zddot[s] = x[c] * self.scale[s];
         }
         let finite = z.iter().chain(&zdot).chain(&zddot).all(|v| v.is_finite());
         if !finite {
@@ -907,6 +969,7 @@ impl<const K: usize> LoopSensor<K> {
             });
         }
         self.z = z;
+        self.factor = Some(factor);
         let mut est = LoopEstimate {
             deflection: [0.0; 3],
             deflection_rate: [0.0; 3],

@@ -1,0 +1,130 @@
+//! Per-control-cycle cost of the closed-loop sensor (`flexkin::closed_loop`, issue 9): one call
+//! of `LoopSensor::estimate` (positions, rates and accelerations of every link and of the TCP,
+//! platform tilt included) for each sensing arrangement and model, stepping through consecutive
+//! 1 kHz samples so the warm start is what a controller gets.
+//!
+//! Run: `cargo bench --bench closed_loop`. The inputs are one period (4 s) of the paper's
+//! excitation (eq. 40 as read in DESIGN.md §2) with a 43 Hz tip-slope oscillation of 30 mrad
+//! (the pinned-pinned f1, amplitude of the reference's deflections); the joint readings the other
+//! arrangements need are those arrangement C's solution implies, so every variant sees a
+//! consistent robot. Baseline in the same run: the paper-style cycle (constant gain + eq. 42 +
+//! TCP velocity, `DeltaGeometry::forward_flex` + `tcp_velocity`).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
+use flexkin::delta::DeltaGeometry;
+use std::f64::consts::PI;
+use std::hint::black_box;
+use std::time::Duration;
+
+type Cycle = (JointReadings, JointReadings, JointReadings);
+
+fn trajectory() -> Vec<Cycle> {
+    let f = [3.0, 2.25, 3.6];
+    let wf = 2.0 * PI * 43.0;
+    let n = 4000;
+    let g = DeltaGeometry::paper();
+    let mut c = LoopSensor::new(
+        g,
+        LinkShape::<1>::pinned_pinned(g.lower_arm()).expect("shape"),
+        Arrangement::RootTangentSlope,
+    )
+    .expect("sensor");
+    let mut out = Vec::with_capacity(n);
+    for s in 0..n {
+        let t = s as f64 * 1e-3;
+        let (mut x, mut v, mut a) = (
+            JointReadings::default(),
+            JointReadings::default(),
+            JointReadings::default(),
+        );
+        for i in 0..3 {
+            let w = 2.0 * PI * f[i];
+            let (sn, cs) = (w * t).sin_cos();
+            x.motor[i] = 0.5 * sn;
+            v.motor[i] = 0.5 * w * cs;
+            a.motor[i] = -0.5 * w * w * sn;
+            let (sn, cs) = (wf * t + i as f64).sin_cos();
+            x.tip_slope[i] = 0.03 * sn;
+            v.tip_slope[i] = 0.03 * wf * cs;
+            a.tip_slope[i] = -0.03 * wf * wf * sn;
+        }
+        let e = c.estimate(&x, &v, &a).expect("trajectory");
+        for i in 0..3 {
+            x.platform[i] = e.joints[i][3];
+            x.elbow[i] = e.joints[i][0];
+        }
+        out.push((x, v, a));
+    }
+    out
+}
+
+fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
+    let g = DeltaGeometry::paper();
+    let mut s = LoopSensor::new(
+        g,
+        LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
+        arr,
+    )
+    .expect("sensor");
+    let mut k = 0;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let (x, v, a) = &traj[k];
+            k = (k + 1) % traj.len();
+            black_box(s.estimate(black_box(x), black_box(v), black_box(a)))
+        })
+    });
+}
+
+fn bench(c: &mut Criterion) {
+    let traj = trajectory();
+    run::<1>(
+        c,
+        "closed_loop/A1 platform encoder, 1 mode",
+        Arrangement::PlatformJoint,
+        &traj,
+    );
+    run::<1>(
+        c,
+        "closed_loop/B1 platform + elbow, 1 mode (least squares)",
+        Arrangement::PlatformAndElbow,
+        &traj,
+    );
+    run::<2>(
+        c,
+        "closed_loop/B2 platform + elbow, 2 modes",
+        Arrangement::PlatformAndElbow,
+        &traj,
+    );
+    run::<1>(
+        c,
+        "closed_loop/C1 root-tangent slope, 1 mode",
+        Arrangement::RootTangentSlope,
+        &traj,
+    );
+    let g = DeltaGeometry::paper();
+    let mut k = 0;
+    c.bench_function(
+        "closed_loop/baseline: constant gain + eq. 42 + TCP velocity",
+        |b| {
+            b.iter(|| {
+                let (x, v, _) = &traj[k];
+                k = (k + 1) % traj.len();
+                let d = x.tip_slope.map(|t| 0.2 * t);
+                let dd = v.tip_slope.map(|t| 0.2 * t);
+                let pose = g.forward_flex(black_box(x.motor), d).expect("pose");
+                black_box(pose.tcp_velocity(&g, v.motor, dd))
+            })
+        },
+    );
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);
