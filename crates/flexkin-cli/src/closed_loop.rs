@@ -93,6 +93,13 @@ pub struct VariantErrors {
     pub max_iterations: usize,
     /// Mean wall time per cycle in this run (not a benchmark; see BENCHMARKS.md), s.
     pub wall_time_per_cycle_s: f64,
+    /// Two-mode variants only, per link: what the second pinned-pinned mode carries, as
+    /// estimated — `[max |δ₂| / max |δ|, max |θ_c,2| / max |θ_c|]`, δ₂ = −2π a₂ its share of the
+    /// tip deflection and θ_c,2 = 2π a₂ / L its share of the chord-frame tip slope (what a
+    /// platform encoder's flexible part reads, to first order). A one-mode model with one
+    /// encoder cannot separate it from mode 1; then the same share of the tip-deflection rate
+    /// and acceleration, `max |2π ȧ₂| / max |δ̇|`, `max |2π ä₂| / max |δ̈|`.
+    pub second_mode_share: Option<Vec<[f64; 4]>>,
 }
 
 const CHANNELS: [&str; 4] = ["motor_angle", "platform_joint_y", "elbow_q_na", "tip_slope"];
@@ -225,6 +232,9 @@ fn run_variant<const K: usize>(
     let mut est: [[Vec<f64>; 3]; 3] = Default::default();
     let mut tcp: [Vec<f64>; 3] = Default::default();
     let (mut rot, mut iters) = (0.0f64, 0usize);
+    // Per link: max |δ₂|, max |θ_c,2|, max |θ_c| (chord-frame tip slope θ − atan(δ/X) ≈ θ − δ/L).
+    let mut share = [[0.0f64; 5]; 3];
+    let l = cfg.link.length;
     let started = std::time::Instant::now();
     for k in 0..n {
         let e = sensor
@@ -239,6 +249,18 @@ fn run_variant<const K: usize>(
             tcp[a].push(e.tcp[a]);
         }
         rot = rot.max(e.platform_rotation.norm());
+        if K == 2 {
+            for i in 0..3 {
+                let a2 = e.amplitudes[i][K - 1];
+                let chord = e.tip_slope[i] - e.deflection[i] / l;
+                share[i][0] = share[i][0].max((2.0 * std::f64::consts::PI * a2).abs());
+                share[i][1] = share[i][1].max((2.0 * std::f64::consts::PI * a2 / l).abs());
+                share[i][2] = share[i][2].max(chord.abs());
+                let tau = 2.0 * std::f64::consts::PI;
+                share[i][3] = share[i][3].max((tau * e.amplitude_rates[i][K - 1]).abs());
+                share[i][4] = share[i][4].max((tau * e.amplitude_accs[i][K - 1]).abs());
+            }
+        }
         iters = iters.max(e.iterations);
     }
     let wall = started.elapsed().as_secs_f64() / n.max(1) as f64;
@@ -255,6 +277,20 @@ fn run_variant<const K: usize>(
         max_platform_rotation: rot,
         max_iterations: iters,
         wall_time_per_cycle_s: wall,
+        second_mode_share: (K == 2).then(|| {
+            (0..3)
+                .map(|i| {
+                    let mx = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                    let tl = &truth.links[i];
+                    [
+                        share[i][0] / mx(&tl[0]),
+                        share[i][1] / share[i][2],
+                        share[i][3] / mx(&tl[1]),
+                        share[i][4] / mx(&tl[2]),
+                    ]
+                })
+                .collect()
+        }),
     })
 }
 
@@ -278,6 +314,12 @@ pub fn evaluate(
 /// Rows of the report for one input set (one line per variant: worst link and per link, TCP).
 pub fn report_rows(out: &mut String, rows: &[VariantErrors]) {
     use std::fmt::Write;
+    let pcts = |sh: &[[f64; 4]], k: usize| {
+        sh.iter()
+            .map(|s| format!("{:.1} %", 100.0 * s[k]))
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
     let _ = writeln!(
         out,
         "  {:<4} {:<6} {:>26} {:>26} {:>26}   {:>8} {:>8} {:>8}   {:>9} {:>9}",
@@ -327,6 +369,19 @@ pub fn report_rows(out: &mut String, rows: &[VariantErrors]) {
                     f(&l.tip_deflection_acc)
                 );
             }
+        }
+    }
+    for r in rows {
+        if let Some(sh) = &r.second_mode_share {
+            let _ = writeln!(
+                out,
+                "  {}: the second pinned-pinned mode carries (links 1/2/3) {} of the tip deflection, {} of the chord-frame tip slope a platform encoder reads, {} of the deflection rate, {} of the acceleration",
+                r.variant.label,
+                pcts(sh, 0),
+                pcts(sh, 1),
+                pcts(sh, 2),
+                pcts(sh, 3)
+            );
         }
     }
     let _ = writeln!(

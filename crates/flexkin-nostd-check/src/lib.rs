@@ -1,9 +1,12 @@
 //! `#![no_std]` build check for flexkin's online path (issue 3 point 6): a C-callable control-loop
 //! step that reads an encoder count, differentiates it and runs the virtual sensor, with no heap
 //! and no `std`; and the Delta robot's flexible direct kinematics from three tip-slope readings
-//! (issue 4 point 6). Gains are stored numbers, as on a motion controller without the FEM code.
+//! (issue 4 point 6); and the closed-loop sensor of arrangement B (issue 9) from platform and
+//! elbow encoder readings. Gains are stored numbers, as on a motion controller without the FEM
+//! code.
 #![no_std]
 
+use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
 use flexkin::delta::DeltaGeometry;
 use flexkin::encoder::{ModalKalman, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, TipSensor};
@@ -178,6 +181,82 @@ pub unsafe extern "C" fn flexkin_delta_tcp(
             for i in 0..3 {
                 // SAFETY: caller guarantees 3 writable values.
                 unsafe { p_out.add(i).write(pose.p[i]) };
+            }
+            0
+        }
+        Err(_) => -1,
+    }
+}
+
+/// Closed-loop sensor state (arrangement B, two pinned-pinned modes per link).
+#[repr(C)]
+pub struct LoopState {
+    sensor: LoopSensor<2>,
+}
+
+/// Initialises `state` for the paper's Delta. Returns 0, or −1 on a null pointer or bad model.
+///
+/// # Safety
+/// `state` must point to writable memory for a `LoopState`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_loop_init(state: *mut LoopState) -> i32 {
+    if state.is_null() {
+        return -1;
+    }
+    let g = DeltaGeometry::paper();
+    let Ok(shape) = LinkShape::<2>::pinned_pinned(g.lower_arm()) else {
+        return -1;
+    };
+    let Ok(sensor) = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow) else {
+        return -1;
+    };
+    // SAFETY: caller guarantees writable memory.
+    unsafe { state.write(LoopState { sensor }) };
+    0
+}
+
+/// One cycle: `x[9]` = motor, platform-joint and elbow angles (rad, 3 each), `v[9]`, `a[9]` their
+/// rates and accelerations → `out[9]` = tip deflections (m), TCP (m, world), platform rotation
+/// vector (rad). Returns 0, or −1 on bad input / no solution.
+///
+/// # Safety
+/// `state` initialised by [`flexkin_loop_init`]; `x`, `v`, `a` 9 readable `f64`; `out` 9 writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_loop_step(
+    state: *mut LoopState,
+    x: *const f64,
+    v: *const f64,
+    a: *const f64,
+    out: *mut f64,
+) -> i32 {
+    if x.is_null() || v.is_null() || a.is_null() || out.is_null() {
+        return -1;
+    }
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return -1;
+    };
+    let read = |p: *const f64| {
+        let mut r = JointReadings::default();
+        for i in 0..3 {
+            // SAFETY: caller guarantees 9 readable values.
+            unsafe {
+                r.motor[i] = *p.add(i);
+                r.platform[i] = *p.add(3 + i);
+                r.elbow[i] = *p.add(6 + i);
+            }
+        }
+        r
+    };
+    match s.sensor.estimate(&read(x), &read(v), &read(a)) {
+        Ok(e) => {
+            for i in 0..3 {
+                // SAFETY: caller guarantees 9 writable values.
+                unsafe {
+                    out.add(i).write(e.deflection[i]);
+                    out.add(3 + i).write(e.tcp[i]);
+                    out.add(6 + i).write(e.platform_rotation[i]);
+                }
             }
             0
         }

@@ -428,6 +428,10 @@ pub struct LoopEstimate<const K: usize> {
     pub tip_slope: [f64; 3],
     /// Mode amplitudes per link, m.
     pub amplitudes: [[f64; K]; 3],
+    /// Their rates, m/s.
+    pub amplitude_rates: [[f64; K]; 3],
+    /// Their accelerations, m/s².
+    pub amplitude_accs: [[f64; K]; 3],
     /// TCP (platform centre), m, world frame.
     pub tcp: Vector3<f64>,
     /// TCP velocity, m/s.
@@ -976,6 +980,8 @@ impl<const K: usize> LoopSensor<K> {
             deflection_acc: [0.0; 3],
             tip_slope: [0.0; 3],
             amplitudes: [[0.0; K]; 3],
+            amplitude_rates: [[0.0; K]; 3],
+            amplitude_accs: [[0.0; K]; 3],
             tcp: Vector3::new(z[0], z[1], z[2]),
             tcp_rate: Vector3::new(zdot[0], zdot[1], zdot[2]),
             tcp_acc: Vector3::new(zddot[0], zddot[1], zddot[2]),
@@ -986,11 +992,10 @@ impl<const K: usize> LoopSensor<K> {
         };
         for i in 0..3 {
             let a = Self::amplitudes(&z, i);
-            let k = self.shape.tip_deflection_kinematics(
-                &a,
-                &Self::amplitudes(&zdot, i),
-                &Self::amplitudes(&zddot, i),
-            );
+            let (ad, add) = (Self::amplitudes(&zdot, i), Self::amplitudes(&zddot, i));
+            let k = self.shape.tip_deflection_kinematics(&a, &ad, &add);
+            est.amplitude_rates[i] = ad;
+            est.amplitude_accs[i] = add;
             est.deflection[i] = k[0];
             est.deflection_rate[i] = k[1];
             est.deflection_acc[i] = k[2];

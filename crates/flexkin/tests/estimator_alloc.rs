@@ -84,3 +84,35 @@ fn online_path_allocates_nothing() {
     assert!(sink.is_finite());
     assert_eq!(used, 0, "online path allocated {used} times");
 }
+
+/// Issue 9: the closed-loop sensor's cycle (Newton, Jacobian, factorisation, rates) runs on the
+/// stack too.
+#[test]
+fn closed_loop_cycle_allocates_nothing() {
+    use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
+    use flexkin::delta::DeltaGeometry;
+    let g = DeltaGeometry::paper();
+    let mut s = LoopSensor::new(
+        g,
+        LinkShape::<1>::pinned_pinned(g.lower_arm()).unwrap(),
+        Arrangement::RootTangentSlope,
+    )
+    .unwrap();
+    let before = allocs();
+    let mut sum = 0.0;
+    for k in 0..200 {
+        let t = k as f64 * 1e-3;
+        let mut x = JointReadings::default();
+        let mut v = JointReadings::default();
+        for i in 0..3 {
+            let w = 2.0 * std::f64::consts::PI * (3.0 + i as f64);
+            x.motor[i] = 0.3 * (w * t).sin();
+            v.motor[i] = 0.3 * w * (w * t).cos();
+            x.tip_slope[i] = 0.02 * (270.0 * t + i as f64).sin();
+        }
+        let e = s.estimate(&x, &v, &JointReadings::default()).unwrap();
+        sum += e.deflection[0] + e.tcp[2];
+    }
+    assert_eq!(allocs() - before, 0, "the closed-loop cycle allocated");
+    assert!(sum.is_finite());
+}
