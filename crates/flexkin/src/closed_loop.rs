@@ -483,6 +483,8 @@ pub struct LoopSensor<const K: usize> {
 /// Compressed Jacobian: 18 residuals × at most 18 unknowns.
 type Jac = SMatrix<f64, NR, NR>;
 
+// Both variants live on the stack of a no_std controller; boxing is not an option there.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 enum Factor {
     Square(LU<f64, Const<NR>, Const<NR>>),
