@@ -158,9 +158,13 @@ fn truth(rec: &Record, from: usize, to: usize) -> Result<LoopTruth, StudyError> 
     Ok(t)
 }
 
+/// Polynomial order of the Savitzky–Golay differentiator (7 samples) used with encoders.
+pub const SG_ORDER: usize = 4;
+
 /// Quantised inputs: every channel read by an encoder of `counts` per revolution at the
 /// record's sample rate, rates and accelerations from a Savitzky–Golay differentiator (7
-/// samples, order 4, 3-sample lag). `aligned`: angles, rates and accelerations all refer to
+/// samples, order [`SG_ORDER`], `lag_samples` of lag: 3 is the centred, least noisy fit, 0 the
+/// undelayed endpoint fit). `aligned`: angles, rates and accelerations all refer to
 /// `k − lag` and are compared with the truth there (the estimator's accuracy with real data,
 /// delay reported separately); otherwise the newest quantised angle with the delayed rates and
 /// accelerations, compared with the truth now (what a controller gets). Returns the inputs, the
@@ -169,12 +173,13 @@ pub fn encoder_inputs(
     rec: &Record,
     counts: u64,
     sample_rate: f64,
+    lag_samples: usize,
     aligned: bool,
 ) -> Result<(LoopInputs, LoopTruth, f64), StudyError> {
     let e = |x: flexkin::encoder::EncoderError| StudyError(format!("encoder {counts}: {x}"));
     let n = col(rec, "t")?.len();
     let proto = Encoder::new(counts, sample_rate).map_err(e)?;
-    let lag = SavitzkyGolay::<7>::for_encoder(&proto, 4, 3)
+    let lag = SavitzkyGolay::<7>::for_encoder(&proto, SG_ORDER, lag_samples)
         .map_err(e)?
         .lag();
     let first = 6; // the 7-sample window is full from sample 6 on
@@ -194,7 +199,7 @@ pub fn encoder_inputs(
         for i in 0..3 {
             let x = col(rec, &format!("l{}_{ch}", i + 1))?;
             let mut enc = Encoder::new(counts, sample_rate).map_err(e)?;
-            let mut sg = SavitzkyGolay::<7>::for_encoder(&enc, 4, 3).map_err(e)?;
+            let mut sg = SavitzkyGolay::<7>::for_encoder(&enc, SG_ORDER, lag_samples).map_err(e)?;
             delay = sg.delay();
             let mut angles = Vec::with_capacity(n);
             for (k, &v) in x.iter().enumerate() {
@@ -418,15 +423,17 @@ pub fn study(
     report_rows(out, &exact);
     let mut enc = Vec::new();
     for &c in counts {
-        for aligned in [true, false] {
-            let (inp, tr, delay) = encoder_inputs(rec, c, cfg.sample_rate, aligned)?;
+        // Centred fit compared at its own time stamp; then what a controller gets now, from the
+        // centred fit (3 ms old) and from the undelayed endpoint fit (noisier).
+        for (lag, aligned) in [(3, true), (3, false), (0, false)] {
+            let (inp, tr, delay) = encoder_inputs(rec, c, cfg.sample_rate, lag, aligned)?;
             let rows = VARIANTS
                 .iter()
                 .map(|v| evaluate(cfg, *v, &inp, &tr))
                 .collect::<Result<Vec<_>, _>>()?;
             let _ = writeln!(
                 out,
-                "  encoders 2^{:.0} counts/rev on every joint, {} Hz, Savitzky–Golay 7/4/lag 3 (delay {:.1} ms), {}:",
+                "  encoders 2^{:.0} counts/rev on every joint, {} Hz, Savitzky–Golay 7/{SG_ORDER}/lag {lag} (delay {:.1} ms), {}:",
                 (c as f64).log2(),
                 cfg.sample_rate,
                 1e3 * delay,
@@ -437,7 +444,7 @@ pub fn study(
                 }
             );
             report_rows(out, &rows);
-            enc.push(json!({"counts_per_rev": c, "aligned": aligned, "delay_s": delay, "variants": rows}));
+            enc.push(json!({"counts_per_rev": c, "lag_samples": lag, "aligned": aligned, "delay_s": delay, "variants": rows}));
         }
     }
     Ok(json!({"exact": exact, "encoders": enc}))

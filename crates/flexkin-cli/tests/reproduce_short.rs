@@ -196,8 +196,8 @@ fn short_reproduce_writes_a_consistent_study() {
     );
     assert_eq!(
         cl["encoders"].as_array().unwrap().len(),
-        2,
-        "2^20 aligned and real time"
+        3,
+        "2^20: centred aligned, centred real time, endpoint real time"
     );
     assert!(!s["closed_loop"]["gravity_off"].is_null());
     let _ = std::fs::remove_dir_all(&dir);
