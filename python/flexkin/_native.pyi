@@ -620,6 +620,229 @@ class Differentiator:
             ``delay`` in s. The first ``window − 1`` samples give no output (nothing is padded).
         """
 
+class LoopReadings(TypedDict, total=False):
+    """Rates or accelerations of the readings of :class:`LoopSensor` (keyword arguments
+    ``rates`` / ``accelerations``): reading name to an array of the reading's shape, rad/s or
+    rad/s². Missing keys are zeros."""
+
+    motor: ArrayLike
+    platform: ArrayLike
+    elbow: ArrayLike
+    tip_slope: ArrayLike
+
+class LoopEstimate(TypedDict):
+    """One control cycle of :meth:`LoopSensor.estimate`; ``K`` is :attr:`LoopSensor.modes`.
+
+    Per link ``i`` (rows 0, 1, 2 follow the arms of :class:`Delta`):
+
+    - ``deflection`` (3,), m: tip deflection ``δ_i`` along the link's root-tangent frame ``+z``
+      (``T_0^{i4}`` built from the *actual* passive angles, DESIGN.md §4), i.e. what the
+      reference simulator records as ``l{i}_tip_deflection``; ``deflection_rate`` (3,), m/s and
+      ``deflection_acc`` (3,), m/s² its time derivatives.
+    - ``tip_slope`` (3,), rad: tip tangent's angle from the root tangent toward ``+z``
+      (``l{i}_tip_slope``).
+    - ``amplitudes`` (3, K), m: the pinned-pinned mode amplitudes, chord-frame deflection
+      ``w_c(x) = Σ_k a_k sin(kπx/l_T)``. Mode 1 has ``δ = −π a₁``, ``θ = −2π a₁ / l_T``
+      (``δ/θ = l_T/2`` to first order); mode 2 moves the tip (``δ = −2π a₂``) without turning it.
+    - ``joints`` (3, 4), rad: the link's joint angles ``[q_na, α, ψ, φ]``: ``q_na`` the elbow
+      angle about the arm's ``y`` (as in :meth:`Delta.passive_angles`), ``α`` about the link
+      base frame's ``z``, ``ψ`` the platform joint's angle about the link tip's ``z``, ``φ`` the
+      platform joint's angle about the arm's ``y`` (rigid value ``q_a + q_na``). Measured ones
+      are copied from the input.
+
+    Platform, world frame (that of :class:`Delta`):
+
+    - ``tcp`` (3,), m: the platform centre; ``tcp_rate`` (3,), m/s; ``tcp_acc`` (3,), m/s².
+    - ``platform_rotation`` (3,), rad: the platform's rotation vector (axis × angle), zero for a
+      rigid robot; the bent links tilt it.
+
+    Solver: ``iterations`` (Newton steps this cycle) and ``residual`` (max-norm of the scaled
+    loop-closure residual at the solution: round-off for the square systems, the model's misfit
+    for arrangement B with one mode).
+    """
+
+    deflection: FloatArray
+    deflection_rate: FloatArray
+    deflection_acc: FloatArray
+    tip_slope: FloatArray
+    amplitudes: FloatArray
+    tcp: FloatArray
+    tcp_rate: FloatArray
+    tcp_acc: FloatArray
+    platform_rotation: FloatArray
+    joints: FloatArray
+    iterations: int
+    residual: float
+
+class LoopRun(TypedDict):
+    """A run of :meth:`LoopSensor.estimate_run`: the keys of :class:`LoopEstimate` with a
+    leading sample dimension ``n``: (n, 3), ``amplitudes`` (n, 3, K), ``joints`` (n, 3, 4),
+    ``iterations`` int64 (n,), ``residual`` (n,)."""
+
+    deflection: FloatArray
+    deflection_rate: FloatArray
+    deflection_acc: FloatArray
+    tip_slope: FloatArray
+    amplitudes: FloatArray
+    tcp: FloatArray
+    tcp_rate: FloatArray
+    tcp_acc: FloatArray
+    platform_rotation: FloatArray
+    joints: FloatArray
+    iterations: IntArray
+    residual: FloatArray
+
+class LoopSensor:
+    """The closed-loop virtual sensor (``flexkin::closed_loop``, DESIGN.md §4 "What an encoder
+    can actually read", §6).
+
+    In the Delta the elbow turns freely about the bending axis and the platform holds the link's
+    tip, so each lower link bends in **pinned-pinned** modes; and a real encoder reads a *joint*
+    angle, which also moves with the link's rigid rotation and the platform's tilt. This sensor
+    keeps the paper's idea (a few constant mode shapes whose amplitudes the readings fix) but
+    closes the kinematic loop exactly: the 18 loop-closure equations of the three arms (position
+    and orientation of each link's tip against its platform joint, eq. 41 extended) are solved
+    each cycle by Newton's method for every angle the robot does not measure, the mode
+    amplitudes and the platform's full pose, tilt included. Rates and accelerations follow from
+    the implicit-function theorem with the given reading rates and accelerations (e.g. from
+    :class:`Differentiator`).
+
+    Sensing arrangements (what is measured per link, besides the motor angles ``q_a``):
+
+    ============================  ======================================  ========  =========
+    arrangement                   measured                                modes     unknowns
+    ============================  ======================================  ========  =========
+    ``"A"``/``"platform-joint"``  ``platform``: platform-joint angle       1         18
+                                  ``φ_i`` about the arm's ``y``
+    ``"B"``/``"platform-and-      ``platform`` ``φ_i`` and ``elbow``      1 or 2    15 (least
+    elbow"``                      ``q_na,i``                                        squares), 18
+    ``"C"``/``"root-tangent-      ``tip_slope``: the root-tangent-        1         18
+    slope"``                      relative tip slope ``θ_i`` (the
+                                  paper's idealised input)
+    ============================  ======================================  ========  =========
+
+    Signs and frames: angles follow the right-hand rule of the frames of :class:`Delta`
+    (DESIGN.md §3–4); ``φ`` and ``q_na`` are what the reference simulator records as the
+    platform-joint and elbow angles about the arm's ``y``, ``θ`` as ``l{i}_tip_slope``.
+
+    The sensor is stateful: each cycle starts Newton's method from the previous cycle's solution
+    (the first, and the first after :meth:`reset`, from the rigid pose of its motor angles). A
+    failed cycle raises and leaves the state unchanged.
+    """
+
+    def __init__(
+        self,
+        arrangement: str,
+        modes: int = 1,
+        delta: Delta | None = None,
+        *,
+        max_iterations: int | None = None,
+        step_tolerance: float | None = None,
+    ) -> None:
+        """A sensor with the exact pinned-pinned modes of the lower arm.
+
+        Args:
+            arrangement: ``"A"``/``"platform-joint"``, ``"B"``/``"platform-and-elbow"`` or
+                ``"C"``/``"root-tangent-slope"`` (case-insensitive, ``_`` or space allowed).
+            modes: modes per link, 1 or 2 (2 only with ``"B"``: one tip reading cannot see
+                mode 2, which does not turn the tip).
+            delta: the robot geometry; default :meth:`Delta.paper`.
+            max_iterations: Newton iteration cap per cycle, >= 1 (default 12).
+            step_tolerance: convergence when the max-norm of the scaled step (angles in rad,
+                lengths divided by ``l_T``) is at or below this, > 0 (default 1e-10).
+
+        Raises:
+            InvalidParameterError: unknown arrangement, ``modes`` not 1 or 2, an arrangement
+                that cannot determine that many modes, or a bad option.
+        """
+
+    @property
+    def arrangement(self) -> str:
+        """Canonical arrangement name: ``"platform-joint"``, ``"platform-and-elbow"`` or
+        ``"root-tangent-slope"``."""
+    @property
+    def modes(self) -> int:
+        """Modes per link ``K``."""
+    @property
+    def unknowns(self) -> int:
+        """Unknowns of the loop-closure system of 18 equations (15 for ``"B"`` with one mode:
+        solved in the least-squares sense)."""
+    @property
+    def delta(self) -> Delta:
+        """The robot geometry."""
+    @property
+    def max_iterations(self) -> int:
+        """Newton iteration cap per cycle."""
+    @property
+    def step_tolerance(self) -> float:
+        """Newton step tolerance (scaled max-norm)."""
+
+    def reset(self) -> None:
+        """Forgets the warm start: the next cycle starts from the rigid pose of its motor
+        angles."""
+
+    def estimate(
+        self,
+        motor: ArrayLike,
+        platform: ArrayLike | None = None,
+        elbow: ArrayLike | None = None,
+        tip_slope: ArrayLike | None = None,
+        *,
+        rates: LoopReadings | None = None,
+        accelerations: LoopReadings | None = None,
+    ) -> LoopEstimate:
+        """One control cycle.
+
+        Args:
+            motor: motor angles ``q_a``, rad, shape (3,) (always needed).
+            platform: platform-joint angles ``φ_i``, rad, (3,) (needed by A and B).
+            elbow: elbow angles ``q_na,i``, rad, (3,) (needed by B).
+            tip_slope: root-tangent-relative tip slopes ``θ_i``, rad, (3,) (needed by C).
+            rates: the readings' rates, rad/s, e.g. ``{"motor": qdot, "platform": phidot}``;
+                missing ones are zero.
+            accelerations: the readings' accelerations, rad/s², likewise.
+
+        Readings the arrangement does not use may be given; they are validated and ignored.
+
+        Returns:
+            :class:`LoopEstimate`.
+
+        Raises:
+            InvalidParameterError: a reading the arrangement needs is missing (the message names
+                it), or a bad ``rates`` / ``accelerations`` key.
+            ShapeError, DtypeError, NonFiniteError: a bad array (the message names it).
+            ConvergenceError: Newton's method did not converge (a reading no robot of this model
+                can produce, or a jump the warm start cannot follow; :meth:`reset` helps).
+            SingularError: the linearised loop closure is singular here.
+            UnreachableError: the rigid start pose of the motor angles does not exist.
+        """
+
+    def estimate_run(
+        self,
+        motor: ArrayLike,
+        platform: ArrayLike | None = None,
+        elbow: ArrayLike | None = None,
+        tip_slope: ArrayLike | None = None,
+        *,
+        rates: LoopReadings | None = None,
+        accelerations: LoopReadings | None = None,
+    ) -> LoopRun:
+        """A whole run: :meth:`estimate` for samples ``0..n`` in order, the warm start carried
+        from sample to sample (starting from the sensor's current state, which is left at the
+        last sample's), GIL released. Bit for bit equal to the loop of :meth:`estimate` calls.
+
+        Args: as for :meth:`estimate`, each array of shape (n, 3) (samples × links), one common
+        ``n`` (that of ``motor``).
+
+        Returns:
+            :class:`LoopRun`.
+
+        Raises:
+            As :meth:`estimate`; a non-finite value's message names the argument, the sample and
+            the link; a failing cycle's message names the sample, and the sensor then keeps the
+            state of the last successful sample.
+        """
+
 def sim_preset_json(name: str) -> str:
     """A preset simulator config as JSON text (private; use :func:`flexkin.preset`)."""
 

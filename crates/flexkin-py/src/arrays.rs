@@ -140,6 +140,30 @@ pub fn check_finite_slice(data: &[f64], name: &str) -> PyResult<()> {
     Ok(())
 }
 
+/// Raises `NonFiniteError` naming `name`, the row and the column of the first bad value of
+/// C-order data with `width` values per row (e.g. `row = "sample"`, `column = "link"`).
+pub fn check_finite_rows(
+    data: &[f64],
+    name: &str,
+    width: usize,
+    row: &str,
+    column: &str,
+) -> PyResult<()> {
+    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+        return Err(err(
+            Kind::NonFinite,
+            format!(
+                "argument '{name}' contains a non-finite value ({}) at {row} {}, {column} {} \
+                 (flat index {i})",
+                data[i],
+                i / width.max(1),
+                i % width.max(1)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// A validated argument of shape `(m,)` or `(N, m)` (a batch of N rows).
 pub struct Rows<'py> {
     arg: F64Arg<'py>,

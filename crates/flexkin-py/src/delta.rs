@@ -79,6 +79,16 @@ fn data_or_zero(r: &Option<Rows<'_>>) -> Vec<f64> {
 }
 
 impl Delta {
+    /// The validated core geometry (for the other bindings built on it).
+    pub(crate) fn geometry(&self) -> DeltaGeometry {
+        self.g
+    }
+
+    /// A `Delta` for an already validated core geometry.
+    pub(crate) fn from_geometry(g: DeltaGeometry) -> Self {
+        Self { g }
+    }
+
     fn pose_at(&self, q: &[f64], d: &[f64], i: usize) -> Result<DeltaPose, DeltaError> {
         self.g.forward_flex(row3(q, i), row3(d, i))
     }

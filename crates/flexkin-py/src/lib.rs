@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 
 mod arrays;
+mod closed_loop;
 mod delta;
 mod encoder;
 mod errors;
@@ -21,6 +22,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<delta::Delta>()?;
     m.add_class::<link::LinkModel>()?;
     m.add_class::<sensor::VirtualSensor>()?;
+    m.add_class::<closed_loop::LoopSensor>()?;
     m.add_class::<encoder::Encoder>()?;
     m.add_class::<encoder::Differentiator>()?;
     m.add_function(wrap_pyfunction!(sim::sim_preset_json, m)?)?;

@@ -1,0 +1,574 @@
+//! `flexkin.LoopSensor`: the closed-loop virtual sensor of `flexkin::closed_loop` (loop closure
+//! with pinned-pinned link modes, solved from the joint angles a real robot measures), for one
+//! control cycle or a whole run.
+//!
+//! The core sensor is generic over the number of modes `K`; the class dispatches to `K` = 1 or
+//! 2 at construction. A run is a loop of the very same per-cycle call (warm start carried from
+//! sample to sample) with the GIL released, so it equals per-cycle calls bit for bit.
+
+use std::borrow::Cow;
+
+use flexkin::closed_loop::{
+    Arrangement, JointReadings, LinkShape, LoopError, LoopEstimate, LoopOptions,
+    LoopSensor as CoreSensor,
+};
+use flexkin::delta::DeltaGeometry;
+use numpy::IntoPyArray;
+use numpy::ndarray::Array1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays::{
+    F64Arg, batch_array, check_finite_rows, check_finite_slice, check_param, row3,
+};
+use crate::delta::Delta;
+use crate::errors::{Kind, delta_kind, err};
+
+/// The class of a core closed-loop error.
+fn loop_kind(e: &LoopError) -> Kind {
+    match e {
+        LoopError::InvalidParameter { .. } | LoopError::Underdetermined { .. } => {
+            Kind::InvalidParameter
+        }
+        LoopError::NonFinite { .. } => Kind::NonFinite,
+        LoopError::NotConverged { .. } => Kind::Convergence,
+        LoopError::Singular => Kind::Singular,
+        LoopError::Kinematics(d) => delta_kind(d),
+    }
+}
+
+/// A core closed-loop error as a Python exception, `context` first.
+fn loop_err(context: &str, e: &LoopError) -> PyErr {
+    err(loop_kind(e), format!("{context}: {e}"))
+}
+
+/// The readings of [`JointReadings`], in the order of the arrays below and of `estimate`'s
+/// positional arguments.
+const READINGS: [&str; 4] = ["motor", "platform", "elbow", "tip_slope"];
+/// Argument names of the rates and accelerations, for messages.
+const RATE_NAMES: [&str; 4] = [
+    "rates['motor']",
+    "rates['platform']",
+    "rates['elbow']",
+    "rates['tip_slope']",
+];
+const ACC_NAMES: [&str; 4] = [
+    "accelerations['motor']",
+    "accelerations['platform']",
+    "accelerations['elbow']",
+    "accelerations['tip_slope']",
+];
+
+/// What each reading is, for the message when one the arrangement needs is missing.
+const READING_DOCS: [&str; 4] = [
+    "motor angles q_a, rad",
+    "platform-joint angles phi about each arm's y, rad",
+    "elbow angles q_na, rad",
+    "root-tangent-relative tip slopes theta, rad",
+];
+
+fn parse_arrangement(name: &str) -> PyResult<Arrangement> {
+    let norm = name.trim().to_ascii_lowercase().replace(['_', ' '], "-");
+    match norm.as_str() {
+        "a" | "platform-joint" => Ok(Arrangement::PlatformJoint),
+        "b" | "platform-and-elbow" => Ok(Arrangement::PlatformAndElbow),
+        "c" | "root-tangent-slope" => Ok(Arrangement::RootTangentSlope),
+        _ => Err(err(
+            Kind::InvalidParameter,
+            format!(
+                "parameter 'arrangement' must be 'A' / 'platform-joint', 'B' / \
+                 'platform-and-elbow' or 'C' / 'root-tangent-slope' (case-insensitive), got \
+                 {name:?}"
+            ),
+        )),
+    }
+}
+
+fn arrangement_name(a: Arrangement) -> &'static str {
+    match a {
+        Arrangement::PlatformJoint => "platform-joint",
+        Arrangement::PlatformAndElbow => "platform-and-elbow",
+        Arrangement::RootTangentSlope => "root-tangent-slope",
+    }
+}
+
+/// Indices into [`READINGS`] of the readings the arrangement uses.
+fn needed(a: Arrangement) -> &'static [usize] {
+    match a {
+        Arrangement::PlatformJoint => &[0, 1],
+        Arrangement::PlatformAndElbow => &[0, 1, 2],
+        Arrangement::RootTangentSlope => &[0, 3],
+    }
+}
+
+/// The core sensor for the number of modes chosen.
+#[derive(Clone, Copy)]
+enum Inner {
+    One(CoreSensor<1>),
+    Two(CoreSensor<2>),
+}
+
+/// The closed-loop virtual sensor (see the stub for the full documentation).
+#[pyclass(module = "flexkin", name = "LoopSensor")]
+pub struct LoopSensor {
+    inner: Inner,
+    geometry: DeltaGeometry,
+    options: LoopOptions,
+}
+
+/// Array arguments per level (0 readings, 1 rates, 2 accelerations) and reading (as
+/// [`READINGS`]); `None` when not given (zeros).
+type Args<'py> = [[Option<F64Arg<'py>>; 4]; 3];
+
+/// Their C-order data, `3` values per sample.
+type Data<'a> = [[Option<Cow<'a, [f64]>>; 4]; 3];
+
+/// One sample's readings of one level; absent readings are zeros.
+fn joint(data: &[Option<Cow<'_, [f64]>>; 4], i: usize) -> JointReadings {
+    let get = |f: usize| data[f].as_ref().map_or([0.0; 3], |d| row3(d, i));
+    JointReadings {
+        motor: get(0),
+        platform: get(1),
+        elbow: get(2),
+        tip_slope: get(3),
+    }
+}
+
+/// Fills `out` from a `rates` / `accelerations` dict.
+fn mapping<'py>(
+    obj: Option<&Bound<'py, PyAny>>,
+    arg: &str,
+    names: &'static [&'static str; 4],
+    out: &mut [Option<F64Arg<'py>>; 4],
+) -> PyResult<()> {
+    let Some(obj) = obj else { return Ok(()) };
+    let d = obj.cast::<PyDict>().map_err(|_| {
+        err(
+            Kind::InvalidParameter,
+            format!(
+                "argument '{arg}' must be a dict mapping reading names ('motor', 'platform', \
+                 'elbow', 'tip_slope') to arrays, got {}",
+                obj.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_else(|_| "?".into())
+            ),
+        )
+    })?;
+    for (k, v) in d.iter() {
+        let key: String = k.extract().map_err(|_| {
+            err(
+                Kind::InvalidParameter,
+                format!("argument '{arg}' must have string keys"),
+            )
+        })?;
+        let f = READINGS.iter().position(|r| *r == key).ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                format!(
+                    "argument '{arg}' has an unknown key {key:?} (expected 'motor', 'platform', \
+                     'elbow' or 'tip_slope')"
+                ),
+            )
+        })?;
+        if !v.is_none() {
+            out[f] = Some(F64Arg::new(&v, names[f])?);
+        }
+    }
+    Ok(())
+}
+
+/// Output buffers, C order, one estimate after another.
+struct Outputs {
+    k: usize,
+    deflection: Vec<f64>,
+    deflection_rate: Vec<f64>,
+    deflection_acc: Vec<f64>,
+    tip_slope: Vec<f64>,
+    amplitudes: Vec<f64>,
+    tcp: Vec<f64>,
+    tcp_rate: Vec<f64>,
+    tcp_acc: Vec<f64>,
+    platform_rotation: Vec<f64>,
+    joints: Vec<f64>,
+    iterations: Vec<i64>,
+    residual: Vec<f64>,
+}
+
+impl Outputs {
+    fn new(n: usize, k: usize) -> Self {
+        let v3 = || Vec::with_capacity(3 * n);
+        Self {
+            k,
+            deflection: v3(),
+            deflection_rate: v3(),
+            deflection_acc: v3(),
+            tip_slope: v3(),
+            amplitudes: Vec::with_capacity(3 * k * n),
+            tcp: v3(),
+            tcp_rate: v3(),
+            tcp_acc: v3(),
+            platform_rotation: v3(),
+            joints: Vec::with_capacity(12 * n),
+            iterations: Vec::with_capacity(n),
+            residual: Vec::with_capacity(n),
+        }
+    }
+
+    fn push<const K: usize>(&mut self, e: &LoopEstimate<K>) {
+        self.deflection.extend_from_slice(&e.deflection);
+        self.deflection_rate.extend_from_slice(&e.deflection_rate);
+        self.deflection_acc.extend_from_slice(&e.deflection_acc);
+        self.tip_slope.extend_from_slice(&e.tip_slope);
+        for a in &e.amplitudes {
+            self.amplitudes.extend_from_slice(a);
+        }
+        self.tcp.extend_from_slice(e.tcp.as_slice());
+        self.tcp_rate.extend_from_slice(e.tcp_rate.as_slice());
+        self.tcp_acc.extend_from_slice(e.tcp_acc.as_slice());
+        self.platform_rotation
+            .extend_from_slice(e.platform_rotation.as_slice());
+        for j in &e.joints {
+            self.joints.extend_from_slice(j);
+        }
+        self.iterations
+            .push(i64::try_from(e.iterations).unwrap_or(i64::MAX));
+        self.residual.push(e.residual);
+    }
+
+    /// The result dict; `n` is `None` for one cycle (no leading dimension, `iterations` an int
+    /// and `residual` a float).
+    fn into_dict(self, py: Python<'_>, n: Option<usize>) -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        let k = self.k;
+        for (key, inner, data) in [
+            ("deflection", vec![3], self.deflection),
+            ("deflection_rate", vec![3], self.deflection_rate),
+            ("deflection_acc", vec![3], self.deflection_acc),
+            ("tip_slope", vec![3], self.tip_slope),
+            ("amplitudes", vec![3, k], self.amplitudes),
+            ("tcp", vec![3], self.tcp),
+            ("tcp_rate", vec![3], self.tcp_rate),
+            ("tcp_acc", vec![3], self.tcp_acc),
+            ("platform_rotation", vec![3], self.platform_rotation),
+            ("joints", vec![3, 4], self.joints),
+        ] {
+            d.set_item(key, batch_array(py, n, &inner, data)?)?;
+        }
+        match n {
+            None => {
+                d.set_item("iterations", self.iterations[0])?;
+                d.set_item("residual", self.residual[0])?;
+            }
+            Some(_) => {
+                d.set_item(
+                    "iterations",
+                    Array1::from_vec(self.iterations).into_pyarray(py),
+                )?;
+                d.set_item("residual", batch_array(py, n, &[], self.residual)?)?;
+            }
+        }
+        Ok(d)
+    }
+}
+
+/// Runs `count` cycles of `s` in order, appending to `out`; stops at the first failure (its
+/// sample index and error), the sensor keeping the state of the last successful cycle.
+fn run<const K: usize>(
+    s: &mut CoreSensor<K>,
+    data: &Data<'_>,
+    count: usize,
+    out: &mut Outputs,
+) -> Result<(), (usize, LoopError)> {
+    for i in 0..count {
+        let e = s
+            .estimate(
+                &joint(&data[0], i),
+                &joint(&data[1], i),
+                &joint(&data[2], i),
+            )
+            .map_err(|e| (i, e))?;
+        out.push(&e);
+    }
+    Ok(())
+}
+
+impl LoopSensor {
+    fn arrangement_enum(&self) -> Arrangement {
+        match &self.inner {
+            Inner::One(s) => s.arrangement(),
+            Inner::Two(s) => s.arrangement(),
+        }
+    }
+
+    fn k(&self) -> usize {
+        match self.inner {
+            Inner::One(_) => 1,
+            Inner::Two(_) => 2,
+        }
+    }
+
+    /// Validates every argument: dtype, presence of the readings the arrangement needs, shape
+    /// (`(3,)` for one cycle, `(n, 3)` with one common `n` for a run) and finiteness. Returns the
+    /// arguments and `n` (`None` for one cycle).
+    #[allow(clippy::too_many_arguments)]
+    fn gather<'py>(
+        &self,
+        method: &str,
+        series: bool,
+        motor: &Bound<'py, PyAny>,
+        platform: Option<&Bound<'py, PyAny>>,
+        elbow: Option<&Bound<'py, PyAny>>,
+        tip_slope: Option<&Bound<'py, PyAny>>,
+        rates: Option<&Bound<'py, PyAny>>,
+        accelerations: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Args<'py>, Option<usize>)> {
+        let mut args: Args<'py> = Default::default();
+        args[0][0] = Some(F64Arg::new(motor, READINGS[0])?);
+        for (f, obj) in [(1, platform), (2, elbow), (3, tip_slope)] {
+            if let Some(o) = obj {
+                args[0][f] = Some(F64Arg::new(o, READINGS[f])?);
+            }
+        }
+        mapping(rates, "rates", &RATE_NAMES, &mut args[1])?;
+        mapping(accelerations, "accelerations", &ACC_NAMES, &mut args[2])?;
+        let arrangement = self.arrangement_enum();
+        for &f in needed(arrangement) {
+            if args[0][f].is_none() {
+                return Err(err(
+                    Kind::InvalidParameter,
+                    format!(
+                        "LoopSensor.{method}: arrangement '{}' needs the reading '{}' ({}), \
+                         which was not given",
+                        arrangement_name(arrangement),
+                        READINGS[f],
+                        READING_DOCS[f]
+                    ),
+                ));
+            }
+        }
+        let n = if series {
+            match args[0][0].as_ref().map(F64Arg::shape) {
+                Some([n, 3]) => Some(*n),
+                _ => {
+                    return Err(args[0][0]
+                        .as_ref()
+                        .map_or_else(|| err(Kind::Shape, "motor"), |a| a.shape_err("(n, 3)")));
+                }
+            }
+        } else {
+            None
+        };
+        for a in args.iter().flatten().flatten() {
+            match n {
+                None => {
+                    if a.shape() != [3] {
+                        let hint = if a.shape().len() == 2 {
+                            " (one cycle; use estimate_run for a series)"
+                        } else {
+                            ""
+                        };
+                        return Err(a.shape_err(&format!("(3,){hint}")));
+                    }
+                    check_finite_slice(&a.data(), a.name)?;
+                }
+                Some(n) => {
+                    if a.shape() != [n, 3] {
+                        return Err(a.shape_err(&format!("(n, 3) = ({n}, 3), n from 'motor'")));
+                    }
+                    check_finite_rows(&a.data(), a.name, 3, "sample", "link")?;
+                }
+            }
+        }
+        Ok((args, n))
+    }
+}
+
+#[pymethods]
+impl LoopSensor {
+    /// A sensor for an arrangement and number of modes; see the stub.
+    #[new]
+    #[pyo3(signature = (arrangement, modes = 1, delta = None, *, max_iterations = None, step_tolerance = None))]
+    fn new(
+        arrangement: &str,
+        modes: i64,
+        delta: Option<PyRef<'_, Delta>>,
+        max_iterations: Option<i64>,
+        step_tolerance: Option<f64>,
+    ) -> PyResult<Self> {
+        let arr = parse_arrangement(arrangement)?;
+        let geometry = delta.map_or_else(DeltaGeometry::paper, |d| d.geometry());
+        let mut options = LoopOptions::default();
+        if let Some(m) = max_iterations {
+            options.max_iterations =
+                usize::try_from(m).ok().filter(|&m| m >= 1).ok_or_else(|| {
+                    err(
+                        Kind::InvalidParameter,
+                        format!("parameter 'max_iterations' must be >= 1, got {m}"),
+                    )
+                })?;
+        }
+        if let Some(t) = step_tolerance {
+            options.step_tolerance = check_param("step_tolerance", t, true)?;
+        }
+        let context = format!(
+            "LoopSensor: arrangement '{}' with modes={modes}",
+            arrangement_name(arr)
+        );
+        let e = |e: LoopError| loop_err(&context, &e);
+        let l = geometry.lower_arm();
+        let inner = match modes {
+            1 => Inner::One(
+                CoreSensor::new(geometry, LinkShape::<1>::pinned_pinned(l).map_err(e)?, arr)
+                    .and_then(|s| s.with_options(options))
+                    .map_err(e)?,
+            ),
+            2 => Inner::Two(
+                CoreSensor::new(geometry, LinkShape::<2>::pinned_pinned(l).map_err(e)?, arr)
+                    .and_then(|s| s.with_options(options))
+                    .map_err(e)?,
+            ),
+            _ => {
+                return Err(err(
+                    Kind::InvalidParameter,
+                    format!("parameter 'modes' must be 1 or 2, got {modes}"),
+                ));
+            }
+        };
+        Ok(Self {
+            inner,
+            geometry,
+            options,
+        })
+    }
+
+    /// Canonical arrangement name.
+    #[getter]
+    fn arrangement(&self) -> &'static str {
+        arrangement_name(self.arrangement_enum())
+    }
+
+    /// Modes per link.
+    #[getter]
+    fn modes(&self) -> usize {
+        self.k()
+    }
+
+    /// Unknowns of the loop-closure system (18 equations).
+    #[getter]
+    fn unknowns(&self) -> usize {
+        match &self.inner {
+            Inner::One(s) => s.unknowns(),
+            Inner::Two(s) => s.unknowns(),
+        }
+    }
+
+    /// The robot geometry, as a `Delta`.
+    #[getter]
+    fn delta(&self) -> Delta {
+        Delta::from_geometry(self.geometry)
+    }
+
+    #[getter]
+    fn max_iterations(&self) -> usize {
+        self.options.max_iterations
+    }
+
+    #[getter]
+    fn step_tolerance(&self) -> f64 {
+        self.options.step_tolerance
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "LoopSensor(arrangement={:?}, modes={}, unknowns={}, lower_arm={})",
+            self.arrangement(),
+            self.k(),
+            self.unknowns(),
+            self.geometry.lower_arm()
+        )
+    }
+
+    /// Forgets the warm start.
+    fn reset(&mut self) {
+        match &mut self.inner {
+            Inner::One(s) => s.reset(),
+            Inner::Two(s) => s.reset(),
+        }
+    }
+
+    /// One control cycle; see the stub.
+    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn estimate<'py>(
+        &mut self,
+        py: Python<'py>,
+        motor: &Bound<'py, PyAny>,
+        platform: Option<&Bound<'py, PyAny>>,
+        elbow: Option<&Bound<'py, PyAny>>,
+        tip_slope: Option<&Bound<'py, PyAny>>,
+        rates: Option<&Bound<'py, PyAny>>,
+        accelerations: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (args, _) = self.gather(
+            "estimate",
+            false,
+            motor,
+            platform,
+            elbow,
+            tip_slope,
+            rates,
+            accelerations,
+        )?;
+        let data: Data<'_> =
+            std::array::from_fn(|l| std::array::from_fn(|f| args[l][f].as_ref().map(|a| a.data())));
+        let mut out = Outputs::new(1, self.k());
+        match &mut self.inner {
+            Inner::One(s) => run(s, &data, 1, &mut out),
+            Inner::Two(s) => run(s, &data, 1, &mut out),
+        }
+        .map_err(|(_, e)| loop_err("LoopSensor.estimate", &e))?;
+        out.into_dict(py, None)
+    }
+
+    /// A whole run, state carried from sample to sample; see the stub.
+    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn estimate_run<'py>(
+        &mut self,
+        py: Python<'py>,
+        motor: &Bound<'py, PyAny>,
+        platform: Option<&Bound<'py, PyAny>>,
+        elbow: Option<&Bound<'py, PyAny>>,
+        tip_slope: Option<&Bound<'py, PyAny>>,
+        rates: Option<&Bound<'py, PyAny>>,
+        accelerations: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (args, n) = self.gather(
+            "estimate_run",
+            true,
+            motor,
+            platform,
+            elbow,
+            tip_slope,
+            rates,
+            accelerations,
+        )?;
+        let count = n.unwrap_or(0);
+        let data: Data<'_> =
+            std::array::from_fn(|l| std::array::from_fn(|f| args[l][f].as_ref().map(|a| a.data())));
+        let k = self.k();
+        let inner = &mut self.inner;
+        let out = py
+            .detach(|| {
+                let mut out = Outputs::new(count, k);
+                match inner {
+                    Inner::One(s) => run(s, &data, count, &mut out),
+                    Inner::Two(s) => run(s, &data, count, &mut out),
+                }
+                .map(|()| out)
+            })
+            .map_err(|(i, e)| loop_err(&format!("LoopSensor.estimate_run: sample {i}"), &e))?;
+        out.into_dict(py, n)
+    }
+}
