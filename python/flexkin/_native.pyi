@@ -727,7 +727,8 @@ class LoopSensor:
 
     The sensor is stateful: each cycle starts Newton's method from the previous cycle's solution
     (the first, and the first after :meth:`reset`, from the rigid pose of its motor angles). A
-    failed cycle raises and leaves the state unchanged.
+    failed cycle raises; the warm start stays that of the last successful cycle (or, right after
+    construction or :meth:`reset`, the rigid pose).
     """
 
     def __init__(
