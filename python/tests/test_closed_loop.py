@@ -11,6 +11,8 @@
 """
 
 import math
+import threading
+import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -303,3 +305,27 @@ def test_failed_cycles_raise_and_keep_the_state() -> None:
         pass
     else:
         assert np.all(np.isfinite(r["tcp"])) and r["residual"] < 1e-9
+
+
+def test_run_releases_the_gil() -> None:
+    # While a run computes in another thread, this thread must keep running Python code: with
+    # the GIL held the longest pause here would be the whole run.
+    tr = trajectory(5000)
+    window: list[float] = []
+
+    def work() -> None:
+        s = flexkin.LoopSensor("C")
+        window.append(time.perf_counter())
+        s.estimate_run(tr["q"], tip_slope=tr["th"])
+        window.append(time.perf_counter())
+
+    thread = threading.Thread(target=work)
+    stamps = []
+    thread.start()
+    while thread.is_alive():
+        stamps.append(time.perf_counter())
+    thread.join()
+    t0, t1 = window
+    inside = np.array([t0] + [t for t in stamps if t0 < t < t1] + [t1])
+    assert t1 - t0 > 0.05, "run too short to tell"
+    assert np.diff(inside).max() < 0.5 * (t1 - t0)
