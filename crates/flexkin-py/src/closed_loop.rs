@@ -324,7 +324,13 @@ impl LoopSensor {
         accelerations: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Args<'py>, Option<usize>)> {
         let mut args: Args<'py> = Default::default();
-        args[0][0] = Some(F64Arg::new(motor, READINGS[0])?);
+        let motor = F64Arg::new(motor, READINGS[0])?;
+        let n = match (series, motor.shape()) {
+            (false, _) => None,
+            (true, [n, 3]) => Some(*n),
+            (true, _) => return Err(motor.shape_err("(n, 3)")),
+        };
+        args[0][0] = Some(motor);
         for (f, obj) in [(1, platform), (2, elbow), (3, tip_slope)] {
             if let Some(o) = obj {
                 args[0][f] = Some(F64Arg::new(o, READINGS[f])?);
@@ -347,18 +353,6 @@ impl LoopSensor {
                 ));
             }
         }
-        let n = if series {
-            match args[0][0].as_ref().map(F64Arg::shape) {
-                Some([n, 3]) => Some(*n),
-                _ => {
-                    return Err(args[0][0]
-                        .as_ref()
-                        .map_or_else(|| err(Kind::Shape, "motor"), |a| a.shape_err("(n, 3)")));
-                }
-            }
-        } else {
-            None
-        };
         for a in args.iter().flatten().flatten() {
             match n {
                 None => {
