@@ -104,8 +104,11 @@ pub enum LoopError {
     Underdetermined {
         /// Modes asked for.
         modes: usize,
-        /// Unknowns of the loop-closure system.
+        /// Unknowns of the loop-closure system (or, for a shape built from an FEM model, the
+        /// flexible modes it has).
         unknowns: usize,
+        /// Why, in words.
+        reason: &'static str,
     },
     /// A reading, rate or acceleration used by the arrangement is NaN or infinite.
     NonFinite {
@@ -133,10 +136,13 @@ impl fmt::Display for LoopError {
             Self::InvalidParameter { parameter, value } => {
                 write!(f, "invalid parameter {parameter} = {value}")
             }
-            Self::Underdetermined { modes, unknowns } => write!(
+            Self::Underdetermined {
+                modes,
+                unknowns,
+                reason,
+            } => write!(
                 f,
-                "{modes} mode(s) per link are not determined by this sensing arrangement \
-                 ({unknowns} unknowns for 18 loop-closure equations)"
+                "{modes} mode(s) per link cannot be determined: {reason} ({unknowns})"
             ),
             Self::NonFinite { argument } => write!(f, "{argument} is not finite"),
             Self::NotConverged { iterations, step } => write!(
@@ -320,6 +326,7 @@ impl<const K: usize> LinkShape<K> {
             return Err(LoopError::Underdetermined {
                 modes: K,
                 unknowns: flexible.len(),
+                reason: "the modal model has fewer flexible modes (count given)",
             });
         }
         let (x, weights) = quadrature(length);
@@ -542,8 +549,20 @@ impl<const K: usize> LoopSensor<K> {
             });
         }
         let unknowns = arrangement.unknowns(K);
-        if unknowns > NR || (arrangement == Arrangement::RootTangentSlope && K != 1) {
-            return Err(LoopError::Underdetermined { modes: K, unknowns });
+        if arrangement == Arrangement::RootTangentSlope && K != 1 {
+            return Err(LoopError::Underdetermined {
+                modes: K,
+                unknowns,
+                reason: "one tip-slope reading per link fixes one mode; the second pinned-pinned \
+                         mode does not turn the tip relative to the root tangent (unknowns given)",
+            });
+        }
+        if unknowns > NR {
+            return Err(LoopError::Underdetermined {
+                modes: K,
+                unknowns,
+                reason: "more unknowns than the 18 loop-closure equations (unknowns given)",
+            });
         }
         let mut active = [false; NZ];
         let mut scale = [1.0; NZ];
