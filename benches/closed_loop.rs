@@ -9,6 +9,8 @@
 //! arrangements need are those arrangement C's solution implies, so every variant sees a
 //! consistent robot. Baseline in the same run: the paper-style cycle (constant gain + eq. 42 +
 //! TCP velocity, `DeltaGeometry::forward_flex` + `tcp_velocity`).
+// Index loops read the parallel per-link arrays of the readings.
+#![allow(clippy::needless_range_loop)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
