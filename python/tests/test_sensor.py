@@ -165,3 +165,27 @@ def test_batch_argument_errors(sensor: flexkin.VirtualSensor) -> None:
     vs = flexkin.VirtualSensor(platen(), sensors=["tip_slope", "tip_deflection"])
     with pytest.raises(flexkin.ShapeError, match=r"\(N, 2\) or \(N, links, 2\)"):
         vs.estimate_batch(np.zeros((5, 3)))
+
+
+def test_batch_overflow_is_reported_at_the_first_overflowing_sample() -> None:
+    # Measuring the tip deflection: the nodal slope gains are ~1/L > 1 rad/m, so 1e308 m
+    # overflows the slopes but not the tip output (gain exactly 1). The batch must report
+    # overflow exactly where the per-sample path does, and only when the overflowing outputs
+    # are requested.
+    vs = flexkin.VirtualSensor(platen(), sensors=["tip_deflection"])
+    g = vs.gains[:, 0]
+    assert np.max(np.abs(g)) > 1.0 and vs.tip_gains[0] == 1.0
+    y = np.full((6, 3), 1e-3)
+    y[4, 1] = 1e308
+    y[5, 0] = -1e308
+    with pytest.raises(flexkin.NonFiniteError, match=r"'slope_rate' at \[4, 1\]"):
+        vs.estimate_batch(np.zeros((6, 3)), y)
+    with pytest.raises(flexkin.NonFiniteError, match="'y'"):
+        vs.estimate(y[4, 1])
+    lean = vs.estimate_batch(y, nodal=False)
+    np.testing.assert_array_equal(lean["tip_deflection"], y)
+    # Large but not overflowing everywhere: the exact products, no false alarm.
+    big = np.full(5, 1e308 / np.max(np.abs(g)))
+    out = vs.estimate_batch(big)
+    np.testing.assert_array_equal(out["slope"], big[:, None] * g[1::2])
+    assert np.all(np.isfinite(out["slope"]))

@@ -2,7 +2,8 @@
 //! samples and links.
 
 use flexkin::estimator::{EstimatorError, GainError, GainMatrix, Measurement, design_gains};
-use numpy::PyArrayDyn;
+use numpy::ndarray::IxDyn;
+use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
@@ -146,11 +147,20 @@ fn parse_sensor(
     }
 }
 
-/// Output arrays of a batch estimate for one quantity (position, rate or acceleration).
-struct Outputs {
-    tip: Vec<f64>,
-    deflection: Vec<f64>,
-    slope: Vec<f64>,
+/// Output arrays of a batch estimate for one quantity (position, rate or acceleration), allocated
+/// by numpy (see [`zeros`]) and filled in place.
+struct Outputs<'py> {
+    tip: Bound<'py, PyArrayDyn<f64>>,
+    deflection: Option<Bound<'py, PyArrayDyn<f64>>>,
+    slope: Option<Bound<'py, PyArrayDyn<f64>>>,
+}
+
+/// A zero-filled C-ordered float64 array. Allocated through numpy rather than as a `Vec` handed
+/// over afterwards: numpy's allocator asks the kernel for transparent huge pages on large arrays
+/// (`madvise`), which makes the first-touch page faults — most of the cost of writing hundreds of
+/// MB of fresh output — cheaper; `calloc`'s zeroing of fresh pages costs nothing extra.
+fn zeros<'py>(py: Python<'py>, shape: &[usize]) -> Bound<'py, PyArrayDyn<f64>> {
+    PyArrayDyn::<f64>::zeros(py, IxDyn(shape), false)
 }
 
 impl VirtualSensor {
@@ -158,92 +168,140 @@ impl VirtualSensor {
         self.gm.n_measurements()
     }
 
-    /// Runs the gain matrix over `count` samples of `k` values each, GIL released.
-    fn run(
+    /// Runs the gain matrix over the samples of `y` (`k` finite values each, shape `lead`; the
+    /// caller has checked finiteness), writing into fresh numpy arrays of shape `lead` (tip) and
+    /// `lead + (nodes,)` with the GIL released.
+    fn run<'py>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
         y: &[f64],
-        count: usize,
+        lead: &[usize],
         nodal: bool,
-    ) -> Result<Outputs, (usize, EstimatorError)> {
+    ) -> Result<Outputs<'py>, (usize, EstimatorError)> {
         let k = self.k();
         let nodes = self.n_nodes;
+        let count: usize = lead.iter().product();
         let gm = &self.gm;
+        let mut node_shape = lead.to_vec();
+        node_shape.push(nodes);
+        let out = Outputs {
+            tip: zeros(py, lead),
+            deflection: nodal.then(|| zeros(py, &node_shape)),
+            slope: nodal.then(|| zeros(py, &node_shape)),
+        };
+        const CONTIGUOUS: &str = "a fresh numpy array is C-contiguous";
+        // SAFETY (all three): the arrays were created just above and nothing else references
+        // them (they are not yet visible to Python), so these are the only views of their data.
+        let tip = unsafe { out.tip.as_slice_mut() }.expect(CONTIGUOUS);
+        let mut deflection: &mut [f64] = match &out.deflection {
+            Some(a) => unsafe { a.as_slice_mut() }.expect(CONTIGUOUS),
+            None => &mut [],
+        };
+        let mut slope: &mut [f64] = match &out.slope {
+            Some(a) => unsafe { a.as_slice_mut() }.expect(CONTIGUOUS),
+            None => &mut [],
+        };
         // The gain rows are borrowed once; each sample is then a few dot products written straight
         // into the output buffers (no per-sample allocation). The dot product is the same
         // expression as `GainMatrix::estimate`, so the batch equals the per-sample path bit for
         // bit.
         let rows: Vec<&[f64]> = (0..2 * nodes).filter_map(|d| gm.row(d)).collect();
         py.detach(|| {
-            let mut out = Outputs {
-                tip: Vec::with_capacity(count),
-                deflection: Vec::with_capacity(if nodal { count * nodes } else { 0 }),
-                slope: Vec::with_capacity(if nodal { count * nodes } else { 0 }),
-            };
             let dot =
                 |row: &[f64], ys: &[f64]| -> f64 { row.iter().zip(ys).map(|(g, v)| g * v).sum() };
             if k == 1 {
                 // One measurement: every output is `g · y`, which is bit-identical to the
                 // one-term sum above (f64 sums start from −0.0). Written as plain slices so the
-                // loop vectorises; bad values are looked for once, at the end.
-                if let Some(s) = y[..count].iter().position(|v| !v.is_finite()) {
-                    return Err((s, EstimatorError::NonFiniteInput { index: 0 }));
-                }
+                // loops vectorise. Overflow is excluded up front instead of by reading every
+                // output back: rounding is monotonic, so if `max|g| · max|y|` is finite, so is
+                // every product `g · y`.
+                let y = &y[..count];
                 let col = |d: usize| rows[d][0];
                 let g_tip = col(2 * nodes - 2);
-                out.tip = y[..count].iter().map(|&v| g_tip * v).collect();
-                if nodal {
-                    let gw: Vec<f64> = (0..nodes).map(|j| col(2 * j)).collect();
-                    let gs: Vec<f64> = (0..nodes).map(|j| col(2 * j + 1)).collect();
-                    out.deflection = vec![0.0; count * nodes];
-                    out.slope = vec![0.0; count * nodes];
-                    for ((dw, ds), &v) in out
-                        .deflection
-                        .chunks_exact_mut(nodes)
-                        .zip(out.slope.chunks_exact_mut(nodes))
-                        .zip(&y[..count])
+                let gw: Vec<f64> = (0..nodes).map(|j| col(2 * j)).collect();
+                let gs: Vec<f64> = (0..nodes).map(|j| col(2 * j + 1)).collect();
+                let g_max = gw.iter().chain(&gs).fold(0.0f64, |m, g| m.max(g.abs()));
+                let y_max = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                if !(g_max * y_max).is_finite() {
+                    // Some product may overflow: report the first sample where one does.
+                    let used = if nodal { &gw[..] } else { &gw[nodes - 1..] };
+                    let gains = used.iter().chain(if nodal { &gs[..] } else { &[] });
+                    if let Some(s) = y
+                        .iter()
+                        .position(|&v| gains.clone().any(|g| !(g * v).is_finite()))
                     {
-                        for j in 0..nodes {
-                            dw[j] = gw[j] * v;
-                            ds[j] = gs[j] * v;
-                        }
+                        return Err((s, EstimatorError::Overflow));
                     }
                 }
-                let bad = out.tip.iter().position(|v| !v.is_finite()).or_else(|| {
-                    out.deflection
-                        .iter()
-                        .chain(&out.slope)
-                        .position(|v| !v.is_finite())
-                        .map(|i| (i % (count * nodes)) / nodes)
-                });
-                if let Some(s) = bad {
-                    return Err((s, EstimatorError::Overflow));
+                for (t, &v) in tip.iter_mut().zip(y) {
+                    *t = g_tip * v;
                 }
-                return Ok(out);
+                if nodal {
+                    fill_one(deflection, slope, &gw, &gs, y);
+                }
+                return Ok(());
             }
             for s in 0..count {
                 let ys = &y[s * k..(s + 1) * k];
-                if let Some(index) = ys.iter().position(|v| !v.is_finite()) {
-                    return Err((s, EstimatorError::NonFiniteInput { index }));
-                }
-                let tip = dot(rows[2 * nodes - 2], ys);
-                if !tip.is_finite() {
+                let t = dot(rows[2 * nodes - 2], ys);
+                if !t.is_finite() {
                     return Err((s, EstimatorError::Overflow));
                 }
-                out.tip.push(tip);
+                tip[s] = t;
                 if nodal {
+                    let (dw, rest_w) = core::mem::take(&mut deflection).split_at_mut(nodes);
+                    let (ds, rest_s) = core::mem::take(&mut slope).split_at_mut(nodes);
                     for j in 0..nodes {
                         let (w, t) = (dot(rows[2 * j], ys), dot(rows[2 * j + 1], ys));
                         if !(w.is_finite() && t.is_finite()) {
                             return Err((s, EstimatorError::Overflow));
                         }
-                        out.deflection.push(w);
-                        out.slope.push(t);
+                        dw[j] = w;
+                        ds[j] = t;
                     }
+                    deflection = rest_w;
+                    slope = rest_s;
                 }
             }
-            Ok(out)
-        })
+            Ok(())
+        })?;
+        Ok(out)
+    }
+}
+
+/// `deflection[s, j] = gw[j] · y[s]`, `slope[s, j] = gs[j] · y[s]` (row-major, `nodes` values
+/// per sample); the common small node counts are fixed at compile time so that each sample
+/// becomes a few full-width vector stores.
+fn fill_one(deflection: &mut [f64], slope: &mut [f64], gw: &[f64], gs: &[f64], y: &[f64]) {
+    fn fixed<const N: usize>(dw: &mut [f64], ds: &mut [f64], gw: &[f64], gs: &[f64], y: &[f64]) {
+        let gw: [f64; N] = gw.try_into().expect("N deflection gains");
+        let gs: [f64; N] = gs.try_into().expect("N slope gains");
+        for ((dw, ds), &v) in dw.chunks_exact_mut(N).zip(ds.chunks_exact_mut(N)).zip(y) {
+            for j in 0..N {
+                dw[j] = gw[j] * v;
+                ds[j] = gs[j] * v;
+            }
+        }
+    }
+    match gw.len() {
+        2 => fixed::<2>(deflection, slope, gw, gs, y),
+        3 => fixed::<3>(deflection, slope, gw, gs, y),
+        4 => fixed::<4>(deflection, slope, gw, gs, y),
+        5 => fixed::<5>(deflection, slope, gw, gs, y),
+        6 => fixed::<6>(deflection, slope, gw, gs, y),
+        8 => fixed::<8>(deflection, slope, gw, gs, y),
+        nodes => {
+            for ((dw, ds), &v) in deflection
+                .chunks_exact_mut(nodes)
+                .zip(slope.chunks_exact_mut(nodes))
+                .zip(y)
+            {
+                for j in 0..nodes {
+                    dw[j] = gw[j] * v;
+                    ds[j] = gs[j] * v;
+                }
+            }
+        }
     }
 }
 
@@ -444,6 +502,14 @@ impl VirtualSensor {
                 .gm
                 .estimate(&data)
                 .map_err(|e| estimator_err("VirtualSensor.estimate", &e))?;
+            // Finite inputs can still overflow a gain product; refuse it as the batch does
+            // rather than hand back infinities.
+            if q.iter().any(|v| !v.is_finite()) {
+                return Err(estimator_err(
+                    &format!("VirtualSensor.estimate: argument '{name}'"),
+                    &EstimatorError::Overflow,
+                ));
+            }
             let n = self.n_nodes;
             out.set_item(format!("tip_deflection{key}"), q[2 * n - 2])?;
             let w: Vec<f64> = q.iter().step_by(2).copied().collect();
@@ -478,11 +544,7 @@ impl VirtualSensor {
             }
             shape[..shape.len() - 1].to_vec()
         };
-        let count: usize = lead.iter().product();
         let out = PyDict::new(py);
-        let nodes = self.n_nodes;
-        let mut node_shape = lead.clone();
-        node_shape.push(nodes);
         let rest = [
             ("_rate", slope_rate, "slope_rate"),
             ("_acc", slope_acc, "slope_acc"),
@@ -504,7 +566,7 @@ impl VirtualSensor {
         }
         for (key, a) in &args {
             let data = a.data();
-            let o = self.run(py, &data, count, nodal).map_err(|(s, e)| {
+            let o = self.run(py, &data, &lead, nodal).map_err(|(s, e)| {
                 estimator_err(
                     &format!(
                         "VirtualSensor.estimate_batch: argument '{}' at {}",
@@ -514,13 +576,10 @@ impl VirtualSensor {
                     &e,
                 )
             })?;
-            out.set_item(format!("tip_deflection{key}"), array(py, &lead, o.tip)?)?;
-            if nodal {
-                out.set_item(
-                    format!("deflection{key}"),
-                    array(py, &node_shape, o.deflection)?,
-                )?;
-                out.set_item(format!("slope{key}"), array(py, &node_shape, o.slope)?)?;
+            out.set_item(format!("tip_deflection{key}"), o.tip)?;
+            if let (Some(w), Some(t)) = (o.deflection, o.slope) {
+                out.set_item(format!("deflection{key}"), w)?;
+                out.set_item(format!("slope{key}"), t)?;
             }
         }
         Ok(out)
