@@ -119,6 +119,16 @@ fn bench_delta_cycle(c: &mut Criterion) {
             .expect("newton")
             .p;
         assert!((a - b).norm() < 1e-9, "closed form and Newton disagree");
+        let dd = inp.slope_rate[s].map(|th| tip.deflection(th).expect("finite"));
+        let pose = geo.forward_flex(inp.q[s], d).expect("closed form");
+        let v = pose.tcp_velocity(&geo, inp.qdot[s], dd).expect("velocity");
+        let (pose_f, v_f) = geo
+            .forward_flex_velocity(inp.q[s], d, inp.qdot[s], dd)
+            .expect("fused");
+        assert!(
+            (pose_f.p - pose.p).norm() < 1e-15 && (v_f - v).norm() < 1e-12 * v.norm().max(1.0),
+            "fused and two-step paths disagree"
+        );
     }
     let mut grp = c.benchmark_group("delta_cycle");
     let mut i = 0usize;
@@ -199,6 +209,25 @@ fn bench_delta_cycle(c: &mut Criterion) {
             }
             let pose = geo.forward_flex(q, d)?;
             let v = pose.tcp_velocity(&geo, qd, dd)?;
+            black_box(Ok::<_, Box<dyn std::error::Error>>((pose.p, v)))
+        })
+    });
+    // The same cycle through the fused entry point (`forward_flex_velocity`: the velocity's
+    // chain runs beside the square root of eq. 42 instead of after it).
+    grp.bench_function("tip_sensor_deflection+forward_flex_velocity", |b| {
+        b.iter(|| {
+            i = (i + 1) & 63;
+            let th = black_box(inp.slope[i]);
+            let thd = black_box(inp.slope_rate[i]);
+            let q = black_box(inp.q[i]);
+            let qd = black_box(inp.qdot[i]);
+            let mut d = [0.0; 3];
+            let mut dd = [0.0; 3];
+            for k in 0..3 {
+                d[k] = tip.deflection(th[k])?;
+                dd[k] = tip.deflection(thd[k])?;
+            }
+            let (pose, v) = geo.forward_flex_velocity(q, d, qd, dd)?;
             black_box(Ok::<_, Box<dyn std::error::Error>>((pose.p, v)))
         })
     });
