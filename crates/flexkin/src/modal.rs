@@ -346,7 +346,9 @@ impl Prepared<'_> {
     /// `x ← (K + σM)⁻¹ x`, with up to `refine` steps of iterative refinement whose residual uses the
     /// deformation-form stiffness ([`Link::apply_stiffness`]): the banded factor of the assembled
     /// `K` loses low-mode accuracy on fine meshes (cancellation in `EI/l³`-sized entries), the
-    /// refinement restores it. `ws` is scratch of length `2 (n_free + n_dofs)`.
+    /// refinement restores it. `ws` is scratch of length `2 (n_free + n_dofs)`. (The solver uses
+    /// [`Self::solve_many`]; this one-vector form is its reference in the unit tests.)
+    #[cfg(test)]
     fn solve(&self, x: &mut [f64], ws: &mut [f64]) {
         let n = x.len();
         let nd = self.link.n_dofs();
@@ -375,6 +377,61 @@ impl Prepared<'_> {
                 xmax = xmax.max(xi.abs());
             }
             if dmax <= 1e-15 * xmax {
+                break;
+            }
+        }
+    }
+
+    /// `x ← (K + σM)⁻¹ x` for every vector of `xs`, exactly as [`Self::solve`] does for each
+    /// (same refinement, same stopping test per vector, bit-identical results), with the banded
+    /// solves of all vectors still being refined done together ([`BandLdlt::solve_many`]).
+    fn solve_many(&self, xs: &mut [Vec<f64>]) {
+        let n = self.free.len();
+        let nd = self.link.n_dofs();
+        let count = xs.len();
+        let rhs: Vec<Vec<f64>> = xs.to_vec();
+        let mut scratch = Vec::new();
+        {
+            let mut views: Vec<&mut [f64]> = xs.iter_mut().map(|x| x.as_mut_slice()).collect();
+            self.a.solve_many(&mut views, &mut scratch);
+        }
+        let mut res = std::vec![std::vec![0.0; n]; count];
+        let mut full = std::vec![0.0; nd];
+        let mut kf = std::vec![0.0; nd];
+        let mut active: Vec<usize> = (0..count).collect();
+        for _ in 0..self.refine {
+            for &v in &active {
+                let (x, r) = (&xs[v], &mut res[v]);
+                full.iter_mut().for_each(|f| *f = 0.0);
+                for (&g, &xi) in self.free.iter().zip(x.iter()) {
+                    full[g] = xi;
+                }
+                self.link.apply_stiffness_unchecked(&full, &mut kf);
+                // r = rhs − K x − σ M x
+                self.m.mul_vec(x, r);
+                for ((ri, &bi), &g) in r.iter_mut().zip(rhs[v].iter()).zip(&self.free) {
+                    *ri = bi - kf[g] - self.sigma * *ri;
+                }
+            }
+            {
+                let mut views: Vec<&mut [f64]> = res
+                    .iter_mut()
+                    .enumerate()
+                    .filter(|(v, _)| active.contains(v))
+                    .map(|(_, r)| r.as_mut_slice())
+                    .collect();
+                self.a.solve_many(&mut views, &mut scratch);
+            }
+            active.retain(|&v| {
+                let (mut dmax, mut xmax) = (0.0f64, 0.0f64);
+                for (xi, di) in xs[v].iter_mut().zip(res[v].iter()) {
+                    *xi += di;
+                    dmax = dmax.max(di.abs());
+                    xmax = xmax.max(xi.abs());
+                }
+                dmax > 1e-15 * xmax
+            });
+            if active.is_empty() {
                 break;
             }
         }
@@ -656,6 +713,30 @@ impl Basis {
         unreachable!("the second pass returns")
     }
 
+    /// [`Self::orthogonalise`] for a Lanczos vector `r = A⁻¹ M v_c`, whose M-projection onto the
+    /// basis lies almost entirely on the recurrence's own recent columns `local` (`v_c` and its
+    /// block predecessors: the three-term recurrence). Removing those first (a cheap pass over a
+    /// few columns) leaves only round-off-sized components on the rest, so the full pass that
+    /// follows cancels little and the DGKS test accepts it: one full pass per step instead of
+    /// two.
+    fn orthogonalise_lanczos(
+        &self,
+        r: &mut [f64],
+        h: &mut [f64],
+        mm: &SymBand,
+        u: &mut [f64],
+        local: core::ops::Range<usize>,
+    ) -> f64 {
+        for j in local.rev() {
+            let c = dot(&self.w[j * self.n..(j + 1) * self.n], r);
+            h[j] += c;
+            for (x, v) in r.iter_mut().zip(self.col(j)) {
+                *x -= c * v;
+            }
+        }
+        self.orthogonalise(r, h, mm, u)
+    }
+
     /// Appends `r / beta` with `M r = u` already computed (`beta = ‖r‖_M > 0`).
     fn push(&mut self, r: &[f64], u: &[f64], beta: f64) {
         let s = 1.0 / beta;
@@ -700,7 +781,8 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         r.copy_from_slice(&basis.w[c * n..(c + 1) * n]);
         p.a.solve_in_place(&mut r);
         let mut hc = std::vec![0.0; ncols + 1];
-        let beta = basis.orthogonalise(&mut r, &mut hc, &p.m, &mut u);
+        let beta =
+            basis.orthogonalise_lanczos(&mut r, &mut hc, &p.m, &mut u, c.saturating_sub(b)..ncols);
         if ncols < n && ncols < max_basis + b {
             let scale = hc.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             if beta > 1e-13 * scale {
@@ -944,19 +1026,22 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
     // Clean-up on fine meshes: subspace-iteration steps with refined solves (the Lanczos solves
     // above use the plain factor, whose round-off leaves rough components on fine meshes),
     // each followed by Rayleigh–Ritz; otherwise a single Rayleigh–Ritz step.
-    let mut vecs = rayleigh_ritz(&p, &out.vectors)?;
+    // (Rayleigh–Ritz only after the refined step when there is one: that step maps the span of
+    // the Lanczos Ritz vectors, already M-orthonormal, and a rotation within the span before it
+    // would not change the result.)
     let mut mx = std::vec![0.0; n];
-    if link.n_elements() > 2000 {
-        let mut ws = std::vec![0.0; 2 * n + 2 * link.n_dofs()];
-        for _ in 0..1 {
-            for x in vecs.iter_mut() {
-                p.m.mul_vec(x, &mut mx);
-                x.copy_from_slice(&mx);
-                p.solve(x, &mut ws);
-            }
-            vecs = rayleigh_ritz(&p, &vecs)?;
+    let vecs = if link.n_elements() > 2000 {
+        let mut vecs = out.vectors.clone();
+        for x in vecs.iter_mut() {
+            p.m.mul_vec(x, &mut mx);
+            x.copy_from_slice(&mx);
         }
-    }
+        p.solve_many(&mut vecs);
+        rayleigh_ritz(&p, &vecs)?
+    } else {
+        rayleigh_ritz(&p, &out.vectors)?
+    };
+    let mut vecs = vecs;
     let n_rigid = out
         .theta
         .iter()
@@ -968,4 +1053,67 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
         .map(|(r, x)| p.finish(x, r < n_rigid, &mut mx))
         .collect();
     Ok(assemble_model(link, modes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::{Boundary, Section};
+
+    fn link(n: usize, bc: Boundary) -> Link {
+        let sec = Section::rectangular(71e9, 2740.0, 0.015, 0.003).unwrap();
+        Link::uniform(0.4, sec, n, bc).unwrap()
+    }
+
+    fn vectors(n: usize, count: usize) -> Vec<Vec<f64>> {
+        let mut rng = Lcg(42);
+        (0..count)
+            .map(|_| (0..n).map(|_| rng.next()).collect())
+            .collect()
+    }
+
+    /// The interleaved banded solve equals one `solve_in_place` per column bit for bit, for
+    /// every group size and for tiny systems (the single solve is what every modal test checks).
+    #[test]
+    fn interleaved_solves_equal_single_solves() {
+        for (n_el, bc) in [(2usize, Boundary::ClampedFree), (300, Boundary::FreeFree)] {
+            let l = link(n_el, bc);
+            let p = prepare(&l).unwrap();
+            let n = p.free.len();
+            let mut scratch = Vec::new();
+            for count in 1..=9 {
+                let rhs = vectors(n, count);
+                let mut many = rhs.clone();
+                let mut views: Vec<&mut [f64]> =
+                    many.iter_mut().map(|x| x.as_mut_slice()).collect();
+                p.a.solve_many(&mut views, &mut scratch);
+                for (x, b) in many.iter().zip(&rhs) {
+                    let mut single = b.clone();
+                    p.a.solve_in_place(&mut single);
+                    assert_eq!(x, &single, "n {n}, {count} vectors");
+                }
+            }
+        }
+    }
+
+    /// The refined multi-vector solve equals the refined single solve bit for bit, including the
+    /// per-vector stopping test (a vector already at round-off stops early).
+    #[test]
+    fn refined_many_equals_refined_single() {
+        let l = link(2500, Boundary::FreeFree);
+        let p = prepare(&l).unwrap();
+        let n = p.free.len();
+        let mut xs = vectors(n, 5);
+        // A zero right-hand side is solved exactly at once and leaves the refinement after its
+        // first step; the others run all the steps.
+        xs[2].iter_mut().for_each(|v| *v = 0.0);
+        let mut ws = std::vec![0.0; 2 * n + 2 * l.n_dofs()];
+        let mut many = xs.clone();
+        p.solve_many(&mut many);
+        for (x, b) in many.iter().zip(&xs) {
+            let mut single = b.clone();
+            p.solve(&mut single, &mut ws);
+            assert_eq!(x, &single);
+        }
+    }
 }

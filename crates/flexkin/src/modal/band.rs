@@ -165,3 +165,114 @@ impl BandLdlt {
         }
     }
 }
+
+impl BandLdlt {
+    /// Solves `A X = B` in place for `B` right-hand sides stored row-interleaved (`x[i][j]` is
+    /// entry `i` of right-hand side `j`). Each column goes through exactly the operations of
+    /// [`Self::solve_in_place`], so the result equals `B` single solves bit for bit; the
+    /// interleaving turns the latency-bound recurrence of one solve into `B` independent chains
+    /// that overlap.
+    pub(crate) fn solve_interleaved<const B: usize>(&self, x: &mut [[f64; B]]) {
+        let rows = &self.rows;
+        let n = rows.len();
+        debug_assert_eq!(x.len(), n);
+        if n < 8 {
+            let mut col = std::vec![0.0; n];
+            for j in 0..B {
+                for (c, xi) in col.iter_mut().zip(x.iter()) {
+                    *c = xi[j];
+                }
+                self.solve_small(&mut col);
+                for (c, xi) in col.iter().zip(x.iter_mut()) {
+                    xi[j] = *c;
+                }
+            }
+            return;
+        }
+        for i in 1..3 {
+            let mut s = x[i];
+            for d in 1..=i {
+                for j in 0..B {
+                    s[j] -= rows[i][3 - d] * x[i - d][j];
+                }
+            }
+            x[i] = s;
+        }
+        let (mut a, mut b, mut c) = (x[0], x[1], x[2]);
+        for i in 3..n {
+            let r = &rows[i];
+            let mut v = x[i];
+            for j in 0..B {
+                v[j] = v[j] - r[0] * a[j] - r[1] * b[j] - r[2] * c[j];
+            }
+            x[i] = v;
+            a = b;
+            b = c;
+            c = v;
+        }
+        for (xi, r) in x.iter_mut().zip(rows) {
+            for v in xi.iter_mut() {
+                *v /= r[3];
+            }
+        }
+        let mut p = x[n - 1];
+        for j in 0..B {
+            x[n - 2][j] -= rows[n - 1][2] * p[j];
+        }
+        let mut q = p;
+        p = x[n - 2];
+        for j in 0..B {
+            x[n - 3][j] -= rows[n - 2][2] * p[j] + rows[n - 1][1] * q[j];
+        }
+        let mut t = q;
+        q = p;
+        p = x[n - 3];
+        for i in (0..n - 3).rev() {
+            let mut v = x[i];
+            for j in 0..B {
+                v[j] = v[j] - rows[i + 1][2] * p[j] - rows[i + 2][1] * q[j] - rows[i + 3][0] * t[j];
+            }
+            x[i] = v;
+            t = q;
+            q = p;
+            p = v;
+        }
+    }
+
+    /// [`Self::solve_in_place`] for several vectors at once (each result identical to its single
+    /// solve), interleaved in groups of up to four; `scratch` is reused between calls.
+    pub(crate) fn solve_many(&self, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
+        fn group<const B: usize>(f: &BandLdlt, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
+            let n = f.rows.len();
+            scratch.clear();
+            scratch.resize(n * B, 0.0);
+            let (blocks, _) = scratch.as_chunks_mut::<B>();
+            for (i, row) in blocks.iter_mut().enumerate() {
+                for j in 0..B {
+                    row[j] = xs[j][i];
+                }
+            }
+            f.solve_interleaved(blocks);
+            for (i, row) in blocks.iter().enumerate() {
+                for j in 0..B {
+                    xs[j][i] = row[j];
+                }
+            }
+        }
+        let mut rest = xs;
+        while !rest.is_empty() {
+            let take = match rest.len() {
+                5 | 6 => 3,
+                m => m.min(4),
+            };
+            let (now, later) = rest.split_at_mut(take);
+            match take {
+                1 => group::<1>(self, now, scratch),
+                2 => group::<2>(self, now, scratch),
+                3 => group::<3>(self, now, scratch),
+                _ => group::<4>(self, now, scratch),
+            }
+            rest = later;
+        }
+    }
+}
