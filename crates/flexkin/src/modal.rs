@@ -42,7 +42,7 @@
 mod band;
 
 use crate::fem::{FemError, Link, SymBand};
-use band::BandLdlt;
+use band::{BandLdlt, BandMul};
 use core::fmt;
 use faer::{MatRef, Side};
 use std::vec::Vec;
@@ -240,6 +240,8 @@ struct Prepared<'a> {
     link: &'a Link,
     k: SymBand,
     m: SymBand,
+    /// `m` by diagonals, for the many `M x` products of the banded solver.
+    mm: BandMul,
     free: Vec<usize>,
     sigma: f64,
     a: BandLdlt,
@@ -293,6 +295,7 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
     Ok(Prepared {
         link,
         k,
+        mm: BandMul::new(&m),
         m,
         free,
         sigma,
@@ -320,6 +323,34 @@ fn check_count(requested: usize, available: usize) -> Result<usize, ModalError> 
     } else {
         Ok(requested)
     }
+}
+
+/// `x += d`, returning `(max |d|, max |x|)` (NaN ignored, as by `f64::max`), with four
+/// independent running maxima: a single one is a dependent chain through every element.
+fn add_and_max(x: &mut [f64], d: &[f64]) -> (f64, f64) {
+    let n = x.len().min(d.len());
+    let (x, d) = (&mut x[..n], &d[..n]);
+    let mut dm = [0.0f64; 4];
+    let mut xm = [0.0f64; 4];
+    let mx = |m: f64, a: f64| if a > m { a } else { m };
+    let mut xc = x.chunks_exact_mut(4);
+    let mut dc = d.chunks_exact(4);
+    for (xs, ds) in (&mut xc).zip(&mut dc) {
+        for l in 0..4 {
+            xs[l] += ds[l];
+            dm[l] = mx(dm[l], ds[l].abs());
+            xm[l] = mx(xm[l], xs[l].abs());
+        }
+    }
+    for (xi, di) in xc.into_remainder().iter_mut().zip(dc.remainder()) {
+        *xi += di;
+        dm[0] = mx(dm[0], di.abs());
+        xm[0] = mx(xm[0], xi.abs());
+    }
+    (
+        mx(mx(dm[0], dm[1]), mx(dm[2], dm[3])),
+        mx(mx(xm[0], xm[1]), mx(xm[2], xm[3])),
+    )
 }
 
 /// `aᵀ b` with eight independent partial sums: a single running sum is one dependent add per
@@ -365,7 +396,7 @@ impl Prepared<'_> {
             }
             self.link.apply_stiffness_unchecked(full, kf);
             // r = rhs − K x − σ M x
-            self.m.mul_vec(x, r);
+            self.mm.mul_vec(x, r);
             for ((ri, &bi), &g) in r.iter_mut().zip(rhs.iter()).zip(&self.free) {
                 *ri = bi - kf[g] - self.sigma * *ri;
             }
@@ -408,7 +439,7 @@ impl Prepared<'_> {
                 }
                 self.link.apply_stiffness_unchecked(&full, &mut kf);
                 // r = rhs − K x − σ M x
-                self.m.mul_vec(x, r);
+                self.mm.mul_vec(x, r);
                 for ((ri, &bi), &g) in r.iter_mut().zip(rhs[v].iter()).zip(&self.free) {
                     *ri = bi - kf[g] - self.sigma * *ri;
                 }
@@ -423,12 +454,7 @@ impl Prepared<'_> {
                 self.a.solve_many(&mut views, &mut scratch);
             }
             active.retain(|&v| {
-                let (mut dmax, mut xmax) = (0.0f64, 0.0f64);
-                for (xi, di) in xs[v].iter_mut().zip(res[v].iter()) {
-                    *xi += di;
-                    dmax = dmax.max(di.abs());
-                    xmax = xmax.max(xi.abs());
-                }
+                let (dmax, xmax) = add_and_max(&mut xs[v], &res[v]);
                 dmax > 1e-15 * xmax
             });
             if active.is_empty() {
@@ -448,7 +474,7 @@ impl Prepared<'_> {
     /// M-normalises a reduced vector, expands it to all DOFs, fixes its sign and returns
     /// `(ω, shape)`; `rigid` forces ω = 0.
     fn finish(&self, x: &mut [f64], rigid: bool, mx: &mut [f64]) -> (f64, Vec<f64>) {
-        self.m.mul_vec(x, mx);
+        self.mm.mul_vec(x, mx);
         let s = 1.0 / dot(x, mx).sqrt();
         x.iter_mut().for_each(|v| *v *= s);
         let mut full = self.expand(x);
@@ -690,7 +716,7 @@ impl Basis {
     /// the first cancelled more than half of `r`'s M-norm squared (Daniel–Gragg–Kaufman–Stewart
     /// criterion: one pass is then already orthogonal to working precision). The coefficients are
     /// added to `h`; on return `u = M r` and the result is `‖r‖_M`.
-    fn orthogonalise(&self, r: &mut [f64], h: &mut [f64], mm: &SymBand, u: &mut [f64]) -> f64 {
+    fn orthogonalise(&self, r: &mut [f64], h: &mut [f64], mm: &BandMul, u: &mut [f64]) -> f64 {
         let m = self.cols();
         let mut removed = 0.0;
         for pass in 0..2 {
@@ -723,7 +749,7 @@ impl Basis {
         &self,
         r: &mut [f64],
         h: &mut [f64],
-        mm: &SymBand,
+        mm: &BandMul,
         u: &mut [f64],
         local: core::ops::Range<usize>,
     ) -> f64 {
@@ -766,10 +792,10 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
     // Start block: random vectors passed once through the operator (damps the mesh-scale modes).
     for _ in 0..b {
         r.iter_mut().for_each(|x| *x = rng.next());
-        p.m.mul_vec(&r, &mut u);
+        p.mm.mul_vec(&r, &mut u);
         r.copy_from_slice(&u);
         p.a.solve_in_place(&mut r);
-        let beta = basis.orthogonalise(&mut r, &mut scratch, &p.m, &mut u);
+        let beta = basis.orthogonalise(&mut r, &mut scratch, &p.mm, &mut u);
         basis.push(&r, &u, beta);
     }
     // h[c] = coefficients of A⁻¹ M v_c on v_0.. (length = basis size after column c, + 1).
@@ -782,7 +808,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         p.a.solve_in_place(&mut r);
         let mut hc = std::vec![0.0; ncols + 1];
         let beta =
-            basis.orthogonalise_lanczos(&mut r, &mut hc, &p.m, &mut u, c.saturating_sub(b)..ncols);
+            basis.orthogonalise_lanczos(&mut r, &mut hc, &p.mm, &mut u, c.saturating_sub(b)..ncols);
         if ncols < n && ncols < max_basis + b {
             let scale = hc.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             if beta > 1e-13 * scale {
@@ -792,7 +818,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
                 // Invariant subspace found: continue with a fresh random direction (H entry 0).
                 r.iter_mut().for_each(|x| *x = rng.next());
                 scratch.iter_mut().for_each(|x| *x = 0.0);
-                let beta = basis.orthogonalise(&mut r, &mut scratch, &p.m, &mut u);
+                let beta = basis.orthogonalise(&mut r, &mut scratch, &p.mm, &mut u);
                 basis.push(&r, &u, beta);
                 hc[ncols] = 0.0;
             }
@@ -923,7 +949,7 @@ fn rayleigh_ritz(p: &Prepared<'_>, vectors: &[Vec<f64>]) -> Result<Vec<Vec<f64>>
     let mut mr = std::vec![0.0; k * k];
     let mut mx = std::vec![0.0; n];
     for j in 0..k {
-        p.m.mul_vec(&vectors[j], &mut mx);
+        p.mm.mul_vec(&vectors[j], &mut mx);
         for i in j..k {
             kr[j * k + i] = strains[i].energy(&strains[j], p.link);
             mr[j * k + i] = dot(&vectors[i], &mx);
@@ -1033,7 +1059,7 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
     let vecs = if link.n_elements() > 2000 {
         let mut vecs = out.vectors.clone();
         for x in vecs.iter_mut() {
-            p.m.mul_vec(x, &mut mx);
+            p.mm.mul_vec(x, &mut mx);
             x.copy_from_slice(&mx);
         }
         p.solve_many(&mut vecs);

@@ -276,3 +276,64 @@ impl BandLdlt {
         }
     }
 }
+
+/// A [`SymBand`] stored by diagonals for repeated products: `diag[3 − d][i] = A[i][i − d]`,
+/// `d = 0..=3` (the upper half is the same arrays shifted, `A[i][i + d] = diag[3 − d][i + d]`).
+/// Row `i` of `A x` is then seven unit-stride products, which vectorise across rows; the row
+/// layout of [`SymBand`] gathers the upper half from three other rows and stays scalar. The sum
+/// runs in the same order as [`SymBand::mul_vec`], so both give identical results.
+#[derive(Clone, Debug)]
+pub(crate) struct BandMul {
+    diag: [Vec<f64>; 4],
+}
+
+impl BandMul {
+    pub(crate) fn new(a: &SymBand) -> Self {
+        Self {
+            diag: core::array::from_fn(|k| a.rows.iter().map(|r| r[k]).collect()),
+        }
+    }
+
+    /// `y = A x`.
+    pub(crate) fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        let g = &self.diag;
+        let n = g[3].len();
+        debug_assert!(x.len() == n && y.len() == n);
+        // Edge rows: the same sum as `SymBand::mul_vec`'s `entry` (centre, then ∓d pairs).
+        let entry = |i: usize| {
+            let mut acc = g[3][i] * x[i];
+            for d in 1..=3 {
+                if i >= d {
+                    acc += g[3 - d][i] * x[i - d];
+                }
+                if i + d < n {
+                    acc += g[3 - d][i + d] * x[i + d];
+                }
+            }
+            acc
+        };
+        if n < 8 {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = entry(i);
+            }
+            return;
+        }
+        for i in (0..3).chain(n - 3..n) {
+            y[i] = entry(i);
+        }
+        // Rows 3..n−3 with windows of equal length m (no bounds checks in the loop).
+        let m = n - 6;
+        let xs: [&[f64]; 7] = core::array::from_fn(|k| &x[k..k + m]);
+        let lo: [&[f64]; 4] = core::array::from_fn(|k| &g[k][3..3 + m]);
+        let (u1, u2, u3) = (&g[2][4..4 + m], &g[1][5..5 + m], &g[0][6..6 + m]);
+        for (i, yi) in y[3..3 + m].iter_mut().enumerate() {
+            *yi = lo[0][i] * xs[0][i]
+                + lo[1][i] * xs[1][i]
+                + lo[2][i] * xs[2][i]
+                + lo[3][i] * xs[3][i]
+                + u1[i] * xs[4][i]
+                + u2[i] * xs[5][i]
+                + u3[i] * xs[6][i];
+        }
+    }
+}
