@@ -673,7 +673,7 @@ fn dense_krylov(c: &[f64], n: usize, k: usize) -> Result<Option<KrylovOut>, Moda
         col += 1;
         let m = col;
         let complete = m == basis.cols();
-        if (complete || m >= k + 2 && m % 2 == 0)
+        if (complete || m >= k + 2)
             && let Some(out) = ritz(&basis, &h, m, k, 1, complete)?
         {
             return Ok(Some(out));
@@ -829,7 +829,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         c += 1;
         let m = c;
         let complete = m == basis.cols();
-        if (complete || m >= k + 2 && m % 2 == 0)
+        if (complete || m >= k + 2)
             && let Some(out) = ritz(&basis, &h, m, k, b, complete)?
         {
             return Ok(out);
