@@ -42,7 +42,7 @@
 mod band;
 
 use crate::fem::{FemError, Link, SymBand};
-use band::{BandLdlt, BandMul};
+use band::{BandLdlt, BandMul, PairSolve};
 use core::fmt;
 use faer::{MatRef, Side};
 use std::vec::Vec;
@@ -245,6 +245,8 @@ struct Prepared<'a> {
     free: Vec<usize>,
     sigma: f64,
     a: BandLdlt,
+    /// `a` rearranged for fast single solves (the unrefined Lanczos solves).
+    fast: PairSolve,
     refine: usize,
 }
 
@@ -299,6 +301,7 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         m,
         free,
         sigma,
+        fast: PairSolve::new(&a),
         a,
         // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
         // like ε² n⁷ through rough components of the solves, faster near free ends); where
@@ -794,7 +797,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         r.iter_mut().for_each(|x| *x = rng.next());
         p.mm.mul_vec(&r, &mut u);
         r.copy_from_slice(&u);
-        p.a.solve_in_place(&mut r);
+        p.fast.solve_in_place(&mut r);
         let beta = basis.orthogonalise(&mut r, &mut scratch, &p.mm, &mut u);
         basis.push(&r, &u, beta);
     }
@@ -805,7 +808,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         let ncols = basis.cols();
         // r = A⁻¹ M v_c
         r.copy_from_slice(&basis.w[c * n..(c + 1) * n]);
-        p.a.solve_in_place(&mut r);
+        p.fast.solve_in_place(&mut r);
         let mut hc = std::vec![0.0; ncols + 1];
         let beta =
             basis.orthogonalise_lanczos(&mut r, &mut hc, &p.mm, &mut u, c.saturating_sub(b)..ncols);
@@ -1118,6 +1121,36 @@ mod tests {
                     p.a.solve_in_place(&mut single);
                     assert_eq!(x, &single, "n {n}, {count} vectors");
                 }
+            }
+        }
+    }
+
+    /// The paired solve of the Lanczos iteration agrees with the row-by-row solve to round-off
+    /// (both are the same factor's triangular solves, reassociated), for odd and even orders.
+    #[test]
+    fn paired_solve_agrees_with_row_by_row_solve() {
+        for (n_el, bc) in [
+            (3usize, Boundary::ClampedFree),
+            (4, Boundary::PinnedFree),
+            (5, Boundary::PinnedFree),
+            (300, Boundary::ClampedFree),
+            (301, Boundary::PinnedFree),
+            (2000, Boundary::FreeFree),
+        ] {
+            let l = link(n_el, bc);
+            let p = prepare(&l).unwrap();
+            let n = p.free.len();
+            for b in vectors(n, 3) {
+                let (mut x1, mut x2) = (b.clone(), b.clone());
+                p.a.solve_in_place(&mut x1);
+                p.fast.solve_in_place(&mut x2);
+                let scale = x1.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                let err = x1
+                    .iter()
+                    .zip(&x2)
+                    .fold(0.0f64, |s, (a, c)| s.max((a - c).abs()));
+                assert!(err <= 1e-12 * scale, "n {n}: {err:e} of {scale:e}");
+                assert!(x2.iter().all(|v| v.is_finite()));
             }
         }
     }

@@ -337,3 +337,125 @@ impl BandMul {
         }
     }
 }
+
+/// The solve of a [`BandLdlt`] rearranged two rows at a time, for the latency-bound single
+/// right-hand-side solves of the Lanczos iteration.
+///
+/// The forward recurrence `v_i = x_i − a_i v_{i−3} − b_i v_{i−2} − c_i v_{i−1}` makes each row
+/// wait for the one before it. Substituting `v_i` into row `i + 1` gives
+/// `v_{i+1} = (x_{i+1} − c_{i+1} x_i) + c_{i+1} a_i v_{i−3} + (c_{i+1} b_i − a_{i+1}) v_{i−2}
+/// + (c_{i+1} c_i − b_{i+1}) v_{i−1}`: both rows of a pair then depend only on the previous pair,
+/// which halves the dependent chain. The backward recurrence is paired the same way. The
+/// arithmetic differs from [`BandLdlt::solve_in_place`] only by round-off.
+#[derive(Clone, Debug)]
+pub(crate) struct PairSolve {
+    /// `1 / D_i` (a multiplication, folded into the backward sweep, instead of a division pass).
+    inv_d: Vec<f64>,
+    /// The factor itself: its first and last three rows are solved one at a time.
+    f: BandLdlt,
+    /// Forward pairs starting at row `3 + 2p`: `[a_i, b_i, c_i, c_{i+1}, c_{i+1} a_i,
+    /// c_{i+1} b_i − a_{i+1}, c_{i+1} c_i − b_{i+1}, 0]`.
+    fwd: Vec<[f64; 8]>,
+    /// Backward pairs ending at row `i − 1`, `i = n − 4 − 2p`, coefficients on `x_{i+1..=i+3}`:
+    /// `[e, f, g, e', e' e − f', e' f − g', e' g, 0]` with `e = L[i+1][i]`, `f = L[i+2][i]`,
+    /// `g = L[i+3][i]` and the primed ones for row `i − 1`.
+    bwd: Vec<[f64; 8]>,
+}
+
+impl PairSolve {
+    pub(crate) fn new(f: &BandLdlt) -> Self {
+        let rows = &f.rows;
+        let n = rows.len();
+        let inv_d = rows.iter().map(|r| 1.0 / r[3]).collect();
+        let mut fwd = Vec::new();
+        let mut i = 3;
+        while i + 1 < n {
+            let (r, s) = (&rows[i], &rows[i + 1]);
+            let (a, b, c) = (r[0], r[1], r[2]);
+            let (a1, b1, c1) = (s[0], s[1], s[2]);
+            fwd.push([a, b, c, c1, c1 * a, c1 * b - a1, c1 * c - b1, 0.0]);
+            i += 2;
+        }
+        let mut bwd = Vec::new();
+        if n >= 8 {
+            // Pair (i, i − 1) for i = n − 4, n − 6, … ≥ 1; row 0 alone if left over.
+            let mut i = n - 4;
+            while i >= 1 {
+                let (e, f, g) = (rows[i + 1][2], rows[i + 2][1], rows[i + 3][0]);
+                let (e1, f1, g1) = (rows[i][2], rows[i + 1][1], rows[i + 2][0]);
+                bwd.push([e, f, g, e1, e1 * e - f1, e1 * f - g1, e1 * g, 0.0]);
+                if i < 3 {
+                    break;
+                }
+                i -= 2;
+            }
+        }
+        Self {
+            inv_d,
+            f: f.clone(),
+            fwd,
+            bwd,
+        }
+    }
+
+    /// Solves `A x = b` in place (`n ≥ 8`; smaller systems go through the row-by-row solve).
+    pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
+        let rows = &self.f.rows;
+        let n = rows.len();
+        if n < 8 {
+            self.f.solve_in_place(x);
+            return;
+        }
+        for i in 1..3 {
+            let mut s = x[i];
+            for d in 1..=i {
+                s -= rows[i][3 - d] * x[i - d];
+            }
+            x[i] = s;
+        }
+        // Forward, two rows per step; (p, q, r) = (v_{i−3}, v_{i−2}, v_{i−1}).
+        let (mut p, mut q, mut r) = (x[0], x[1], x[2]);
+        let mut i = 3;
+        for c in &self.fwd {
+            let (xi, xj) = (x[i], x[i + 1]);
+            let vi = xi - c[0] * p - c[1] * q - c[2] * r;
+            let vj = (xj - c[3] * xi) + c[4] * p + c[5] * q + c[6] * r;
+            x[i] = vi;
+            x[i + 1] = vj;
+            p = r;
+            q = vi;
+            r = vj;
+            i += 2;
+        }
+        if i < n {
+            let rw = &rows[i];
+            x[i] = x[i] - rw[0] * p - rw[1] * q - rw[2] * r;
+        }
+        // Backward (with the D⁻¹ scaling of each entry as it is read): rows n−1, n−2, n−3 one at a time, then pairs (i, i − 1) from i = n − 4;
+        // (u, s, t) = (x_{i+1}, x_{i+2}, x_{i+3}).
+        let id = &self.inv_d;
+        let t0 = x[n - 1] * id[n - 1];
+        x[n - 1] = t0;
+        let s0 = x[n - 2] * id[n - 2] - rows[n - 1][2] * t0;
+        x[n - 2] = s0;
+        let u0 = x[n - 3] * id[n - 3] - (rows[n - 2][2] * s0 + rows[n - 1][1] * t0);
+        x[n - 3] = u0;
+        let (mut u, mut s, mut t) = (u0, s0, t0);
+        let mut i = n - 4;
+        for c in &self.bwd {
+            let (yi, yj) = (x[i] * id[i], x[i - 1] * id[i - 1]);
+            let xi = yi - c[0] * u - c[1] * s - c[2] * t;
+            let xj = (yj - c[3] * yi) + c[4] * u + c[5] * s + c[6] * t;
+            x[i] = xi;
+            x[i - 1] = xj;
+            t = u;
+            s = xi;
+            u = xj;
+            i = i.saturating_sub(2);
+        }
+        if n - 4 == 2 * self.bwd.len() {
+            // Row 0 left over.
+            x[0] = x[0] * id[0] - rows[1][2] * u - rows[2][1] * s - rows[3][0] * t;
+        }
+    }
+}
