@@ -245,7 +245,8 @@ struct Prepared<'a> {
     free: Vec<usize>,
     sigma: f64,
     a: BandLdlt,
-    /// `a` rearranged for fast single solves (the unrefined Lanczos solves).
+    /// `a` rearranged for fast solves: paired rows for the single (unrefined) Lanczos solves,
+    /// interleaved right-hand sides for the refined step.
     fast: PairSolve,
     refine: usize,
 }
@@ -391,7 +392,7 @@ impl Prepared<'_> {
         let (full, rest) = rest.split_at_mut(nd);
         let (kf, _) = rest.split_at_mut(nd);
         rhs.copy_from_slice(x);
-        self.a.solve_in_place(x);
+        self.fast.solve_rows(x);
         for _ in 0..self.refine {
             full.iter_mut().for_each(|v| *v = 0.0);
             for (&g, &v) in self.free.iter().zip(x.iter()) {
@@ -403,7 +404,7 @@ impl Prepared<'_> {
             for ((ri, &bi), &g) in r.iter_mut().zip(rhs.iter()).zip(&self.free) {
                 *ri = bi - kf[g] - self.sigma * *ri;
             }
-            self.a.solve_in_place(r);
+            self.fast.solve_rows(r);
             let (mut dmax, mut xmax) = (0.0f64, 0.0f64);
             for (xi, di) in x.iter_mut().zip(r.iter()) {
                 *xi += di;
@@ -418,7 +419,7 @@ impl Prepared<'_> {
 
     /// `x ← (K + σM)⁻¹ x` for every vector of `xs`, exactly as [`Self::solve`] does for each
     /// (same refinement, same stopping test per vector, bit-identical results), with the banded
-    /// solves of all vectors still being refined done together ([`BandLdlt::solve_many`]).
+    /// solves of all vectors still being refined done together ([`PairSolve::solve_many`]).
     fn solve_many(&self, xs: &mut [Vec<f64>]) {
         let n = self.free.len();
         let nd = self.link.n_dofs();
@@ -427,7 +428,7 @@ impl Prepared<'_> {
         let mut scratch = Vec::new();
         {
             let mut views: Vec<&mut [f64]> = xs.iter_mut().map(|x| x.as_mut_slice()).collect();
-            self.a.solve_many(&mut views, &mut scratch);
+            self.fast.solve_many(&mut views, &mut scratch);
         }
         let mut res = std::vec![std::vec![0.0; n]; count];
         let mut full = std::vec![0.0; nd];
@@ -454,7 +455,7 @@ impl Prepared<'_> {
                     .filter(|(v, _)| active.contains(v))
                     .map(|(_, r)| r.as_mut_slice())
                     .collect();
-                self.a.solve_many(&mut views, &mut scratch);
+                self.fast.solve_many(&mut views, &mut scratch);
             }
             active.retain(|&v| {
                 let (dmax, xmax) = add_and_max(&mut xs[v], &res[v]);
@@ -1101,7 +1102,7 @@ mod tests {
             .collect()
     }
 
-    /// The interleaved banded solve equals one `solve_in_place` per column bit for bit, for
+    /// The interleaved banded solve equals one `PairSolve::solve_rows` per column bit for bit, for
     /// every group size and for tiny systems (the single solve is what every modal test checks).
     #[test]
     fn interleaved_solves_equal_single_solves() {
@@ -1115,17 +1116,18 @@ mod tests {
                 let mut many = rhs.clone();
                 let mut views: Vec<&mut [f64]> =
                     many.iter_mut().map(|x| x.as_mut_slice()).collect();
-                p.a.solve_many(&mut views, &mut scratch);
+                p.fast.solve_many(&mut views, &mut scratch);
                 for (x, b) in many.iter().zip(&rhs) {
                     let mut single = b.clone();
-                    p.a.solve_in_place(&mut single);
+                    p.fast.solve_rows(&mut single);
                     assert_eq!(x, &single, "n {n}, {count} vectors");
                 }
             }
         }
     }
 
-    /// The paired solve of the Lanczos iteration agrees with the row-by-row solve to round-off
+    /// The paired solve of the Lanczos iteration and the row-by-row solve with `D⁻¹` multiplied
+    /// agree with the factor's plain solve to round-off
     /// (both are the same factor's triangular solves, reassociated), for odd and even orders.
     #[test]
     fn paired_solve_agrees_with_row_by_row_solve() {
@@ -1141,16 +1143,19 @@ mod tests {
             let p = prepare(&l).unwrap();
             let n = p.free.len();
             for b in vectors(n, 3) {
-                let (mut x1, mut x2) = (b.clone(), b.clone());
+                let (mut x1, mut x2, mut x3) = (b.clone(), b.clone(), b.clone());
                 p.a.solve_in_place(&mut x1);
                 p.fast.solve_in_place(&mut x2);
+                p.fast.solve_rows(&mut x3);
                 let scale = x1.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-                let err = x1
-                    .iter()
-                    .zip(&x2)
-                    .fold(0.0f64, |s, (a, c)| s.max((a - c).abs()));
-                assert!(err <= 1e-12 * scale, "n {n}: {err:e} of {scale:e}");
-                assert!(x2.iter().all(|v| v.is_finite()));
+                for x in [&x2, &x3] {
+                    let err = x1
+                        .iter()
+                        .zip(x)
+                        .fold(0.0f64, |s, (a, c)| s.max((a - c).abs()));
+                    assert!(err <= 1e-12 * scale, "n {n}: {err:e} of {scale:e}");
+                    assert!(x.iter().all(|v| v.is_finite()));
+                }
             }
         }
     }

@@ -166,117 +166,6 @@ impl BandLdlt {
     }
 }
 
-impl BandLdlt {
-    /// Solves `A X = B` in place for `B` right-hand sides stored row-interleaved (`x[i][j]` is
-    /// entry `i` of right-hand side `j`). Each column goes through exactly the operations of
-    /// [`Self::solve_in_place`], so the result equals `B` single solves bit for bit; the
-    /// interleaving turns the latency-bound recurrence of one solve into `B` independent chains
-    /// that overlap.
-    pub(crate) fn solve_interleaved<const B: usize>(&self, x: &mut [[f64; B]]) {
-        let rows = &self.rows;
-        let n = rows.len();
-        debug_assert_eq!(x.len(), n);
-        if n < 8 {
-            let mut col = std::vec![0.0; n];
-            for j in 0..B {
-                for (c, xi) in col.iter_mut().zip(x.iter()) {
-                    *c = xi[j];
-                }
-                self.solve_small(&mut col);
-                for (c, xi) in col.iter().zip(x.iter_mut()) {
-                    xi[j] = *c;
-                }
-            }
-            return;
-        }
-        for i in 1..3 {
-            let mut s = x[i];
-            for d in 1..=i {
-                for j in 0..B {
-                    s[j] -= rows[i][3 - d] * x[i - d][j];
-                }
-            }
-            x[i] = s;
-        }
-        let (mut a, mut b, mut c) = (x[0], x[1], x[2]);
-        for i in 3..n {
-            let r = &rows[i];
-            let mut v = x[i];
-            for j in 0..B {
-                v[j] = v[j] - r[0] * a[j] - r[1] * b[j] - r[2] * c[j];
-            }
-            x[i] = v;
-            a = b;
-            b = c;
-            c = v;
-        }
-        for (xi, r) in x.iter_mut().zip(rows) {
-            for v in xi.iter_mut() {
-                *v /= r[3];
-            }
-        }
-        let mut p = x[n - 1];
-        for j in 0..B {
-            x[n - 2][j] -= rows[n - 1][2] * p[j];
-        }
-        let mut q = p;
-        p = x[n - 2];
-        for j in 0..B {
-            x[n - 3][j] -= rows[n - 2][2] * p[j] + rows[n - 1][1] * q[j];
-        }
-        let mut t = q;
-        q = p;
-        p = x[n - 3];
-        for i in (0..n - 3).rev() {
-            let mut v = x[i];
-            for j in 0..B {
-                v[j] = v[j] - rows[i + 1][2] * p[j] - rows[i + 2][1] * q[j] - rows[i + 3][0] * t[j];
-            }
-            x[i] = v;
-            t = q;
-            q = p;
-            p = v;
-        }
-    }
-
-    /// [`Self::solve_in_place`] for several vectors at once (each result identical to its single
-    /// solve), interleaved in groups of up to four; `scratch` is reused between calls.
-    pub(crate) fn solve_many(&self, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
-        fn group<const B: usize>(f: &BandLdlt, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
-            let n = f.rows.len();
-            scratch.clear();
-            scratch.resize(n * B, 0.0);
-            let (blocks, _) = scratch.as_chunks_mut::<B>();
-            for (i, row) in blocks.iter_mut().enumerate() {
-                for j in 0..B {
-                    row[j] = xs[j][i];
-                }
-            }
-            f.solve_interleaved(blocks);
-            for (i, row) in blocks.iter().enumerate() {
-                for j in 0..B {
-                    xs[j][i] = row[j];
-                }
-            }
-        }
-        let mut rest = xs;
-        while !rest.is_empty() {
-            let take = match rest.len() {
-                5 | 6 => 3,
-                m => m.min(4),
-            };
-            let (now, later) = rest.split_at_mut(take);
-            match take {
-                1 => group::<1>(self, now, scratch),
-                2 => group::<2>(self, now, scratch),
-                3 => group::<3>(self, now, scratch),
-                _ => group::<4>(self, now, scratch),
-            }
-            rest = later;
-        }
-    }
-}
-
 /// A [`SymBand`] stored by diagonals for repeated products: `diag[3 − d][i] = A[i][i − d]`,
 /// `d = 0..=3` (the upper half is the same arrays shifted, `A[i][i + d] = diag[3 − d][i + d]`).
 /// Row `i` of `A x` is then seven unit-stride products, which vectorise across rows; the row
@@ -456,6 +345,127 @@ impl PairSolve {
         if n - 4 == 2 * self.bwd.len() {
             // Row 0 left over.
             x[0] = x[0] * id[0] - rows[1][2] * u - rows[2][1] * s - rows[3][0] * t;
+        }
+    }
+}
+
+impl PairSolve {
+    /// Solves `A x = b` in place row by row (the recurrence of [`BandLdlt::solve_in_place`] with
+    /// `D⁻¹` folded into the backward sweep as a multiplication): the reference that
+    /// [`Self::solve_many`] reproduces bit for bit (used by the unit tests).
+    #[cfg(test)]
+    pub(crate) fn solve_rows(&self, x: &mut [f64]) {
+        let (a, _) = x.as_chunks_mut::<1>();
+        self.solve_interleaved::<1>(a);
+    }
+
+    /// Solves `A X = B` in place for `B` right-hand sides stored row-interleaved (`x[i][j]` is
+    /// entry `i` of right-hand side `j`), each column by exactly the operations of
+    /// [`Self::solve_rows`]; the interleaving turns the latency-bound recurrence of one solve
+    /// into `B` independent chains that overlap.
+    fn solve_interleaved<const B: usize>(&self, x: &mut [[f64; B]]) {
+        let rows = &self.f.rows;
+        let n = rows.len();
+        debug_assert_eq!(x.len(), n);
+        if n < 8 {
+            let mut col = std::vec![0.0; n];
+            for j in 0..B {
+                for (c, xi) in col.iter_mut().zip(x.iter()) {
+                    *c = xi[j];
+                }
+                self.f.solve_small(&mut col);
+                for (c, xi) in col.iter().zip(x.iter_mut()) {
+                    xi[j] = *c;
+                }
+            }
+            return;
+        }
+        for i in 1..3 {
+            let mut s = x[i];
+            for d in 1..=i {
+                for j in 0..B {
+                    s[j] -= rows[i][3 - d] * x[i - d][j];
+                }
+            }
+            x[i] = s;
+        }
+        let (mut a, mut b, mut c) = (x[0], x[1], x[2]);
+        for i in 3..n {
+            let r = &rows[i];
+            let mut v = x[i];
+            for j in 0..B {
+                v[j] = v[j] - r[0] * a[j] - r[1] * b[j] - r[2] * c[j];
+            }
+            x[i] = v;
+            a = b;
+            b = c;
+            c = v;
+        }
+        let id = &self.inv_d;
+        let mut t = x[n - 1];
+        for tj in t.iter_mut() {
+            *tj *= id[n - 1];
+        }
+        x[n - 1] = t;
+        let mut s = x[n - 2];
+        for j in 0..B {
+            s[j] = s[j] * id[n - 2] - rows[n - 1][2] * t[j];
+        }
+        x[n - 2] = s;
+        let mut u = x[n - 3];
+        for j in 0..B {
+            u[j] = u[j] * id[n - 3] - (rows[n - 2][2] * s[j] + rows[n - 1][1] * t[j]);
+        }
+        x[n - 3] = u;
+        for i in (0..n - 3).rev() {
+            let mut v = x[i];
+            for j in 0..B {
+                v[j] = v[j] * id[i]
+                    - rows[i + 1][2] * u[j]
+                    - rows[i + 2][1] * s[j]
+                    - rows[i + 3][0] * t[j];
+            }
+            x[i] = v;
+            t = s;
+            s = u;
+            u = v;
+        }
+    }
+
+    /// [`Self::solve_rows`] for several vectors at once (each result identical to its single
+    /// solve), interleaved in groups of up to four; `scratch` is reused between calls.
+    pub(crate) fn solve_many(&self, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
+        fn group<const B: usize>(f: &PairSolve, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
+            let n = f.inv_d.len();
+            scratch.clear();
+            scratch.resize(n * B, 0.0);
+            let (blocks, _) = scratch.as_chunks_mut::<B>();
+            for (i, row) in blocks.iter_mut().enumerate() {
+                for j in 0..B {
+                    row[j] = xs[j][i];
+                }
+            }
+            f.solve_interleaved(blocks);
+            for (i, row) in blocks.iter().enumerate() {
+                for j in 0..B {
+                    xs[j][i] = row[j];
+                }
+            }
+        }
+        let mut rest = xs;
+        while !rest.is_empty() {
+            let take = match rest.len() {
+                5 | 6 => 3,
+                m => m.min(4),
+            };
+            let (now, later) = rest.split_at_mut(take);
+            match take {
+                1 => group::<1>(self, now, scratch),
+                2 => group::<2>(self, now, scratch),
+                3 => group::<3>(self, now, scratch),
+                _ => group::<4>(self, now, scratch),
+            }
+            rest = later;
         }
     }
 }
