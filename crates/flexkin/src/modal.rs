@@ -1160,6 +1160,59 @@ mod tests {
         }
     }
 
+    /// The factor with its rows from 3 on written out equals the general banded elimination
+    /// (the loop every row used to go through) bit for bit, including the inertia count of an
+    /// indefinite shift.
+    #[test]
+    fn unrolled_factor_equals_general_elimination() {
+        fn general(a: &SymBand, shift: f64, b: &SymBand) -> (Vec<[f64; 4]>, usize) {
+            let n = a.dim();
+            let mut rows = a.rows.clone();
+            for (r, br) in rows.iter_mut().zip(&b.rows) {
+                for (x, y) in r.iter_mut().zip(br) {
+                    *x += shift * y;
+                }
+            }
+            let mut negatives = 0;
+            for i in 0..n {
+                let lo = i.saturating_sub(3);
+                for j in lo..i {
+                    let mut s = rows[i][3 - (i - j)];
+                    for k in lo..j {
+                        s -= rows[i][3 - (i - k)] * rows[k][3] * rows[j][3 - (j - k)];
+                    }
+                    rows[i][3 - (i - j)] = s / rows[j][3];
+                }
+                let mut d = rows[i][3];
+                for k in lo..i {
+                    let l = rows[i][3 - (i - k)];
+                    d -= l * l * rows[k][3];
+                }
+                if d < 0.0 {
+                    negatives += 1;
+                }
+                if d == 0.0 {
+                    d = f64::MIN_POSITIVE;
+                }
+                rows[i][3] = d;
+            }
+            (rows, negatives)
+        }
+        for (n_el, bc) in [(1usize, Boundary::ClampedFree), (2, Boundary::PinnedFree), (200, Boundary::FreeFree)] {
+            let l = link(n_el, bc);
+            let (k, m, _) = l.reduced();
+            for shift in [0.0, 1e3, -1e7] {
+                let (f, neg) = BandLdlt::factor(&k, Some((shift, &m)));
+                let (rows, neg_ref) = general(&k, shift, &m);
+                assert_eq!(f.rows, rows, "n_el {n_el}, shift {shift}");
+                assert_eq!(neg, neg_ref);
+                if shift < 0.0 && n_el == 200 {
+                    assert!(neg > 0, "the indefinite case must count negative pivots");
+                }
+            }
+        }
+    }
+
     /// The refined multi-vector solve equals the refined single solve bit for bit, including the
     /// per-vector stopping test (a vector already at round-off stops early).
     #[test]

@@ -27,7 +27,12 @@ impl BandLdlt {
             }
         }
         let mut negatives = 0;
-        for i in 0..n {
+        // Rows 0..3 by the general loop below; from row 3 on every row has its full band, and
+        // the same operations in the same order are written out with the previous rows' entries
+        // carried in registers (the general loop's bounds and re-reads made it several times
+        // slower; the factor is computed three times per banded solve).
+        let head = n.min(3);
+        for i in 0..head {
             // w[k] = L[i][i-3+k] * D[i-3+k] for the already computed part of row i.
             let lo = i.saturating_sub(3);
             for j in lo..i {
@@ -49,6 +54,29 @@ impl BandLdlt {
                 d = f64::MIN_POSITIVE;
             }
             rows[i][3] = d;
+        }
+        if n > 3 {
+            // (l·D) of rows i−3.., as the general loop forms `rows[i][..] * rows[k][3]`.
+            for i in 3..n {
+                let (r1, r2, r3) = (rows[i - 1], rows[i - 2], rows[i - 3]);
+                let (d1, d2, d3) = (r1[3], r2[3], r3[3]);
+                let a = rows[i];
+                // j = i − 3 (no k), j = i − 2 (k = i − 3), j = i − 1 (k = i − 3, i − 2).
+                let l0 = a[0] / d3;
+                let l1 = (a[1] - l0 * d3 * r2[2]) / d2;
+                let l2 = (a[2] - l0 * d3 * r1[1] - l1 * d2 * r1[2]) / d1;
+                let mut d = a[3];
+                d -= l0 * l0 * d3;
+                d -= l1 * l1 * d2;
+                d -= l2 * l2 * d1;
+                if d < 0.0 {
+                    negatives += 1;
+                }
+                if d == 0.0 {
+                    d = f64::MIN_POSITIVE;
+                }
+                rows[i] = [l0, l1, l2, d];
+            }
         }
         (Self { rows }, negatives)
     }
