@@ -260,11 +260,6 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
     if let Some(i) = m.rows.iter().position(|r| !positive(r[3])) {
         return Err(ModalError::SingularMass { dof: free[i] });
     }
-    let (fm, _) = BandLdlt::factor(&m, None);
-    let (ratio, i) = fm.min_pivot_ratio(&m);
-    if !positive(ratio - 1e-12) {
-        return Err(ModalError::SingularMass { dof: free[i] });
-    }
     let ei_min = link
         .elements()
         .iter()
@@ -272,12 +267,23 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         .fold(f64::INFINITY, f64::min);
     let len = link.length();
     let mut sigma = ei_min / (link.total_mass() * len * len * len);
+    // The factor of M (only to check it is positive definite) and the first one of K + σM are
+    // independent: computed together, their elimination chains overlap.
+    let ((fm, _), first) = BandLdlt::factor_two((&m, None), (&k, Some((sigma, &m))));
+    let mut first = Some(first);
+    let (ratio, i) = fm.min_pivot_ratio(&m);
+    if !positive(ratio - 1e-12) {
+        return Err(ModalError::SingularMass { dof: free[i] });
+    }
+    drop(fm);
     // Near a free end the pivots of K + σM are σ·(segment mass) computed as differences of
     // EI/l³-sized numbers; on very fine meshes round-off can make them negative. Raise σ until
     // the factor is positive definite (refinement in `solve` repairs the factor's accuracy).
     let mut tries = 0;
     let a = loop {
-        let (a, neg) = BandLdlt::factor(&k, Some((sigma, &m)));
+        let (a, neg) = first
+            .take()
+            .unwrap_or_else(|| BandLdlt::factor(&k, Some((sigma, &m))));
         let bad = a
             .rows
             .iter()
@@ -882,19 +888,22 @@ fn ritz(
         }
     }
     let n = basis.n;
-    let mut theta = Vec::with_capacity(k);
-    let mut vectors = Vec::with_capacity(k);
-    for r in 0..k {
-        let idx = m - 1 - r;
-        theta.push(vals[idx]);
-        let s = &vecs[idx * m..(idx + 1) * m];
-        let mut x = std::vec![0.0; n];
-        for (j, &sj) in s.iter().enumerate() {
-            for (xi, vi) in x.iter_mut().zip(basis.col(j)) {
-                *xi += sj * vi;
+    let theta = (0..k).map(|r| vals[m - 1 - r]).collect();
+    let mut vectors = std::vec![std::vec![0.0; n]; k];
+    // x_r = Σ_j s_rj v_j, blocked by rows so that the basis is read once for all k vectors
+    // (each entry still sums over j in ascending order).
+    const BLOCK: usize = 512;
+    for lo in (0..n).step_by(BLOCK) {
+        let hi = (lo + BLOCK).min(n);
+        for j in 0..m {
+            let vj = &basis.col(j)[lo..hi];
+            for (r, x) in vectors.iter_mut().enumerate() {
+                let sj = vecs[(m - 1 - r) * m + j];
+                for (xi, vi) in x[lo..hi].iter_mut().zip(vj) {
+                    *xi += sj * vi;
+                }
             }
         }
-        vectors.push(x);
     }
     Ok(Some(KrylovOut { theta, vectors }))
 }
@@ -1061,7 +1070,7 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
     // would not change the result.)
     let mut mx = std::vec![0.0; n];
     let vecs = if link.n_elements() > 2000 {
-        let mut vecs = out.vectors.clone();
+        let mut vecs = out.vectors;
         for x in vecs.iter_mut() {
             p.mm.mul_vec(x, &mut mx);
             x.copy_from_slice(&mx);
@@ -1198,7 +1207,11 @@ mod tests {
             }
             (rows, negatives)
         }
-        for (n_el, bc) in [(1usize, Boundary::ClampedFree), (2, Boundary::PinnedFree), (200, Boundary::FreeFree)] {
+        for (n_el, bc) in [
+            (1usize, Boundary::ClampedFree),
+            (2, Boundary::PinnedFree),
+            (200, Boundary::FreeFree),
+        ] {
             let l = link(n_el, bc);
             let (k, m, _) = l.reduced();
             for shift in [0.0, 1e3, -1e7] {
@@ -1206,6 +1219,15 @@ mod tests {
                 let (rows, neg_ref) = general(&k, shift, &m);
                 assert_eq!(f.rows, rows, "n_el {n_el}, shift {shift}");
                 assert_eq!(neg, neg_ref);
+                let ((fa, na), (fb, nb)) =
+                    BandLdlt::factor_two((&m, None), (&k, Some((shift, &m))));
+                assert_eq!(
+                    (fb.rows, nb),
+                    (f.rows.clone(), neg),
+                    "factor_two, shift {shift}"
+                );
+                let (fm, nm) = BandLdlt::factor(&m, None);
+                assert_eq!((fa.rows, na), (fm.rows, nm));
                 if shift < 0.0 && n_el == 200 {
                     assert!(neg > 0, "the indefinite case must count negative pivots");
                 }

@@ -5,6 +5,72 @@
 use crate::fem::SymBand;
 use std::vec::Vec;
 
+/// `a + shift·b` as band rows.
+fn shifted_rows(a: &SymBand, shifted: Option<(f64, &SymBand)>) -> Vec<[f64; 4]> {
+    let mut rows = a.rows.clone();
+    if let Some((s, b)) = shifted {
+        for (r, br) in rows.iter_mut().zip(&b.rows) {
+            for (x, y) in r.iter_mut().zip(br) {
+                *x += s * y;
+            }
+        }
+    }
+    rows
+}
+
+/// Eliminates rows `0..min(n, 3)` (partial bands) in place; returns the negative pivots.
+fn head_rows(rows: &mut [[f64; 4]]) -> usize {
+    let mut negatives = 0;
+    for i in 0..rows.len().min(3) {
+        // rows[i][3 − (i − j)] holds L[i][j] once computed.
+        let lo = i.saturating_sub(3);
+        for j in lo..i {
+            let mut s = rows[i][3 - (i - j)];
+            for k in lo..j {
+                s -= rows[i][3 - (i - k)] * rows[k][3] * rows[j][3 - (j - k)];
+            }
+            rows[i][3 - (i - j)] = s / rows[j][3];
+        }
+        let mut d = rows[i][3];
+        for k in lo..i {
+            let l = rows[i][3 - (i - k)];
+            d -= l * l * rows[k][3];
+        }
+        if d < 0.0 {
+            negatives += 1;
+        }
+        if d == 0.0 {
+            d = f64::MIN_POSITIVE;
+        }
+        rows[i][3] = d;
+    }
+    negatives
+}
+
+/// Eliminates row `i ≥ 3` (full band): the operations of [`head_rows`]'s general loop in the
+/// same order, written out with the previous rows' entries read once (the general loop's bounds
+/// and re-reads made it several times slower). Returns 1 for a negative pivot.
+#[inline(always)]
+fn full_row(rows: &mut [[f64; 4]], i: usize) -> usize {
+    let (r1, r2, r3) = (rows[i - 1], rows[i - 2], rows[i - 3]);
+    let (d1, d2, d3) = (r1[3], r2[3], r3[3]);
+    let a = rows[i];
+    // j = i − 3 (no k), j = i − 2 (k = i − 3), j = i − 1 (k = i − 3, i − 2).
+    let l0 = a[0] / d3;
+    let l1 = (a[1] - l0 * d3 * r2[2]) / d2;
+    let l2 = (a[2] - l0 * d3 * r1[1] - l1 * d2 * r1[2]) / d1;
+    let mut d = a[3];
+    d -= l0 * l0 * d3;
+    d -= l1 * l1 * d2;
+    d -= l2 * l2 * d1;
+    let negative = usize::from(d < 0.0);
+    if d == 0.0 {
+        d = f64::MIN_POSITIVE;
+    }
+    rows[i] = [l0, l1, l2, d];
+    negative
+}
+
 /// `A = L D Lᵀ` with unit lower-triangular banded `L`: `rows[i][3 - d]` holds `L[i][i - d]`,
 /// `rows[i][3]` holds `D[i]`.
 #[derive(Clone, Debug)]
@@ -17,68 +83,35 @@ impl BandLdlt {
     /// pivots (Sylvester inertia). A zero pivot is replaced by a tiny positive one so the count
     /// stays defined; callers that need definiteness check [`Self::min_pivot_ratio`].
     pub(crate) fn factor(a: &SymBand, shifted: Option<(f64, &SymBand)>) -> (Self, usize) {
-        let n = a.dim();
-        let mut rows = a.rows.clone();
-        if let Some((s, b)) = shifted {
-            for (r, br) in rows.iter_mut().zip(&b.rows) {
-                for (x, y) in r.iter_mut().zip(br) {
-                    *x += s * y;
-                }
-            }
-        }
-        let mut negatives = 0;
-        // Rows 0..3 by the general loop below; from row 3 on every row has its full band, and
-        // the same operations in the same order are written out with the previous rows' entries
-        // carried in registers (the general loop's bounds and re-reads made it several times
-        // slower; the factor is computed three times per banded solve).
-        let head = n.min(3);
-        for i in 0..head {
-            // w[k] = L[i][i-3+k] * D[i-3+k] for the already computed part of row i.
-            let lo = i.saturating_sub(3);
-            for j in lo..i {
-                let mut s = rows[i][3 - (i - j)];
-                for k in lo..j {
-                    s -= rows[i][3 - (i - k)] * rows[k][3] * rows[j][3 - (j - k)];
-                }
-                rows[i][3 - (i - j)] = s / rows[j][3];
-            }
-            let mut d = rows[i][3];
-            for k in lo..i {
-                let l = rows[i][3 - (i - k)];
-                d -= l * l * rows[k][3];
-            }
-            if d < 0.0 {
-                negatives += 1;
-            }
-            if d == 0.0 {
-                d = f64::MIN_POSITIVE;
-            }
-            rows[i][3] = d;
-        }
-        if n > 3 {
-            // (l·D) of rows i−3.., as the general loop forms `rows[i][..] * rows[k][3]`.
-            for i in 3..n {
-                let (r1, r2, r3) = (rows[i - 1], rows[i - 2], rows[i - 3]);
-                let (d1, d2, d3) = (r1[3], r2[3], r3[3]);
-                let a = rows[i];
-                // j = i − 3 (no k), j = i − 2 (k = i − 3), j = i − 1 (k = i − 3, i − 2).
-                let l0 = a[0] / d3;
-                let l1 = (a[1] - l0 * d3 * r2[2]) / d2;
-                let l2 = (a[2] - l0 * d3 * r1[1] - l1 * d2 * r1[2]) / d1;
-                let mut d = a[3];
-                d -= l0 * l0 * d3;
-                d -= l1 * l1 * d2;
-                d -= l2 * l2 * d1;
-                if d < 0.0 {
-                    negatives += 1;
-                }
-                if d == 0.0 {
-                    d = f64::MIN_POSITIVE;
-                }
-                rows[i] = [l0, l1, l2, d];
-            }
+        let mut rows = shifted_rows(a, shifted);
+        let n = rows.len();
+        let mut negatives = head_rows(&mut rows);
+        for i in 3..n {
+            negatives += full_row(&mut rows, i);
         }
         (Self { rows }, negatives)
+    }
+
+    /// [`Self::factor`] of two matrices of the same order at once (each result identical to its
+    /// own `factor`): the elimination is a dependent chain through each row's pivot, and two
+    /// independent chains in one loop overlap.
+    pub(crate) fn factor_two(
+        a: (&SymBand, Option<(f64, &SymBand)>),
+        b: (&SymBand, Option<(f64, &SymBand)>),
+    ) -> ((Self, usize), (Self, usize)) {
+        if a.0.dim() != b.0.dim() {
+            return (Self::factor(a.0, a.1), Self::factor(b.0, b.1));
+        }
+        let mut ra = shifted_rows(a.0, a.1);
+        let mut rb = shifted_rows(b.0, b.1);
+        let n = ra.len();
+        let mut na = head_rows(&mut ra);
+        let mut nb = head_rows(&mut rb);
+        for i in 3..n {
+            na += full_row(&mut ra, i);
+            nb += full_row(&mut rb, i);
+        }
+        ((Self { rows: ra }, na), (Self { rows: rb }, nb))
     }
 
     /// Smallest pivot relative to the original diagonal `diag[i]`, and its index.
