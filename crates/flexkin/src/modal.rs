@@ -243,6 +243,8 @@ struct Prepared<'a> {
     /// `m` by diagonals, for the many `M x` products of the banded solver.
     mm: BandMul,
     free: Vec<usize>,
+    /// `Some(free[0])` when the free DOFs are consecutive (`free[i] = free[0] + i`).
+    free_offset: Option<usize>,
     sigma: f64,
     a: BandLdlt,
     /// `a` rearranged for fast solves: paired rows for the single (unrefined) Lanczos solves,
@@ -306,6 +308,11 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         k,
         mm: BandMul::new(&m),
         m,
+        free_offset: free
+            .iter()
+            .enumerate()
+            .all(|(i, &g)| g == free[0] + i)
+            .then_some(free[0]),
         free,
         sigma,
         fast: PairSolve::new(&a),
@@ -443,15 +450,26 @@ impl Prepared<'_> {
         for _ in 0..self.refine {
             for &v in &active {
                 let (x, r) = (&xs[v], &mut res[v]);
-                full.iter_mut().for_each(|f| *f = 0.0);
-                for (&g, &xi) in self.free.iter().zip(x.iter()) {
-                    full[g] = xi;
-                }
-                self.link.apply_stiffness_unchecked(&full, &mut kf);
-                // r = rhs − K x − σ M x
+                // `full` is zero off the free DOFs (from its allocation) and every free entry is
+                // overwritten here; with the free DOFs contiguous (any boundary condition that
+                // constrains only root and tip DOFs) scatter and gather are plain copies.
+                let sigma = self.sigma;
                 self.mm.mul_vec(x, r);
-                for ((ri, &bi), &g) in r.iter_mut().zip(rhs[v].iter()).zip(&self.free) {
-                    *ri = bi - kf[g] - self.sigma * *ri;
+                if let Some(off) = self.free_offset {
+                    full[off..off + n].copy_from_slice(x);
+                    self.link.apply_stiffness_unchecked(&full, &mut kf);
+                    // r = rhs − K x − σ M x
+                    for ((ri, &bi), &ki) in r.iter_mut().zip(&rhs[v]).zip(&kf[off..off + n]) {
+                        *ri = bi - ki - sigma * *ri;
+                    }
+                } else {
+                    for (&g, &xi) in self.free.iter().zip(x.iter()) {
+                        full[g] = xi;
+                    }
+                    self.link.apply_stiffness_unchecked(&full, &mut kf);
+                    for ((ri, &bi), &g) in r.iter_mut().zip(rhs[v].iter()).zip(&self.free) {
+                        *ri = bi - kf[g] - sigma * *ri;
+                    }
                 }
             }
             {
