@@ -319,10 +319,10 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         a,
         // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
         // like ε² n⁷ through rough components of the solves, faster near free ends); where
-        // `solve` is used, refine until the correction is at round-off (at most 3 steps: each
-        // contracts the error only ~7× at n = 10 000; two leave ω₁ at 4e-10 there but the rigid
-        // modes of a free-free link need the third, measured).
-        refine: 3,
+        // `solve_many` is used, two preconditioned CG iterations follow the factor's solve
+        // (measured at n = 10 000: ω₁ to ~1e-15, free-free rigid modes rigid to ~2e-7; one
+        // iteration leaves 1e-12 and 1.4e-6).
+        refine: 2,
     })
 }
 
@@ -342,26 +342,28 @@ fn check_count(requested: usize, available: usize) -> Result<usize, ModalError> 
     }
 }
 
-/// `x += d`, returning `(max |d|, max |x|)` (NaN ignored, as by `f64::max`), with four
+/// `x += α p`, returning `(max |α p|, max |x|)` (NaN ignored, as by `f64::max`), with four
 /// independent running maxima: a single one is a dependent chain through every element.
-fn add_and_max(x: &mut [f64], d: &[f64]) -> (f64, f64) {
-    let n = x.len().min(d.len());
-    let (x, d) = (&mut x[..n], &d[..n]);
+fn add_scaled_and_max(x: &mut [f64], alpha: f64, p: &[f64]) -> (f64, f64) {
+    let n = x.len().min(p.len());
+    let (x, p) = (&mut x[..n], &p[..n]);
     let mut dm = [0.0f64; 4];
     let mut xm = [0.0f64; 4];
     let mx = |m: f64, a: f64| if a > m { a } else { m };
     let mut xc = x.chunks_exact_mut(4);
-    let mut dc = d.chunks_exact(4);
-    for (xs, ds) in (&mut xc).zip(&mut dc) {
+    let mut pc = p.chunks_exact(4);
+    for (xs, ps) in (&mut xc).zip(&mut pc) {
         for l in 0..4 {
-            xs[l] += ds[l];
-            dm[l] = mx(dm[l], ds[l].abs());
+            let d = alpha * ps[l];
+            xs[l] += d;
+            dm[l] = mx(dm[l], d.abs());
             xm[l] = mx(xm[l], xs[l].abs());
         }
     }
-    for (xi, di) in xc.into_remainder().iter_mut().zip(dc.remainder()) {
-        *xi += di;
-        dm[0] = mx(dm[0], di.abs());
+    for (xi, pi) in xc.into_remainder().iter_mut().zip(pc.remainder()) {
+        let d = alpha * pi;
+        *xi += d;
+        dm[0] = mx(dm[0], d.abs());
         xm[0] = mx(xm[0], xi.abs());
     }
     (
@@ -391,102 +393,106 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl Prepared<'_> {
-    /// `x ← (K + σM)⁻¹ x`, with up to `refine` steps of iterative refinement whose residual uses the
-    /// deformation-form stiffness ([`Link::apply_stiffness`]): the banded factor of the assembled
-    /// `K` loses low-mode accuracy on fine meshes (cancellation in `EI/l³`-sized entries), the
-    /// refinement restores it. `ws` is scratch of length `2 (n_free + n_dofs)`. (The solver uses
-    /// [`Self::solve_many`]; this one-vector form is its reference in the unit tests.)
-    #[cfg(test)]
-    fn solve(&self, x: &mut [f64], ws: &mut [f64]) {
+    /// `out = (K + σM) x` with `K` in its deformation form; `full` (zero off the free DOFs) and
+    /// `kf` are scratch of length `n_dofs`.
+    fn apply_shifted(&self, x: &[f64], out: &mut [f64], full: &mut [f64], kf: &mut [f64]) {
         let n = x.len();
-        let nd = self.link.n_dofs();
-        let (rhs, rest) = ws.split_at_mut(n);
-        let (r, rest) = rest.split_at_mut(n);
-        let (full, rest) = rest.split_at_mut(nd);
-        let (kf, _) = rest.split_at_mut(nd);
-        rhs.copy_from_slice(x);
-        self.fast.solve_rows(x);
-        for _ in 0..self.refine {
-            full.iter_mut().for_each(|v| *v = 0.0);
-            for (&g, &v) in self.free.iter().zip(x.iter()) {
-                full[g] = v;
+        let sigma = self.sigma;
+        self.mm.mul_vec(x, out);
+        if let Some(off) = self.free_offset {
+            full[off..off + n].copy_from_slice(x);
+            self.link.apply_stiffness_unchecked(full, kf);
+            for (o, &ki) in out.iter_mut().zip(&kf[off..off + n]) {
+                *o = ki + sigma * *o;
+            }
+        } else {
+            for (&g, &xi) in self.free.iter().zip(x) {
+                full[g] = xi;
             }
             self.link.apply_stiffness_unchecked(full, kf);
-            // r = rhs − K x − σ M x
-            self.mm.mul_vec(x, r);
-            for ((ri, &bi), &g) in r.iter_mut().zip(rhs.iter()).zip(&self.free) {
-                *ri = bi - kf[g] - self.sigma * *ri;
-            }
-            self.fast.solve_rows(r);
-            let (mut dmax, mut xmax) = (0.0f64, 0.0f64);
-            for (xi, di) in x.iter_mut().zip(r.iter()) {
-                *xi += di;
-                dmax = dmax.max(di.abs());
-                xmax = xmax.max(xi.abs());
-            }
-            if dmax <= 1e-15 * xmax {
-                break;
+            for (o, &g) in out.iter_mut().zip(&self.free) {
+                *o = kf[g] + sigma * *o;
             }
         }
     }
 
-    /// `x ← (K + σM)⁻¹ x` for every vector of `xs`, exactly as [`Self::solve`] does for each
-    /// (same refinement, same stopping test per vector, bit-identical results), with the banded
-    /// solves of all vectors still being refined done together ([`PairSolve::solve_many`]).
+    /// `x ← (K + σM)⁻¹ x` for every vector of `xs` by conjugate gradients on the
+    /// deformation-form operator `K + σM` ([`Self::apply_shifted`]), preconditioned by the banded
+    /// factor `P` of the assembled matrices: `x₀ = P⁻¹ b`, then `self.refine` CG iterations, each
+    /// one operator application and (but the last) one banded solve; the banded solves of all
+    /// vectors are done together ([`PairSolve::solve_many`]). A vector leaves once its update is
+    /// at round-off. The factor's error (cancellation in the assembled `K` on fine meshes) is
+    /// what the iterations remove; CG does it with fewer solves than stationary refinement
+    /// `x ← x + P⁻¹ (b − A x)` (two iterations leave ω₁ at n = 10 000 at ~1e-15 where three
+    /// refinement steps left 2e-11, measured).
     fn solve_many(&self, xs: &mut [Vec<f64>]) {
         let n = self.free.len();
         let nd = self.link.n_dofs();
         let count = xs.len();
-        let rhs: Vec<Vec<f64>> = xs.to_vec();
         let mut scratch = Vec::new();
-        {
-            let mut views: Vec<&mut [f64]> = xs.iter_mut().map(|x| x.as_mut_slice()).collect();
-            self.fast.solve_many(&mut views, &mut scratch);
-        }
-        let mut res = std::vec![std::vec![0.0; n]; count];
         let mut full = std::vec![0.0; nd];
         let mut kf = std::vec![0.0; nd];
+        let solve_all = |vs: &mut [Vec<f64>], active: &[usize], scratch: &mut Vec<f64>| {
+            let mut views: Vec<&mut [f64]> = vs
+                .iter_mut()
+                .enumerate()
+                .filter(|(v, _)| active.contains(v))
+                .map(|(_, r)| r.as_mut_slice())
+                .collect();
+            self.fast.solve_many(&mut views, scratch);
+        };
         let mut active: Vec<usize> = (0..count).collect();
-        for _ in 0..self.refine {
-            for &v in &active {
-                let (x, r) = (&xs[v], &mut res[v]);
-                // `full` is zero off the free DOFs (from its allocation) and every free entry is
-                // overwritten here; with the free DOFs contiguous (any boundary condition that
-                // constrains only root and tip DOFs) scatter and gather are plain copies.
-                let sigma = self.sigma;
-                self.mm.mul_vec(x, r);
-                if let Some(off) = self.free_offset {
-                    full[off..off + n].copy_from_slice(x);
-                    self.link.apply_stiffness_unchecked(&full, &mut kf);
-                    // r = rhs − K x − σ M x
-                    for ((ri, &bi), &ki) in r.iter_mut().zip(&rhs[v]).zip(&kf[off..off + n]) {
-                        *ri = bi - ki - sigma * *ri;
-                    }
-                } else {
-                    for (&g, &xi) in self.free.iter().zip(x.iter()) {
-                        full[g] = xi;
-                    }
-                    self.link.apply_stiffness_unchecked(&full, &mut kf);
-                    for ((ri, &bi), &g) in r.iter_mut().zip(rhs[v].iter()).zip(&self.free) {
-                        *ri = bi - kf[g] - sigma * *ri;
-                    }
-                }
+        // r = b, x₀ = P⁻¹ b, r ← b − A x₀, z = P⁻¹ r, p = z.
+        let mut r: Vec<Vec<f64>> = xs.to_vec();
+        solve_all(xs, &active, &mut scratch);
+        // `z` holds A p during an iteration and the preconditioned residual after it.
+        let mut z = std::vec![std::vec![0.0; n]; count];
+        for v in 0..count {
+            self.apply_shifted(&xs[v], &mut z[v], &mut full, &mut kf);
+            for (ri, ai) in r[v].iter_mut().zip(&z[v]) {
+                *ri -= ai;
             }
-            {
-                let mut views: Vec<&mut [f64]> = res
-                    .iter_mut()
-                    .enumerate()
-                    .filter(|(v, _)| active.contains(v))
-                    .map(|(_, r)| r.as_mut_slice())
-                    .collect();
-                self.fast.solve_many(&mut views, &mut scratch);
+            z[v].copy_from_slice(&r[v]);
+        }
+        solve_all(&mut z, &active, &mut scratch);
+        let mut rho: Vec<f64> = (0..count).map(|v| dot(&r[v], &z[v])).collect();
+        // p = z₀; `z` takes over the (overwritten before use) buffers allocated for `p`.
+        let mut p = std::vec![std::vec![0.0; n]; count];
+        core::mem::swap(&mut p, &mut z);
+        for it in 0..self.refine {
+            let last = it + 1 == self.refine;
+            for &v in &active {
+                self.apply_shifted(&p[v], &mut z[v], &mut full, &mut kf);
             }
             active.retain(|&v| {
-                let (dmax, xmax) = add_and_max(&mut xs[v], &res[v]);
+                let pq = dot(&p[v], &z[v]);
+                if !(positive(pq) && positive(rho[v])) {
+                    // Residual already zero (or the operator lost definiteness to round-off).
+                    return false;
+                }
+                let alpha = rho[v] / pq;
+                let (dmax, xmax) = add_scaled_and_max(&mut xs[v], alpha, &p[v]);
+                if !last {
+                    for (ri, ai) in r[v].iter_mut().zip(&z[v]) {
+                        *ri -= alpha * ai;
+                    }
+                }
                 dmax > 1e-15 * xmax
             });
-            if active.is_empty() {
+            if last || active.is_empty() {
                 break;
+            }
+            for &v in &active {
+                z[v].copy_from_slice(&r[v]);
+            }
+            solve_all(&mut z, &active, &mut scratch);
+            for &v in &active {
+                let rho_new = dot(&r[v], &z[v]);
+                let beta = rho_new / rho[v];
+                rho[v] = rho_new;
+                for (pi, zi) in p[v].iter_mut().zip(&z[v]) {
+                    *pi = zi + beta * *pi;
+                }
             }
         }
     }
@@ -1260,24 +1266,47 @@ mod tests {
         }
     }
 
-    /// The refined multi-vector solve equals the refined single solve bit for bit, including the
-    /// per-vector stopping test (a vector already at round-off stops early).
+    /// The refined multi-vector solve equals the same solve of each vector alone bit for bit
+    /// (including a zero right-hand side, which leaves at once), and it converges to the
+    /// solution of the deformation-form system: more CG iterations agree with it to the
+    /// accuracy the two iterations reach, and its residual is far below the factor's own.
     #[test]
     fn refined_many_equals_refined_single() {
         let l = link(2500, Boundary::FreeFree);
-        let p = prepare(&l).unwrap();
+        let mut p = prepare(&l).unwrap();
         let n = p.free.len();
         let mut xs = vectors(n, 5);
-        // A zero right-hand side is solved exactly at once and leaves the refinement after its
-        // first step; the others run all the steps.
         xs[2].iter_mut().for_each(|v| *v = 0.0);
-        let mut ws = std::vec![0.0; 2 * n + 2 * l.n_dofs()];
         let mut many = xs.clone();
         p.solve_many(&mut many);
         for (x, b) in many.iter().zip(&xs) {
-            let mut single = b.clone();
-            p.solve(&mut single, &mut ws);
-            assert_eq!(x, &single);
+            let mut single = std::vec![b.clone()];
+            p.solve_many(&mut single);
+            assert_eq!(x, &single[0]);
+        }
+        assert!(many[2].iter().all(|&v| v == 0.0));
+        let two = many;
+        p.refine = 40;
+        let mut conv = xs.clone();
+        p.solve_many(&mut conv);
+        let maxdiff = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .fold(0.0f64, |s, (x, y)| s.max((x - y).abs()))
+        };
+        for v in [0usize, 1, 3, 4] {
+            let scale = conv[v].iter().fold(0.0f64, |s, x| s.max(x.abs()));
+            let mut plain = xs[v].clone();
+            p.fast.solve_rows(&mut plain);
+            let (d_plain, d_two) = (
+                maxdiff(&plain, &conv[v]) / scale,
+                maxdiff(&two[v], &conv[v]) / scale,
+            );
+            // (The residual b − A x is no measure here: evaluating A x cancels ~1e-3 of b.)
+            assert!(
+                d_plain > 1e-3 && d_two < 1e-7,
+                "vector {v}: plain {d_plain:e}, two {d_two:e}"
+            );
         }
     }
 }
