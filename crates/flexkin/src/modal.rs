@@ -18,7 +18,9 @@
 //!   if that check finds a missed (repeated) eigenvalue, the full decomposition takes over.
 //! * [`solve_banded`] finds only the first `k` modes in `O(n k²)`: shift-invert block Lanczos on
 //!   `A⁻¹ M` in the `M` inner product with full reorthogonalisation (one Gram–Schmidt pass, a
-//!   second only where the first cancelled, the DGKS criterion), a Sturm (inertia) check that
+//!   second only where the first cancelled, the DGKS criterion; each Lanczos vector first loses
+//!   its components along the recurrence's own recent columns, so one full pass suffices), a
+//!   Sturm (inertia) check that
 //!   no mode below the k-th was missed (a single Lanczos vector cannot see a repeated eigenvalue,
 //!   e.g. the two rigid modes of a free-free link; the block size grows if one was), and a final
 //!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements one subspace-iteration step with
@@ -30,9 +32,10 @@
 //!
 //! Round-off on fine meshes. The assembled `K` has entries ~`EI/l³` while a smooth mode's energy
 //! is ~`EI/L³`: the factor of `K + σM` injects rough components of relative size ~ε n³ into each
-//! solve, which shift ω₁ by ~ε² n⁷ (3.8e-7 at n = 10 000). Iterative refinement whose residual
-//! uses the deformation-form stiffness ([`Link::apply_stiffness`]) removes them (ω₁ to ~1e-13 at
-//! n = 10 000). Near a *free end* the pivots are σ·(segment mass) computed as differences of
+//! solve, which shift ω₁ by ~ε² n⁷ (3.8e-7 at n = 10 000). The refined solves remove them:
+//! conjugate gradients on `K + σM` with `K` in its deformation form ([`Link::apply_stiffness`]),
+//! preconditioned by the banded factor (ω₁ to ~1e-15 at n = 10 000 after two iterations). Near a
+//! *free end* the pivots are σ·(segment mass) computed as differences of
 //! `EI/l³`-sized numbers; σ is raised tenfold until the factor is positive definite, and rigid
 //! mode shapes keep a measured relative contamination of ~4e-10 (n = 100), 1.5e-7 (n = 1000),
 //! 9e-6 (n = 10 000) for free-free; pinned-free at n = 10 000 is worse (~4e-4, its rigid mode then
@@ -246,9 +249,8 @@ struct Prepared<'a> {
     /// `Some(free[0])` when the free DOFs are consecutive (`free[i] = free[0] + i`).
     free_offset: Option<usize>,
     sigma: f64,
-    a: BandLdlt,
-    /// `a` rearranged for fast solves: paired rows for the single (unrefined) Lanczos solves,
-    /// interleaved right-hand sides for the refined step.
+    /// The factor of `K + σM` (`fast.f`) with what its fast solves need: paired rows for the
+    /// single (unrefined) Lanczos solves, interleaved right-hand sides for the refined step.
     fast: PairSolve,
     refine: usize,
 }
@@ -315,8 +317,7 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
             .then_some(free[0]),
         free,
         sigma,
-        fast: PairSolve::new(&a),
-        a,
+        fast: PairSolve::new(a),
         // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
         // like ε² n⁷ through rough components of the solves, faster near free ends); where
         // `solve_many` is used, two preconditioned CG iterations follow the factor's solve
@@ -583,7 +584,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         for (i, v) in col.iter_mut().enumerate().take((c + 4).min(n)).skip(lo) {
             *v = p.m.get(i, c);
         }
-        p.a.forward_half(col, lo);
+        p.fast.f.forward_half(col, lo);
     }
     // C = D^{-1/2} L^{-1} Yᵀ (symmetric).
     let mut cm = std::vec![0.0; n * n];
@@ -591,7 +592,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         for (j, v) in col.iter_mut().enumerate() {
             *v = y[j * n + c];
         }
-        p.a.forward_half(col, 0);
+        p.fast.f.forward_half(col, 0);
     }
     drop(y);
     // Few modes of a large matrix: Lanczos on C (its top is the low end of the spectrum, well
@@ -613,7 +614,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
                 .into_iter()
                 .zip(&out.theta)
                 .map(|(mut x, &mu)| {
-                    p.a.backward_half(&mut x);
+                    p.fast.f.backward_half(&mut x);
                     p.finish(&mut x, mu * p.sigma >= RIGID_MU_SIGMA, &mut mx)
                 })
                 .collect();
@@ -632,7 +633,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         let idx = n - 1 - r;
         let mu = *s.get(idx);
         let mut x: Vec<f64> = (0..n).map(|i| *u.get(i, idx)).collect();
-        p.a.backward_half(&mut x);
+        p.fast.f.backward_half(&mut x);
         modes.push(p.finish(&mut x, mu * p.sigma >= RIGID_MU_SIGMA, &mut mx));
     }
     Ok(assemble_model(link, modes))
@@ -812,9 +813,10 @@ struct KrylovOut {
 }
 
 /// Passes of each random start vector through the operator: each damps the mesh-scale modes by
-/// their inverted eigenvalue; two save a Lanczos step over one (measured: 12 → 11 steps at
-/// n = 1000, 13 → 12 at n = 10 000), for the price of one solve.
-const START_PASSES: usize = 2;
+/// their inverted eigenvalue, for the price of one solve. Measured Lanczos steps for 5 modes
+/// (clamped-free / free-free): one pass 12 / 12 at n = 1000 and 13 / 12 at n = 10 000; two
+/// passes 11 / 11 and 12 / 11; three passes 11 / 11 and 11 / 11.
+const START_PASSES: usize = 3;
 
 fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError> {
     let n = p.free.len();
@@ -1184,7 +1186,7 @@ mod tests {
             let n = p.free.len();
             for b in vectors(n, 3) {
                 let (mut x1, mut x2, mut x3) = (b.clone(), b.clone(), b.clone());
-                p.a.solve_in_place(&mut x1);
+                p.fast.f.solve_in_place(&mut x1);
                 p.fast.solve_in_place(&mut x2);
                 p.fast.solve_rows(&mut x3);
                 let scale = x1.iter().fold(0.0f64, |s, v| s.max(v.abs()));

@@ -301,8 +301,8 @@ impl BandMul {
 pub(crate) struct PairSolve {
     /// `1 / D_i` (a multiplication, folded into the backward sweep, instead of a division pass).
     inv_d: Vec<f64>,
-    /// The factor itself: its first and last three rows are solved one at a time.
-    f: BandLdlt,
+    /// The factor itself (its first and last rows are solved one at a time).
+    pub(crate) f: BandLdlt,
     /// Forward pairs starting at row `3 + 2p`: `[a_i, b_i, c_i, c_{i+1}, c_{i+1} a_i,
     /// c_{i+1} b_i − a_{i+1}, c_{i+1} c_i − b_{i+1}, 0]`.
     fwd: Vec<[f64; 8]>,
@@ -313,7 +313,7 @@ pub(crate) struct PairSolve {
 }
 
 impl PairSolve {
-    pub(crate) fn new(f: &BandLdlt) -> Self {
+    pub(crate) fn new(f: BandLdlt) -> Self {
         let rows = &f.rows;
         let n = rows.len();
         let inv_d = rows.iter().map(|r| 1.0 / r[3]).collect();
@@ -340,12 +340,7 @@ impl PairSolve {
                 i -= 2;
             }
         }
-        Self {
-            inv_d,
-            f: f.clone(),
-            fwd,
-            bwd,
-        }
+        Self { inv_d, f, fwd, bwd }
     }
 
     /// Solves `A x = b` in place (`n ≥ 8`; smaller systems go through the row-by-row solve).
