@@ -709,7 +709,7 @@ fn dense_krylov(c: &[f64], n: usize, k: usize) -> Result<Option<KrylovOut>, Moda
         let m = col;
         let complete = m == basis.cols();
         if (complete || m >= k + 2)
-            && let Some(out) = ritz(&basis, &h, m, k, 1, complete)?
+            && let Some(out) = ritz(&basis, &h, m, k, 1, complete, false)?
         {
             return Ok(Some(out));
         }
@@ -818,7 +818,10 @@ struct KrylovOut {
 /// passes 11 / 11 and 12 / 11; three passes 11 / 11 and 11 / 11.
 const START_PASSES: usize = 3;
 
-fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError> {
+/// Block Lanczos for the top `k` Ritz pairs of `A⁻¹ M` with start block size `b`; the returned
+/// vectors are the Ritz vectors `x`, or their products `M x` with `m_products` (formed from the
+/// kept `W = M V` at the same cost, for the refined step that starts from `M x`).
+fn krylov(p: &Prepared<'_>, k: usize, b: usize, m_products: bool) -> Result<KrylovOut, ModalError> {
     let n = p.free.len();
     let max_basis = n.min(40 * k + 200);
     let mut basis = Basis {
@@ -873,7 +876,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         let m = c;
         let complete = m == basis.cols();
         if (complete || m >= k + 2)
-            && let Some(out) = ritz(&basis, &h, m, k, b, complete)?
+            && let Some(out) = ritz(&basis, &h, m, k, b, complete, m_products)?
         {
             return Ok(out);
         }
@@ -891,6 +894,7 @@ fn ritz(
     k: usize,
     b: usize,
     complete: bool,
+    m_products: bool,
 ) -> Result<Option<KrylovOut>, ModalError> {
     let hij = |i: usize, j: usize| h[j].get(i).copied().unwrap_or(0.0);
     let mut t = std::vec![0.0; m * m];
@@ -929,7 +933,11 @@ fn ritz(
     for lo in (0..n).step_by(BLOCK) {
         let hi = (lo + BLOCK).min(n);
         for j in 0..m {
-            let vj = &basis.col(j)[lo..hi];
+            let vj = if m_products {
+                &basis.w[j * n + lo..j * n + hi]
+            } else {
+                &basis.col(j)[lo..hi]
+            };
             for (r, x) in vectors.iter_mut().enumerate() {
                 let sj = vecs[(m - 1 - r) * m + j];
                 for (xi, vi) in x[lo..hi].iter_mut().zip(vj) {
@@ -1083,9 +1091,11 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
     if n < 4 * k + 40 {
         return solve_dense(link, Some(k));
     }
+    // Clean-up on fine meshes (below): a refined subspace-iteration step starts from M x.
+    let refined = link.n_elements() > 2000;
     let mut b = 1;
     let out = loop {
-        let out = krylov(&p, k, b)?;
+        let out = krylov(&p, k, b, refined)?;
         // Sturm check: count the eigenvalues below just above the k-th found one.
         let lam_k = 1.0 / out.theta[k - 1] - p.sigma;
         let s = lam_k.max(0.0) * (1.0 + 1e-6) + 1e-6 * p.sigma;
@@ -1095,19 +1105,14 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
         }
         b += 1;
     };
-    // Clean-up on fine meshes: subspace-iteration steps with refined solves (the Lanczos solves
-    // above use the plain factor, whose round-off leaves rough components on fine meshes),
-    // each followed by Rayleigh–Ritz; otherwise a single Rayleigh–Ritz step.
-    // (Rayleigh–Ritz only after the refined step when there is one: that step maps the span of
-    // the Lanczos Ritz vectors, already M-orthonormal, and a rotation within the span before it
-    // would not change the result.)
+    // Clean-up on fine meshes: one subspace-iteration step with refined solves (the Lanczos
+    // solves above use the plain factor, whose round-off leaves rough components on fine
+    // meshes), then Rayleigh–Ritz; otherwise Rayleigh–Ritz alone. (No Rayleigh–Ritz before the
+    // refined step: it would only rotate within the span that step maps.)
     let mut mx = std::vec![0.0; n];
-    let vecs = if link.n_elements() > 2000 {
+    let vecs = if refined {
+        // The Lanczos step returned M x for its Ritz vectors x: one refined solve each.
         let mut vecs = out.vectors;
-        for x in vecs.iter_mut() {
-            p.mm.mul_vec(x, &mut mx);
-            x.copy_from_slice(&mx);
-        }
         p.solve_many(&mut vecs);
         rayleigh_ritz(&p, &vecs)?
     } else {
