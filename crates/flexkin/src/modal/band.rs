@@ -489,7 +489,7 @@ impl PairSolve {
     }
 
     /// [`Self::solve_rows`] for several vectors at once (each result identical to its single
-    /// solve), interleaved in groups of up to four; `scratch` is reused between calls.
+    /// solve), interleaved in groups of up to eight; `scratch` is reused between calls.
     pub(crate) fn solve_many(&self, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
         fn group<const B: usize>(f: &PairSolve, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
             let n = f.inv_d.len();
@@ -508,18 +508,21 @@ impl PairSolve {
                 }
             }
         }
+        // One group for up to eight vectors: the recurrence's latency per row is the same for
+        // one chain or eight, so a single group of all of them is fastest.
         let mut rest = xs;
         while !rest.is_empty() {
-            let take = match rest.len() {
-                5 | 6 => 3,
-                m => m.min(4),
-            };
+            let take = rest.len().min(8);
             let (now, later) = rest.split_at_mut(take);
             match take {
                 1 => group::<1>(self, now, scratch),
                 2 => group::<2>(self, now, scratch),
                 3 => group::<3>(self, now, scratch),
-                _ => group::<4>(self, now, scratch),
+                4 => group::<4>(self, now, scratch),
+                5 => group::<5>(self, now, scratch),
+                6 => group::<6>(self, now, scratch),
+                7 => group::<7>(self, now, scratch),
+                _ => group::<8>(self, now, scratch),
             }
             rest = later;
         }
