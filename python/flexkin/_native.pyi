@@ -480,6 +480,10 @@ class VirtualSensor:
             ``tip_deflection`` (float, m), ``deflection`` and ``slope`` (nodes,) in m and rad;
             with ``y_rate``: ``tip_deflection_rate``, ``deflection_rate``, ``slope_rate``
             (m/s, rad/s); with ``y_acc``: the ``_acc`` keys (m/s², rad/s²).
+
+        Raises:
+            NonFiniteError: an input is NaN or infinite, or a finite input overflows an output
+                (as :meth:`estimate_batch` does).
         """
 
     def estimate_batch(
