@@ -18,7 +18,9 @@
 //!   if that check finds a missed (repeated) eigenvalue, the full decomposition takes over.
 //! * [`solve_banded`] finds only the first `k` modes in `O(n k²)`: shift-invert block Lanczos on
 //!   `A⁻¹ M` in the `M` inner product with full reorthogonalisation (one Gram–Schmidt pass, a
-//!   second only where the first cancelled, the DGKS criterion), a Sturm (inertia) check that
+//!   second only where the first cancelled, the DGKS criterion; each Lanczos vector first loses
+//!   its components along the recurrence's own recent columns, so one full pass suffices), a
+//!   Sturm (inertia) check that
 //!   no mode below the k-th was missed (a single Lanczos vector cannot see a repeated eigenvalue,
 //!   e.g. the two rigid modes of a free-free link; the block size grows if one was), and a final
 //!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements one subspace-iteration step with
@@ -30,9 +32,10 @@
 //!
 //! Round-off on fine meshes. The assembled `K` has entries ~`EI/l³` while a smooth mode's energy
 //! is ~`EI/L³`: the factor of `K + σM` injects rough components of relative size ~ε n³ into each
-//! solve, which shift ω₁ by ~ε² n⁷ (3.8e-7 at n = 10 000). Iterative refinement whose residual
-//! uses the deformation-form stiffness ([`Link::apply_stiffness`]) removes them (ω₁ to ~1e-13 at
-//! n = 10 000). Near a *free end* the pivots are σ·(segment mass) computed as differences of
+//! solve, which shift ω₁ by ~ε² n⁷ (3.8e-7 at n = 10 000). The refined solves remove them:
+//! conjugate gradients on `K + σM` with `K` in its deformation form ([`Link::apply_stiffness`]),
+//! preconditioned by the banded factor (ω₁ to ~1e-15 at n = 10 000 after two iterations). Near a
+//! *free end* the pivots are σ·(segment mass) computed as differences of
 //! `EI/l³`-sized numbers; σ is raised tenfold until the factor is positive definite, and rigid
 //! mode shapes keep a measured relative contamination of ~4e-10 (n = 100), 1.5e-7 (n = 1000),
 //! 9e-6 (n = 10 000) for free-free; pinned-free at n = 10 000 is worse (~4e-4, its rigid mode then
@@ -42,7 +45,7 @@
 mod band;
 
 use crate::fem::{FemError, Link, SymBand};
-use band::BandLdlt;
+use band::{BandLdlt, BandMul, PairSolve};
 use core::fmt;
 use faer::{MatRef, Side};
 use std::vec::Vec;
@@ -240,9 +243,15 @@ struct Prepared<'a> {
     link: &'a Link,
     k: SymBand,
     m: SymBand,
+    /// `m` by diagonals, for the many `M x` products of the banded solver.
+    mm: BandMul,
     free: Vec<usize>,
+    /// `Some(free[0])` when the free DOFs are consecutive (`free[i] = free[0] + i`).
+    free_offset: Option<usize>,
     sigma: f64,
-    a: BandLdlt,
+    /// The factor of `K + σM` (`fast.f`) with what its fast solves need: paired rows for the
+    /// single (unrefined) Lanczos solves, interleaved right-hand sides for the refined step.
+    fast: PairSolve,
     refine: usize,
 }
 
@@ -255,11 +264,6 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
     if let Some(i) = m.rows.iter().position(|r| !positive(r[3])) {
         return Err(ModalError::SingularMass { dof: free[i] });
     }
-    let (fm, _) = BandLdlt::factor(&m, None);
-    let (ratio, i) = fm.min_pivot_ratio(&m);
-    if !positive(ratio - 1e-12) {
-        return Err(ModalError::SingularMass { dof: free[i] });
-    }
     let ei_min = link
         .elements()
         .iter()
@@ -267,12 +271,23 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
         .fold(f64::INFINITY, f64::min);
     let len = link.length();
     let mut sigma = ei_min / (link.total_mass() * len * len * len);
+    // The factor of M (only to check it is positive definite) and the first one of K + σM are
+    // independent: computed together, their elimination chains overlap.
+    let ((fm, _), first) = BandLdlt::factor_two((&m, None), (&k, Some((sigma, &m))));
+    let mut first = Some(first);
+    let (ratio, i) = fm.min_pivot_ratio(&m);
+    if !positive(ratio - 1e-12) {
+        return Err(ModalError::SingularMass { dof: free[i] });
+    }
+    drop(fm);
     // Near a free end the pivots of K + σM are σ·(segment mass) computed as differences of
     // EI/l³-sized numbers; on very fine meshes round-off can make them negative. Raise σ until
     // the factor is positive definite (refinement in `solve` repairs the factor's accuracy).
     let mut tries = 0;
     let a = loop {
-        let (a, neg) = BandLdlt::factor(&k, Some((sigma, &m)));
+        let (a, neg) = first
+            .take()
+            .unwrap_or_else(|| BandLdlt::factor(&k, Some((sigma, &m))));
         let bad = a
             .rows
             .iter()
@@ -293,16 +308,22 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
     Ok(Prepared {
         link,
         k,
+        mm: BandMul::new(&m),
         m,
+        free_offset: free
+            .iter()
+            .enumerate()
+            .all(|(i, &g)| g == free[0] + i)
+            .then_some(free[0]),
         free,
         sigma,
-        a,
+        fast: PairSolve::new(a),
         // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
         // like ε² n⁷ through rough components of the solves, faster near free ends); where
-        // `solve` is used, refine until the correction is at round-off (at most 3 steps: each
-        // contracts the error only ~7× at n = 10 000; two leave ω₁ at 4e-10 there but the rigid
-        // modes of a free-free link need the third, measured).
-        refine: 3,
+        // `solve_many` is used, two preconditioned CG iterations follow the factor's solve
+        // (measured at n = 10 000: ω₁ to ~1e-15, free-free rigid modes rigid to ~2e-7; one
+        // iteration leaves 1e-12 and 1.4e-6).
+        refine: 2,
     })
 }
 
@@ -320,6 +341,36 @@ fn check_count(requested: usize, available: usize) -> Result<usize, ModalError> 
     } else {
         Ok(requested)
     }
+}
+
+/// `x += α p`, returning `(max |α p|, max |x|)` (NaN ignored, as by `f64::max`), with four
+/// independent running maxima: a single one is a dependent chain through every element.
+fn add_scaled_and_max(x: &mut [f64], alpha: f64, p: &[f64]) -> (f64, f64) {
+    let n = x.len().min(p.len());
+    let (x, p) = (&mut x[..n], &p[..n]);
+    let mut dm = [0.0f64; 4];
+    let mut xm = [0.0f64; 4];
+    let mx = |m: f64, a: f64| if a > m { a } else { m };
+    let mut xc = x.chunks_exact_mut(4);
+    let mut pc = p.chunks_exact(4);
+    for (xs, ps) in (&mut xc).zip(&mut pc) {
+        for l in 0..4 {
+            let d = alpha * ps[l];
+            xs[l] += d;
+            dm[l] = mx(dm[l], d.abs());
+            xm[l] = mx(xm[l], xs[l].abs());
+        }
+    }
+    for (xi, pi) in xc.into_remainder().iter_mut().zip(pc.remainder()) {
+        let d = alpha * pi;
+        *xi += d;
+        dm[0] = mx(dm[0], d.abs());
+        xm[0] = mx(xm[0], xi.abs());
+    }
+    (
+        mx(mx(dm[0], dm[1]), mx(dm[2], dm[3])),
+        mx(mx(xm[0], xm[1]), mx(xm[2], xm[3])),
+    )
 }
 
 /// `aᵀ b` with eight independent partial sums: a single running sum is one dependent add per
@@ -343,39 +394,106 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl Prepared<'_> {
-    /// `x ← (K + σM)⁻¹ x`, with up to `refine` steps of iterative refinement whose residual uses the
-    /// deformation-form stiffness ([`Link::apply_stiffness`]): the banded factor of the assembled
-    /// `K` loses low-mode accuracy on fine meshes (cancellation in `EI/l³`-sized entries), the
-    /// refinement restores it. `ws` is scratch of length `2 (n_free + n_dofs)`.
-    fn solve(&self, x: &mut [f64], ws: &mut [f64]) {
+    /// `out = (K + σM) x` with `K` in its deformation form; `full` (zero off the free DOFs) and
+    /// `kf` are scratch of length `n_dofs`.
+    fn apply_shifted(&self, x: &[f64], out: &mut [f64], full: &mut [f64], kf: &mut [f64]) {
         let n = x.len();
-        let nd = self.link.n_dofs();
-        let (rhs, rest) = ws.split_at_mut(n);
-        let (r, rest) = rest.split_at_mut(n);
-        let (full, rest) = rest.split_at_mut(nd);
-        let (kf, _) = rest.split_at_mut(nd);
-        rhs.copy_from_slice(x);
-        self.a.solve_in_place(x);
-        for _ in 0..self.refine {
-            full.iter_mut().for_each(|v| *v = 0.0);
-            for (&g, &v) in self.free.iter().zip(x.iter()) {
-                full[g] = v;
+        let sigma = self.sigma;
+        self.mm.mul_vec(x, out);
+        if let Some(off) = self.free_offset {
+            full[off..off + n].copy_from_slice(x);
+            self.link.apply_stiffness_unchecked(full, kf);
+            for (o, &ki) in out.iter_mut().zip(&kf[off..off + n]) {
+                *o = ki + sigma * *o;
+            }
+        } else {
+            for (&g, &xi) in self.free.iter().zip(x) {
+                full[g] = xi;
             }
             self.link.apply_stiffness_unchecked(full, kf);
-            // r = rhs − K x − σ M x
-            self.m.mul_vec(x, r);
-            for ((ri, &bi), &g) in r.iter_mut().zip(rhs.iter()).zip(&self.free) {
-                *ri = bi - kf[g] - self.sigma * *ri;
+            for (o, &g) in out.iter_mut().zip(&self.free) {
+                *o = kf[g] + sigma * *o;
             }
-            self.a.solve_in_place(r);
-            let (mut dmax, mut xmax) = (0.0f64, 0.0f64);
-            for (xi, di) in x.iter_mut().zip(r.iter()) {
-                *xi += di;
-                dmax = dmax.max(di.abs());
-                xmax = xmax.max(xi.abs());
+        }
+    }
+
+    /// `x ← (K + σM)⁻¹ x` for every vector of `xs` by conjugate gradients on the
+    /// deformation-form operator `K + σM` ([`Self::apply_shifted`]), preconditioned by the banded
+    /// factor `P` of the assembled matrices: `x₀ = P⁻¹ b`, then `self.refine` CG iterations, each
+    /// one operator application and (but the last) one banded solve; the banded solves of all
+    /// vectors are done together ([`PairSolve::solve_many`]). A vector leaves once its update is
+    /// at round-off. The factor's error (cancellation in the assembled `K` on fine meshes) is
+    /// what the iterations remove; CG does it with fewer solves than stationary refinement
+    /// `x ← x + P⁻¹ (b − A x)` (two iterations leave ω₁ at n = 10 000 at ~1e-15 where three
+    /// refinement steps left 2e-11, measured).
+    fn solve_many(&self, xs: &mut [Vec<f64>]) {
+        let n = self.free.len();
+        let nd = self.link.n_dofs();
+        let count = xs.len();
+        let mut scratch = Vec::new();
+        let mut full = std::vec![0.0; nd];
+        let mut kf = std::vec![0.0; nd];
+        let solve_all = |vs: &mut [Vec<f64>], active: &[usize], scratch: &mut Vec<f64>| {
+            let mut views: Vec<&mut [f64]> = vs
+                .iter_mut()
+                .enumerate()
+                .filter(|(v, _)| active.contains(v))
+                .map(|(_, r)| r.as_mut_slice())
+                .collect();
+            self.fast.solve_many(&mut views, scratch);
+        };
+        let mut active: Vec<usize> = (0..count).collect();
+        // r = b, x₀ = P⁻¹ b, r ← b − A x₀, z = P⁻¹ r, p = z.
+        let mut r: Vec<Vec<f64>> = xs.to_vec();
+        solve_all(xs, &active, &mut scratch);
+        // `z` holds A p during an iteration and the preconditioned residual after it.
+        let mut z = std::vec![std::vec![0.0; n]; count];
+        for v in 0..count {
+            self.apply_shifted(&xs[v], &mut z[v], &mut full, &mut kf);
+            for (ri, ai) in r[v].iter_mut().zip(&z[v]) {
+                *ri -= ai;
             }
-            if dmax <= 1e-15 * xmax {
+            z[v].copy_from_slice(&r[v]);
+        }
+        solve_all(&mut z, &active, &mut scratch);
+        let mut rho: Vec<f64> = (0..count).map(|v| dot(&r[v], &z[v])).collect();
+        // p = z₀; `z` takes over the (overwritten before use) buffers allocated for `p`.
+        let mut p = std::vec![std::vec![0.0; n]; count];
+        core::mem::swap(&mut p, &mut z);
+        for it in 0..self.refine {
+            let last = it + 1 == self.refine;
+            for &v in &active {
+                self.apply_shifted(&p[v], &mut z[v], &mut full, &mut kf);
+            }
+            active.retain(|&v| {
+                let pq = dot(&p[v], &z[v]);
+                if !(positive(pq) && positive(rho[v])) {
+                    // Residual already zero (or the operator lost definiteness to round-off).
+                    return false;
+                }
+                let alpha = rho[v] / pq;
+                let (dmax, xmax) = add_scaled_and_max(&mut xs[v], alpha, &p[v]);
+                if !last {
+                    for (ri, ai) in r[v].iter_mut().zip(&z[v]) {
+                        *ri -= alpha * ai;
+                    }
+                }
+                dmax > 1e-15 * xmax
+            });
+            if last || active.is_empty() {
                 break;
+            }
+            for &v in &active {
+                z[v].copy_from_slice(&r[v]);
+            }
+            solve_all(&mut z, &active, &mut scratch);
+            for &v in &active {
+                let rho_new = dot(&r[v], &z[v]);
+                let beta = rho_new / rho[v];
+                rho[v] = rho_new;
+                for (pi, zi) in p[v].iter_mut().zip(&z[v]) {
+                    *pi = zi + beta * *pi;
+                }
             }
         }
     }
@@ -391,7 +509,7 @@ impl Prepared<'_> {
     /// M-normalises a reduced vector, expands it to all DOFs, fixes its sign and returns
     /// `(ω, shape)`; `rigid` forces ω = 0.
     fn finish(&self, x: &mut [f64], rigid: bool, mx: &mut [f64]) -> (f64, Vec<f64>) {
-        self.m.mul_vec(x, mx);
+        self.mm.mul_vec(x, mx);
         let s = 1.0 / dot(x, mx).sqrt();
         x.iter_mut().for_each(|v| *v *= s);
         let mut full = self.expand(x);
@@ -466,7 +584,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         for (i, v) in col.iter_mut().enumerate().take((c + 4).min(n)).skip(lo) {
             *v = p.m.get(i, c);
         }
-        p.a.forward_half(col, lo);
+        p.fast.f.forward_half(col, lo);
     }
     // C = D^{-1/2} L^{-1} Yᵀ (symmetric).
     let mut cm = std::vec![0.0; n * n];
@@ -474,7 +592,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         for (j, v) in col.iter_mut().enumerate() {
             *v = y[j * n + c];
         }
-        p.a.forward_half(col, 0);
+        p.fast.f.forward_half(col, 0);
     }
     drop(y);
     // Few modes of a large matrix: Lanczos on C (its top is the low end of the spectrum, well
@@ -496,7 +614,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
                 .into_iter()
                 .zip(&out.theta)
                 .map(|(mut x, &mu)| {
-                    p.a.backward_half(&mut x);
+                    p.fast.f.backward_half(&mut x);
                     p.finish(&mut x, mu * p.sigma >= RIGID_MU_SIGMA, &mut mx)
                 })
                 .collect();
@@ -515,7 +633,7 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
         let idx = n - 1 - r;
         let mu = *s.get(idx);
         let mut x: Vec<f64> = (0..n).map(|i| *u.get(i, idx)).collect();
-        p.a.backward_half(&mut x);
+        p.fast.f.backward_half(&mut x);
         modes.push(p.finish(&mut x, mu * p.sigma >= RIGID_MU_SIGMA, &mut mx));
     }
     Ok(assemble_model(link, modes))
@@ -590,8 +708,8 @@ fn dense_krylov(c: &[f64], n: usize, k: usize) -> Result<Option<KrylovOut>, Moda
         col += 1;
         let m = col;
         let complete = m == basis.cols();
-        if (complete || m >= k + 2 && m % 2 == 0)
-            && let Some(out) = ritz(&basis, &h, m, k, 1, complete)?
+        if (complete || m >= k + 2)
+            && let Some(out) = ritz(&basis, &h, m, k, 1, complete, false)?
         {
             return Ok(Some(out));
         }
@@ -633,7 +751,7 @@ impl Basis {
     /// the first cancelled more than half of `r`'s M-norm squared (Daniel–Gragg–Kaufman–Stewart
     /// criterion: one pass is then already orthogonal to working precision). The coefficients are
     /// added to `h`; on return `u = M r` and the result is `‖r‖_M`.
-    fn orthogonalise(&self, r: &mut [f64], h: &mut [f64], mm: &SymBand, u: &mut [f64]) -> f64 {
+    fn orthogonalise(&self, r: &mut [f64], h: &mut [f64], mm: &BandMul, u: &mut [f64]) -> f64 {
         let m = self.cols();
         let mut removed = 0.0;
         for pass in 0..2 {
@@ -656,6 +774,30 @@ impl Basis {
         unreachable!("the second pass returns")
     }
 
+    /// [`Self::orthogonalise`] for a Lanczos vector `r = A⁻¹ M v_c`, whose M-projection onto the
+    /// basis lies almost entirely on the recurrence's own recent columns `local` (`v_c` and its
+    /// block predecessors: the three-term recurrence). Removing those first (a cheap pass over a
+    /// few columns) leaves only round-off-sized components on the rest, so the full pass that
+    /// follows cancels little and the DGKS test accepts it: one full pass per step instead of
+    /// two.
+    fn orthogonalise_lanczos(
+        &self,
+        r: &mut [f64],
+        h: &mut [f64],
+        mm: &BandMul,
+        u: &mut [f64],
+        local: core::ops::Range<usize>,
+    ) -> f64 {
+        for j in local.rev() {
+            let c = dot(&self.w[j * self.n..(j + 1) * self.n], r);
+            h[j] += c;
+            for (x, v) in r.iter_mut().zip(self.col(j)) {
+                *x -= c * v;
+            }
+        }
+        self.orthogonalise(r, h, mm, u)
+    }
+
     /// Appends `r / beta` with `M r = u` already computed (`beta = ‖r‖_M > 0`).
     fn push(&mut self, r: &[f64], u: &[f64], beta: f64) {
         let s = 1.0 / beta;
@@ -670,7 +812,16 @@ struct KrylovOut {
     vectors: Vec<Vec<f64>>,
 }
 
-fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError> {
+/// Passes of each random start vector through the operator: each damps the mesh-scale modes by
+/// their inverted eigenvalue, for the price of one solve. Measured Lanczos steps for 5 modes
+/// (clamped-free / free-free): one pass 12 / 12 at n = 1000 and 13 / 12 at n = 10 000; two
+/// passes 11 / 11 and 12 / 11; three passes 11 / 11 and 11 / 11.
+const START_PASSES: usize = 3;
+
+/// Block Lanczos for the top `k` Ritz pairs of `A⁻¹ M` with start block size `b`; the returned
+/// vectors are the Ritz vectors `x`, or their products `M x` with `m_products` (formed from the
+/// kept `W = M V` at the same cost, for the refined step that starts from `M x`).
+fn krylov(p: &Prepared<'_>, k: usize, b: usize, m_products: bool) -> Result<KrylovOut, ModalError> {
     let n = p.free.len();
     let max_basis = n.min(40 * k + 200);
     let mut basis = Basis {
@@ -682,13 +833,15 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
     let mut r = std::vec![0.0; n];
     let mut u = std::vec![0.0; n];
     let mut scratch = std::vec![0.0; max_basis + b + 1];
-    // Start block: random vectors passed once through the operator (damps the mesh-scale modes).
+    // Start block: random vectors passed through the operator (damps the mesh-scale modes).
     for _ in 0..b {
         r.iter_mut().for_each(|x| *x = rng.next());
-        p.m.mul_vec(&r, &mut u);
-        r.copy_from_slice(&u);
-        p.a.solve_in_place(&mut r);
-        let beta = basis.orthogonalise(&mut r, &mut scratch, &p.m, &mut u);
+        for _ in 0..START_PASSES {
+            p.mm.mul_vec(&r, &mut u);
+            r.copy_from_slice(&u);
+            p.fast.solve_in_place(&mut r);
+        }
+        let beta = basis.orthogonalise(&mut r, &mut scratch, &p.mm, &mut u);
         basis.push(&r, &u, beta);
     }
     // h[c] = coefficients of A⁻¹ M v_c on v_0.. (length = basis size after column c, + 1).
@@ -698,9 +851,10 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         let ncols = basis.cols();
         // r = A⁻¹ M v_c
         r.copy_from_slice(&basis.w[c * n..(c + 1) * n]);
-        p.a.solve_in_place(&mut r);
+        p.fast.solve_in_place(&mut r);
         let mut hc = std::vec![0.0; ncols + 1];
-        let beta = basis.orthogonalise(&mut r, &mut hc, &p.m, &mut u);
+        let beta =
+            basis.orthogonalise_lanczos(&mut r, &mut hc, &p.mm, &mut u, c.saturating_sub(b)..ncols);
         if ncols < n && ncols < max_basis + b {
             let scale = hc.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             if beta > 1e-13 * scale {
@@ -710,7 +864,7 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
                 // Invariant subspace found: continue with a fresh random direction (H entry 0).
                 r.iter_mut().for_each(|x| *x = rng.next());
                 scratch.iter_mut().for_each(|x| *x = 0.0);
-                let beta = basis.orthogonalise(&mut r, &mut scratch, &p.m, &mut u);
+                let beta = basis.orthogonalise(&mut r, &mut scratch, &p.mm, &mut u);
                 basis.push(&r, &u, beta);
                 hc[ncols] = 0.0;
             }
@@ -721,8 +875,8 @@ fn krylov(p: &Prepared<'_>, k: usize, b: usize) -> Result<KrylovOut, ModalError>
         c += 1;
         let m = c;
         let complete = m == basis.cols();
-        if (complete || m >= k + 2 && m % 2 == 0)
-            && let Some(out) = ritz(&basis, &h, m, k, b, complete)?
+        if (complete || m >= k + 2)
+            && let Some(out) = ritz(&basis, &h, m, k, b, complete, m_products)?
         {
             return Ok(out);
         }
@@ -740,6 +894,7 @@ fn ritz(
     k: usize,
     b: usize,
     complete: bool,
+    m_products: bool,
 ) -> Result<Option<KrylovOut>, ModalError> {
     let hij = |i: usize, j: usize| h[j].get(i).copied().unwrap_or(0.0);
     let mut t = std::vec![0.0; m * m];
@@ -770,19 +925,26 @@ fn ritz(
         }
     }
     let n = basis.n;
-    let mut theta = Vec::with_capacity(k);
-    let mut vectors = Vec::with_capacity(k);
-    for r in 0..k {
-        let idx = m - 1 - r;
-        theta.push(vals[idx]);
-        let s = &vecs[idx * m..(idx + 1) * m];
-        let mut x = std::vec![0.0; n];
-        for (j, &sj) in s.iter().enumerate() {
-            for (xi, vi) in x.iter_mut().zip(basis.col(j)) {
-                *xi += sj * vi;
+    let theta = (0..k).map(|r| vals[m - 1 - r]).collect();
+    let mut vectors = std::vec![std::vec![0.0; n]; k];
+    // x_r = Σ_j s_rj v_j, blocked by rows so that the basis is read once for all k vectors
+    // (each entry still sums over j in ascending order).
+    const BLOCK: usize = 512;
+    for lo in (0..n).step_by(BLOCK) {
+        let hi = (lo + BLOCK).min(n);
+        for j in 0..m {
+            let vj = if m_products {
+                &basis.w[j * n + lo..j * n + hi]
+            } else {
+                &basis.col(j)[lo..hi]
+            };
+            for (r, x) in vectors.iter_mut().enumerate() {
+                let sj = vecs[(m - 1 - r) * m + j];
+                for (xi, vi) in x[lo..hi].iter_mut().zip(vj) {
+                    *xi += sj * vi;
+                }
             }
         }
-        vectors.push(x);
     }
     Ok(Some(KrylovOut { theta, vectors }))
 }
@@ -841,7 +1003,7 @@ fn rayleigh_ritz(p: &Prepared<'_>, vectors: &[Vec<f64>]) -> Result<Vec<Vec<f64>>
     let mut mr = std::vec![0.0; k * k];
     let mut mx = std::vec![0.0; n];
     for j in 0..k {
-        p.m.mul_vec(&vectors[j], &mut mx);
+        p.mm.mul_vec(&vectors[j], &mut mx);
         for i in j..k {
             kr[j * k + i] = strains[i].energy(&strains[j], p.link);
             mr[j * k + i] = dot(&vectors[i], &mx);
@@ -929,9 +1091,11 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
     if n < 4 * k + 40 {
         return solve_dense(link, Some(k));
     }
+    // Clean-up on fine meshes (below): a refined subspace-iteration step starts from M x.
+    let refined = link.n_elements() > 2000;
     let mut b = 1;
     let out = loop {
-        let out = krylov(&p, k, b)?;
+        let out = krylov(&p, k, b, refined)?;
         // Sturm check: count the eigenvalues below just above the k-th found one.
         let lam_k = 1.0 / out.theta[k - 1] - p.sigma;
         let s = lam_k.max(0.0) * (1.0 + 1e-6) + 1e-6 * p.sigma;
@@ -941,22 +1105,20 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
         }
         b += 1;
     };
-    // Clean-up on fine meshes: subspace-iteration steps with refined solves (the Lanczos solves
-    // above use the plain factor, whose round-off leaves rough components on fine meshes),
-    // each followed by Rayleigh–Ritz; otherwise a single Rayleigh–Ritz step.
-    let mut vecs = rayleigh_ritz(&p, &out.vectors)?;
+    // Clean-up on fine meshes: one subspace-iteration step with refined solves (the Lanczos
+    // solves above use the plain factor, whose round-off leaves rough components on fine
+    // meshes), then Rayleigh–Ritz; otherwise Rayleigh–Ritz alone. (No Rayleigh–Ritz before the
+    // refined step: it would only rotate within the span that step maps.)
     let mut mx = std::vec![0.0; n];
-    if link.n_elements() > 2000 {
-        let mut ws = std::vec![0.0; 2 * n + 2 * link.n_dofs()];
-        for _ in 0..1 {
-            for x in vecs.iter_mut() {
-                p.m.mul_vec(x, &mut mx);
-                x.copy_from_slice(&mx);
-                p.solve(x, &mut ws);
-            }
-            vecs = rayleigh_ritz(&p, &vecs)?;
-        }
-    }
+    let vecs = if refined {
+        // The Lanczos step returned M x for its Ritz vectors x: one refined solve each.
+        let mut vecs = out.vectors;
+        p.solve_many(&mut vecs);
+        rayleigh_ritz(&p, &vecs)?
+    } else {
+        rayleigh_ritz(&p, &out.vectors)?
+    };
+    let mut vecs = vecs;
     let n_rigid = out
         .theta
         .iter()
@@ -968,4 +1130,190 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
         .map(|(r, x)| p.finish(x, r < n_rigid, &mut mx))
         .collect();
     Ok(assemble_model(link, modes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::{Boundary, Section};
+
+    fn link(n: usize, bc: Boundary) -> Link {
+        let sec = Section::rectangular(71e9, 2740.0, 0.015, 0.003).unwrap();
+        Link::uniform(0.4, sec, n, bc).unwrap()
+    }
+
+    fn vectors(n: usize, count: usize) -> Vec<Vec<f64>> {
+        let mut rng = Lcg(42);
+        (0..count)
+            .map(|_| (0..n).map(|_| rng.next()).collect())
+            .collect()
+    }
+
+    /// The interleaved banded solve equals one `PairSolve::solve_rows` per column bit for bit, for
+    /// every group size and for tiny systems (the single solve is what every modal test checks).
+    #[test]
+    fn interleaved_solves_equal_single_solves() {
+        for (n_el, bc) in [(2usize, Boundary::ClampedFree), (300, Boundary::FreeFree)] {
+            let l = link(n_el, bc);
+            let p = prepare(&l).unwrap();
+            let n = p.free.len();
+            let mut scratch = Vec::new();
+            for count in 1..=9 {
+                let rhs = vectors(n, count);
+                let mut many = rhs.clone();
+                let mut views: Vec<&mut [f64]> =
+                    many.iter_mut().map(|x| x.as_mut_slice()).collect();
+                p.fast.solve_many(&mut views, &mut scratch);
+                for (x, b) in many.iter().zip(&rhs) {
+                    let mut single = b.clone();
+                    p.fast.solve_rows(&mut single);
+                    assert_eq!(x, &single, "n {n}, {count} vectors");
+                }
+            }
+        }
+    }
+
+    /// The paired solve of the Lanczos iteration and the row-by-row solve with `D⁻¹` multiplied
+    /// agree with the factor's plain solve to round-off
+    /// (both are the same factor's triangular solves, reassociated), for odd and even orders.
+    #[test]
+    fn paired_solve_agrees_with_row_by_row_solve() {
+        for (n_el, bc) in [
+            (3usize, Boundary::ClampedFree),
+            (4, Boundary::PinnedFree),
+            (5, Boundary::PinnedFree),
+            (300, Boundary::ClampedFree),
+            (301, Boundary::PinnedFree),
+            (2000, Boundary::FreeFree),
+        ] {
+            let l = link(n_el, bc);
+            let p = prepare(&l).unwrap();
+            let n = p.free.len();
+            for b in vectors(n, 3) {
+                let (mut x1, mut x2, mut x3) = (b.clone(), b.clone(), b.clone());
+                p.fast.f.solve_in_place(&mut x1);
+                p.fast.solve_in_place(&mut x2);
+                p.fast.solve_rows(&mut x3);
+                let scale = x1.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                for x in [&x2, &x3] {
+                    let err = x1
+                        .iter()
+                        .zip(x)
+                        .fold(0.0f64, |s, (a, c)| s.max((a - c).abs()));
+                    assert!(err <= 1e-12 * scale, "n {n}: {err:e} of {scale:e}");
+                    assert!(x.iter().all(|v| v.is_finite()));
+                }
+            }
+        }
+    }
+
+    /// The factor with its rows from 3 on written out equals the general banded elimination
+    /// (the loop every row used to go through) bit for bit, including the inertia count of an
+    /// indefinite shift.
+    #[test]
+    fn unrolled_factor_equals_general_elimination() {
+        fn general(a: &SymBand, shift: f64, b: &SymBand) -> (Vec<[f64; 4]>, usize) {
+            let n = a.dim();
+            let mut rows = a.rows.clone();
+            for (r, br) in rows.iter_mut().zip(&b.rows) {
+                for (x, y) in r.iter_mut().zip(br) {
+                    *x += shift * y;
+                }
+            }
+            let mut negatives = 0;
+            for i in 0..n {
+                let lo = i.saturating_sub(3);
+                for j in lo..i {
+                    let mut s = rows[i][3 - (i - j)];
+                    for k in lo..j {
+                        s -= rows[i][3 - (i - k)] * rows[k][3] * rows[j][3 - (j - k)];
+                    }
+                    rows[i][3 - (i - j)] = s / rows[j][3];
+                }
+                let mut d = rows[i][3];
+                for k in lo..i {
+                    let l = rows[i][3 - (i - k)];
+                    d -= l * l * rows[k][3];
+                }
+                if d < 0.0 {
+                    negatives += 1;
+                }
+                if d == 0.0 {
+                    d = f64::MIN_POSITIVE;
+                }
+                rows[i][3] = d;
+            }
+            (rows, negatives)
+        }
+        for (n_el, bc) in [
+            (1usize, Boundary::ClampedFree),
+            (2, Boundary::PinnedFree),
+            (200, Boundary::FreeFree),
+        ] {
+            let l = link(n_el, bc);
+            let (k, m, _) = l.reduced();
+            for shift in [0.0, 1e3, -1e7] {
+                let (f, neg) = BandLdlt::factor(&k, Some((shift, &m)));
+                let (rows, neg_ref) = general(&k, shift, &m);
+                assert_eq!(f.rows, rows, "n_el {n_el}, shift {shift}");
+                assert_eq!(neg, neg_ref);
+                let ((fa, na), (fb, nb)) =
+                    BandLdlt::factor_two((&m, None), (&k, Some((shift, &m))));
+                assert_eq!(
+                    (fb.rows, nb),
+                    (f.rows.clone(), neg),
+                    "factor_two, shift {shift}"
+                );
+                let (fm, nm) = BandLdlt::factor(&m, None);
+                assert_eq!((fa.rows, na), (fm.rows, nm));
+                if shift < 0.0 && n_el == 200 {
+                    assert!(neg > 0, "the indefinite case must count negative pivots");
+                }
+            }
+        }
+    }
+
+    /// The refined multi-vector solve equals the same solve of each vector alone bit for bit
+    /// (including a zero right-hand side, which leaves at once), and it converges to the
+    /// solution of the deformation-form system: more CG iterations agree with it to the
+    /// accuracy the two iterations reach, and its residual is far below the factor's own.
+    #[test]
+    fn refined_many_equals_refined_single() {
+        let l = link(2500, Boundary::FreeFree);
+        let mut p = prepare(&l).unwrap();
+        let n = p.free.len();
+        let mut xs = vectors(n, 5);
+        xs[2].iter_mut().for_each(|v| *v = 0.0);
+        let mut many = xs.clone();
+        p.solve_many(&mut many);
+        for (x, b) in many.iter().zip(&xs) {
+            let mut single = std::vec![b.clone()];
+            p.solve_many(&mut single);
+            assert_eq!(x, &single[0]);
+        }
+        assert!(many[2].iter().all(|&v| v == 0.0));
+        let two = many;
+        p.refine = 40;
+        let mut conv = xs.clone();
+        p.solve_many(&mut conv);
+        let maxdiff = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .fold(0.0f64, |s, (x, y)| s.max((x - y).abs()))
+        };
+        for v in [0usize, 1, 3, 4] {
+            let scale = conv[v].iter().fold(0.0f64, |s, x| s.max(x.abs()));
+            let mut plain = xs[v].clone();
+            p.fast.solve_rows(&mut plain);
+            let (d_plain, d_two) = (
+                maxdiff(&plain, &conv[v]) / scale,
+                maxdiff(&two[v], &conv[v]) / scale,
+            );
+            // (The residual b − A x is no measure here: evaluating A x cancels ~1e-3 of b.)
+            assert!(
+                d_plain > 1e-3 && d_two < 1e-7,
+                "vector {v}: plain {d_plain:e}, two {d_two:e}"
+            );
+        }
+    }
 }

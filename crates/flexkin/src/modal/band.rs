@@ -5,6 +5,72 @@
 use crate::fem::SymBand;
 use std::vec::Vec;
 
+/// `a + shift·b` as band rows.
+fn shifted_rows(a: &SymBand, shifted: Option<(f64, &SymBand)>) -> Vec<[f64; 4]> {
+    let mut rows = a.rows.clone();
+    if let Some((s, b)) = shifted {
+        for (r, br) in rows.iter_mut().zip(&b.rows) {
+            for (x, y) in r.iter_mut().zip(br) {
+                *x += s * y;
+            }
+        }
+    }
+    rows
+}
+
+/// Eliminates rows `0..min(n, 3)` (partial bands) in place; returns the negative pivots.
+fn head_rows(rows: &mut [[f64; 4]]) -> usize {
+    let mut negatives = 0;
+    for i in 0..rows.len().min(3) {
+        // rows[i][3 − (i − j)] holds L[i][j] once computed.
+        let lo = i.saturating_sub(3);
+        for j in lo..i {
+            let mut s = rows[i][3 - (i - j)];
+            for k in lo..j {
+                s -= rows[i][3 - (i - k)] * rows[k][3] * rows[j][3 - (j - k)];
+            }
+            rows[i][3 - (i - j)] = s / rows[j][3];
+        }
+        let mut d = rows[i][3];
+        for k in lo..i {
+            let l = rows[i][3 - (i - k)];
+            d -= l * l * rows[k][3];
+        }
+        if d < 0.0 {
+            negatives += 1;
+        }
+        if d == 0.0 {
+            d = f64::MIN_POSITIVE;
+        }
+        rows[i][3] = d;
+    }
+    negatives
+}
+
+/// Eliminates row `i ≥ 3` (full band): the operations of [`head_rows`]'s general loop in the
+/// same order, written out with the previous rows' entries read once (the general loop's bounds
+/// and re-reads made it several times slower). Returns 1 for a negative pivot.
+#[inline(always)]
+fn full_row(rows: &mut [[f64; 4]], i: usize) -> usize {
+    let (r1, r2, r3) = (rows[i - 1], rows[i - 2], rows[i - 3]);
+    let (d1, d2, d3) = (r1[3], r2[3], r3[3]);
+    let a = rows[i];
+    // j = i − 3 (no k), j = i − 2 (k = i − 3), j = i − 1 (k = i − 3, i − 2).
+    let l0 = a[0] / d3;
+    let l1 = (a[1] - l0 * d3 * r2[2]) / d2;
+    let l2 = (a[2] - l0 * d3 * r1[1] - l1 * d2 * r1[2]) / d1;
+    let mut d = a[3];
+    d -= l0 * l0 * d3;
+    d -= l1 * l1 * d2;
+    d -= l2 * l2 * d1;
+    let negative = usize::from(d < 0.0);
+    if d == 0.0 {
+        d = f64::MIN_POSITIVE;
+    }
+    rows[i] = [l0, l1, l2, d];
+    negative
+}
+
 /// `A = L D Lᵀ` with unit lower-triangular banded `L`: `rows[i][3 - d]` holds `L[i][i - d]`,
 /// `rows[i][3]` holds `D[i]`.
 #[derive(Clone, Debug)]
@@ -17,40 +83,35 @@ impl BandLdlt {
     /// pivots (Sylvester inertia). A zero pivot is replaced by a tiny positive one so the count
     /// stays defined; callers that need definiteness check [`Self::min_pivot_ratio`].
     pub(crate) fn factor(a: &SymBand, shifted: Option<(f64, &SymBand)>) -> (Self, usize) {
-        let n = a.dim();
-        let mut rows = a.rows.clone();
-        if let Some((s, b)) = shifted {
-            for (r, br) in rows.iter_mut().zip(&b.rows) {
-                for (x, y) in r.iter_mut().zip(br) {
-                    *x += s * y;
-                }
-            }
-        }
-        let mut negatives = 0;
-        for i in 0..n {
-            // w[k] = L[i][i-3+k] * D[i-3+k] for the already computed part of row i.
-            let lo = i.saturating_sub(3);
-            for j in lo..i {
-                let mut s = rows[i][3 - (i - j)];
-                for k in lo..j {
-                    s -= rows[i][3 - (i - k)] * rows[k][3] * rows[j][3 - (j - k)];
-                }
-                rows[i][3 - (i - j)] = s / rows[j][3];
-            }
-            let mut d = rows[i][3];
-            for k in lo..i {
-                let l = rows[i][3 - (i - k)];
-                d -= l * l * rows[k][3];
-            }
-            if d < 0.0 {
-                negatives += 1;
-            }
-            if d == 0.0 {
-                d = f64::MIN_POSITIVE;
-            }
-            rows[i][3] = d;
+        let mut rows = shifted_rows(a, shifted);
+        let n = rows.len();
+        let mut negatives = head_rows(&mut rows);
+        for i in 3..n {
+            negatives += full_row(&mut rows, i);
         }
         (Self { rows }, negatives)
+    }
+
+    /// [`Self::factor`] of two matrices of the same order at once (each result identical to its
+    /// own `factor`): the elimination is a dependent chain through each row's pivot, and two
+    /// independent chains in one loop overlap.
+    pub(crate) fn factor_two(
+        a: (&SymBand, Option<(f64, &SymBand)>),
+        b: (&SymBand, Option<(f64, &SymBand)>),
+    ) -> ((Self, usize), (Self, usize)) {
+        if a.0.dim() != b.0.dim() {
+            return (Self::factor(a.0, a.1), Self::factor(b.0, b.1));
+        }
+        let mut ra = shifted_rows(a.0, a.1);
+        let mut rb = shifted_rows(b.0, b.1);
+        let n = ra.len();
+        let mut na = head_rows(&mut ra);
+        let mut nb = head_rows(&mut rb);
+        for i in 3..n {
+            na += full_row(&mut ra, i);
+            nb += full_row(&mut rb, i);
+        }
+        ((Self { rows: ra }, na), (Self { rows: rb }, nb))
     }
 
     /// Smallest pivot relative to the original diagonal `diag[i]`, and its index.
@@ -162,6 +223,308 @@ impl BandLdlt {
             for d in 1..=i.min(3) {
                 x[i - d] -= rows[i][3 - d] * xi;
             }
+        }
+    }
+}
+
+/// A [`SymBand`] stored by diagonals for repeated products: `diag[3 − d][i] = A[i][i − d]`,
+/// `d = 0..=3` (the upper half is the same arrays shifted, `A[i][i + d] = diag[3 − d][i + d]`).
+/// Row `i` of `A x` is then seven unit-stride products, which vectorise across rows; the row
+/// layout of [`SymBand`] gathers the upper half from three other rows and stays scalar. The sum
+/// runs in the same order as [`SymBand::mul_vec`], so both give identical results.
+#[derive(Clone, Debug)]
+pub(crate) struct BandMul {
+    diag: [Vec<f64>; 4],
+}
+
+impl BandMul {
+    pub(crate) fn new(a: &SymBand) -> Self {
+        Self {
+            diag: core::array::from_fn(|k| a.rows.iter().map(|r| r[k]).collect()),
+        }
+    }
+
+    /// `y = A x`.
+    pub(crate) fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        let g = &self.diag;
+        let n = g[3].len();
+        debug_assert!(x.len() == n && y.len() == n);
+        // Edge rows: the same sum as `SymBand::mul_vec`'s `entry` (centre, then ∓d pairs).
+        let entry = |i: usize| {
+            let mut acc = g[3][i] * x[i];
+            for d in 1..=3 {
+                if i >= d {
+                    acc += g[3 - d][i] * x[i - d];
+                }
+                if i + d < n {
+                    acc += g[3 - d][i + d] * x[i + d];
+                }
+            }
+            acc
+        };
+        if n < 8 {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = entry(i);
+            }
+            return;
+        }
+        for i in (0..3).chain(n - 3..n) {
+            y[i] = entry(i);
+        }
+        // Rows 3..n−3 with windows of equal length m (no bounds checks in the loop).
+        let m = n - 6;
+        let xs: [&[f64]; 7] = core::array::from_fn(|k| &x[k..k + m]);
+        let lo: [&[f64]; 4] = core::array::from_fn(|k| &g[k][3..3 + m]);
+        let (u1, u2, u3) = (&g[2][4..4 + m], &g[1][5..5 + m], &g[0][6..6 + m]);
+        for (i, yi) in y[3..3 + m].iter_mut().enumerate() {
+            *yi = lo[0][i] * xs[0][i]
+                + lo[1][i] * xs[1][i]
+                + lo[2][i] * xs[2][i]
+                + lo[3][i] * xs[3][i]
+                + u1[i] * xs[4][i]
+                + u2[i] * xs[5][i]
+                + u3[i] * xs[6][i];
+        }
+    }
+}
+
+/// The solve of a [`BandLdlt`] rearranged two rows at a time, for the latency-bound single
+/// right-hand-side solves of the Lanczos iteration.
+///
+/// The forward recurrence `v_i = x_i − a_i v_{i−3} − b_i v_{i−2} − c_i v_{i−1}` makes each row
+/// wait for the one before it. Substituting `v_i` into row `i + 1` gives
+/// `v_{i+1} = (x_{i+1} − c_{i+1} x_i) + c_{i+1} a_i v_{i−3} + (c_{i+1} b_i − a_{i+1}) v_{i−2}
+/// + (c_{i+1} c_i − b_{i+1}) v_{i−1}`: both rows of a pair then depend only on the previous pair,
+/// which halves the dependent chain. The backward recurrence is paired the same way. The
+/// arithmetic differs from [`BandLdlt::solve_in_place`] only by round-off.
+#[derive(Clone, Debug)]
+pub(crate) struct PairSolve {
+    /// `1 / D_i` (a multiplication, folded into the backward sweep, instead of a division pass).
+    inv_d: Vec<f64>,
+    /// The factor itself (its first and last rows are solved one at a time).
+    pub(crate) f: BandLdlt,
+    /// Forward pairs starting at row `3 + 2p`: `[a_i, b_i, c_i, c_{i+1}, c_{i+1} a_i,
+    /// c_{i+1} b_i − a_{i+1}, c_{i+1} c_i − b_{i+1}, 0]`.
+    fwd: Vec<[f64; 8]>,
+    /// Backward pairs ending at row `i − 1`, `i = n − 4 − 2p`, coefficients on `x_{i+1..=i+3}`:
+    /// `[e, f, g, e', e' e − f', e' f − g', e' g, 0]` with `e = L[i+1][i]`, `f = L[i+2][i]`,
+    /// `g = L[i+3][i]` and the primed ones for row `i − 1`.
+    bwd: Vec<[f64; 8]>,
+}
+
+impl PairSolve {
+    pub(crate) fn new(f: BandLdlt) -> Self {
+        let rows = &f.rows;
+        let n = rows.len();
+        let inv_d = rows.iter().map(|r| 1.0 / r[3]).collect();
+        let mut fwd = Vec::new();
+        let mut i = 3;
+        while i + 1 < n {
+            let (r, s) = (&rows[i], &rows[i + 1]);
+            let (a, b, c) = (r[0], r[1], r[2]);
+            let (a1, b1, c1) = (s[0], s[1], s[2]);
+            fwd.push([a, b, c, c1, c1 * a, c1 * b - a1, c1 * c - b1, 0.0]);
+            i += 2;
+        }
+        let mut bwd = Vec::new();
+        if n >= 8 {
+            // Pair (i, i − 1) for i = n − 4, n − 6, … ≥ 1; row 0 alone if left over.
+            let mut i = n - 4;
+            while i >= 1 {
+                let (e, f, g) = (rows[i + 1][2], rows[i + 2][1], rows[i + 3][0]);
+                let (e1, f1, g1) = (rows[i][2], rows[i + 1][1], rows[i + 2][0]);
+                bwd.push([e, f, g, e1, e1 * e - f1, e1 * f - g1, e1 * g, 0.0]);
+                if i < 3 {
+                    break;
+                }
+                i -= 2;
+            }
+        }
+        Self { inv_d, f, fwd, bwd }
+    }
+
+    /// Solves `A x = b` in place (`n ≥ 8`; smaller systems go through the row-by-row solve).
+    pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
+        let rows = &self.f.rows;
+        let n = rows.len();
+        if n < 8 {
+            self.f.solve_in_place(x);
+            return;
+        }
+        for i in 1..3 {
+            let mut s = x[i];
+            for d in 1..=i {
+                s -= rows[i][3 - d] * x[i - d];
+            }
+            x[i] = s;
+        }
+        // Forward, two rows per step; (p, q, r) = (v_{i−3}, v_{i−2}, v_{i−1}).
+        let (mut p, mut q, mut r) = (x[0], x[1], x[2]);
+        let mut i = 3;
+        for c in &self.fwd {
+            let (xi, xj) = (x[i], x[i + 1]);
+            let vi = xi - c[0] * p - c[1] * q - c[2] * r;
+            let vj = (xj - c[3] * xi) + c[4] * p + c[5] * q + c[6] * r;
+            x[i] = vi;
+            x[i + 1] = vj;
+            p = r;
+            q = vi;
+            r = vj;
+            i += 2;
+        }
+        if i < n {
+            let rw = &rows[i];
+            x[i] = x[i] - rw[0] * p - rw[1] * q - rw[2] * r;
+        }
+        // Backward (with the D⁻¹ scaling of each entry as it is read): rows n−1, n−2, n−3 one at a time, then pairs (i, i − 1) from i = n − 4;
+        // (u, s, t) = (x_{i+1}, x_{i+2}, x_{i+3}).
+        let id = &self.inv_d;
+        let t0 = x[n - 1] * id[n - 1];
+        x[n - 1] = t0;
+        let s0 = x[n - 2] * id[n - 2] - rows[n - 1][2] * t0;
+        x[n - 2] = s0;
+        let u0 = x[n - 3] * id[n - 3] - (rows[n - 2][2] * s0 + rows[n - 1][1] * t0);
+        x[n - 3] = u0;
+        let (mut u, mut s, mut t) = (u0, s0, t0);
+        let mut i = n - 4;
+        for c in &self.bwd {
+            let (yi, yj) = (x[i] * id[i], x[i - 1] * id[i - 1]);
+            let xi = yi - c[0] * u - c[1] * s - c[2] * t;
+            let xj = (yj - c[3] * yi) + c[4] * u + c[5] * s + c[6] * t;
+            x[i] = xi;
+            x[i - 1] = xj;
+            t = u;
+            s = xi;
+            u = xj;
+            i = i.saturating_sub(2);
+        }
+        if n - 4 == 2 * self.bwd.len() {
+            // Row 0 left over.
+            x[0] = x[0] * id[0] - rows[1][2] * u - rows[2][1] * s - rows[3][0] * t;
+        }
+    }
+}
+
+impl PairSolve {
+    /// Solves `A x = b` in place row by row (the recurrence of [`BandLdlt::solve_in_place`] with
+    /// `D⁻¹` folded into the backward sweep as a multiplication): the reference that
+    /// [`Self::solve_many`] reproduces bit for bit (used by the unit tests).
+    #[cfg(test)]
+    pub(crate) fn solve_rows(&self, x: &mut [f64]) {
+        let (a, _) = x.as_chunks_mut::<1>();
+        self.solve_interleaved::<1>(a);
+    }
+
+    /// Solves `A X = B` in place for `B` right-hand sides stored row-interleaved (`x[i][j]` is
+    /// entry `i` of right-hand side `j`), each column by exactly the operations of
+    /// [`Self::solve_rows`]; the interleaving turns the latency-bound recurrence of one solve
+    /// into `B` independent chains that overlap.
+    fn solve_interleaved<const B: usize>(&self, x: &mut [[f64; B]]) {
+        let rows = &self.f.rows;
+        let n = rows.len();
+        debug_assert_eq!(x.len(), n);
+        if n < 8 {
+            let mut col = std::vec![0.0; n];
+            for j in 0..B {
+                for (c, xi) in col.iter_mut().zip(x.iter()) {
+                    *c = xi[j];
+                }
+                self.f.solve_small(&mut col);
+                for (c, xi) in col.iter().zip(x.iter_mut()) {
+                    xi[j] = *c;
+                }
+            }
+            return;
+        }
+        for i in 1..3 {
+            let mut s = x[i];
+            for d in 1..=i {
+                for j in 0..B {
+                    s[j] -= rows[i][3 - d] * x[i - d][j];
+                }
+            }
+            x[i] = s;
+        }
+        let (mut a, mut b, mut c) = (x[0], x[1], x[2]);
+        for i in 3..n {
+            let r = &rows[i];
+            let mut v = x[i];
+            for j in 0..B {
+                v[j] = v[j] - r[0] * a[j] - r[1] * b[j] - r[2] * c[j];
+            }
+            x[i] = v;
+            a = b;
+            b = c;
+            c = v;
+        }
+        let id = &self.inv_d;
+        let mut t = x[n - 1];
+        for tj in t.iter_mut() {
+            *tj *= id[n - 1];
+        }
+        x[n - 1] = t;
+        let mut s = x[n - 2];
+        for j in 0..B {
+            s[j] = s[j] * id[n - 2] - rows[n - 1][2] * t[j];
+        }
+        x[n - 2] = s;
+        let mut u = x[n - 3];
+        for j in 0..B {
+            u[j] = u[j] * id[n - 3] - (rows[n - 2][2] * s[j] + rows[n - 1][1] * t[j]);
+        }
+        x[n - 3] = u;
+        for i in (0..n - 3).rev() {
+            let mut v = x[i];
+            for j in 0..B {
+                v[j] = v[j] * id[i]
+                    - rows[i + 1][2] * u[j]
+                    - rows[i + 2][1] * s[j]
+                    - rows[i + 3][0] * t[j];
+            }
+            x[i] = v;
+            t = s;
+            s = u;
+            u = v;
+        }
+    }
+
+    /// [`Self::solve_rows`] for several vectors at once (each result identical to its single
+    /// solve), interleaved in groups of up to eight; `scratch` is reused between calls.
+    pub(crate) fn solve_many(&self, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
+        fn group<const B: usize>(f: &PairSolve, xs: &mut [&mut [f64]], scratch: &mut Vec<f64>) {
+            let n = f.inv_d.len();
+            scratch.clear();
+            scratch.resize(n * B, 0.0);
+            let (blocks, _) = scratch.as_chunks_mut::<B>();
+            for (i, row) in blocks.iter_mut().enumerate() {
+                for j in 0..B {
+                    row[j] = xs[j][i];
+                }
+            }
+            f.solve_interleaved(blocks);
+            for (i, row) in blocks.iter().enumerate() {
+                for j in 0..B {
+                    xs[j][i] = row[j];
+                }
+            }
+        }
+        // One group for up to eight vectors: the recurrence's latency per row is the same for
+        // one chain or eight, so a single group of all of them is fastest.
+        let mut rest = xs;
+        while !rest.is_empty() {
+            let take = rest.len().min(8);
+            let (now, later) = rest.split_at_mut(take);
+            match take {
+                1 => group::<1>(self, now, scratch),
+                2 => group::<2>(self, now, scratch),
+                3 => group::<3>(self, now, scratch),
+                4 => group::<4>(self, now, scratch),
+                5 => group::<5>(self, now, scratch),
+                6 => group::<6>(self, now, scratch),
+                7 => group::<7>(self, now, scratch),
+                _ => group::<8>(self, now, scratch),
+            }
+            rest = later;
         }
     }
 }
