@@ -222,9 +222,12 @@ def test_properties_and_aliases() -> None:
 def test_bad_construction() -> None:
     with pytest.raises(flexkin.InvalidParameterError, match="'arrangement'.*got \"D\""):
         flexkin.LoopSensor("D")
-    with pytest.raises(ValueError, match="not determined"):
+    with pytest.raises(ValueError, match="cannot be determined: more unknowns"):
         flexkin.LoopSensor("A", modes=2)
-    with pytest.raises(flexkin.InvalidParameterError, match="root-tangent-slope.*not determined"):
+    with pytest.raises(
+        flexkin.InvalidParameterError,
+        match="root-tangent-slope.*cannot be determined: one tip-slope reading",
+    ):
         flexkin.LoopSensor("C", modes=2)
     for modes in [0, 3, -1]:
         with pytest.raises(flexkin.InvalidParameterError, match="'modes' must be 1 or 2"):
