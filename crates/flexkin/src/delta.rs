@@ -429,6 +429,27 @@ impl DeltaGeometry {
         Ok(self.elbow_at(arm, q_a) + t * Vector3::new(self.lower_arm, 0.0, delta))
     }
 
+    /// The direct-singularity test of the closed form: the sphere centres `c_i` must span a
+    /// plane, `|e2 × e3|² > tol² |e2|² |e3|²` (squared norms given); overflow is reported as such.
+    #[inline(always)]
+    fn check_centres_plane(&self, n2: f64, e22: f64, e33: f64) -> Result<(), DeltaError> {
+        let tol2 = self.singular_tol * self.singular_tol;
+        if n2 > tol2 * e22 * e33 {
+            return Ok(());
+        }
+        let den = e22 * e33;
+        Err(if !den.is_finite() {
+            DeltaError::NonFinite {
+                argument: "q/delta (overflow)",
+            }
+        } else {
+            DeltaError::Singular {
+                measure: measure(n2, den),
+                tolerance: self.singular_tol,
+            }
+        })
+    }
+
     /// Rigid forward kinematics: TCP `p` (m, world) for motor angles `q` (rad). The lower of the
     /// two three-sphere intersections is returned. Same as [`Self::forward_flex`] with δ = 0.
     pub fn forward(&self, q: [f64; 3]) -> Result<Vector3<f64>, DeltaError> {
@@ -477,20 +498,8 @@ impl DeltaGeometry {
         let n2 = n.norm_squared();
         let e22 = e2.norm_squared();
         let e33 = e3.norm_squared();
+        self.check_centres_plane(n2, e22, e33)?;
         let tol2 = self.singular_tol * self.singular_tol;
-        if !(n2 > tol2 * e22 * e33) {
-            let den = e22 * e33;
-            return Err(if !den.is_finite() {
-                DeltaError::NonFinite {
-                    argument: "q/delta (overflow)",
-                }
-            } else {
-                DeltaError::Singular {
-                    measure: measure(n2, den),
-                    tolerance: self.singular_tol,
-                }
-            });
-        }
         // v0: point of the centres' plane (relative to c_0) on all three radical planes.
         let h2 = e22 + rho2[0] - rho2[1];
         let h3 = e33 + rho2[0] - rho2[2];
@@ -591,20 +600,8 @@ impl DeltaGeometry {
         let n2 = n.norm_squared();
         let e22 = e2.norm_squared();
         let e33 = e3.norm_squared();
+        self.check_centres_plane(n2, e22, e33)?;
         let tol2 = self.singular_tol * self.singular_tol;
-        if !(n2 > tol2 * e22 * e33) {
-            let den = e22 * e33;
-            return Err(if !den.is_finite() {
-                DeltaError::NonFinite {
-                    argument: "q/delta (overflow)",
-                }
-            } else {
-                DeltaError::Singular {
-                    measure: measure(n2, den),
-                    tolerance: self.singular_tol,
-                }
-            });
-        }
         let h2 = e22 + rho2[0] - rho2[1];
         let h3 = e33 + rho2[0] - rho2[2];
         let inv_n2 = 1.0 / n2;
