@@ -638,8 +638,8 @@ impl Link {
     pub fn reduced(&self) -> (SymBand, SymBand, Vec<usize>) {
         let free = self.free_dofs();
         (
-            reduce(&self.stiffness(), &free),
-            reduce(&self.mass(), &free),
+            reduce(self.stiffness(), &free),
+            reduce(self.mass(), &free),
             free,
         )
     }
@@ -769,13 +769,25 @@ fn add_element(a: &mut SymBand, first: usize, ke: &[[f64; 4]; 4]) {
     }
 }
 
-fn reduce(a: &SymBand, free: &[usize]) -> SymBand {
-    let mut r = SymBand::zeros(free.len());
+/// `a` restricted to the rows and columns `free` (ascending), compacted in place: reduced row
+/// `ai` is read from row `free[ai] ≥ ai`, which no earlier reduced row has overwritten.
+fn reduce(mut a: SymBand, free: &[usize]) -> SymBand {
     for (ai, &gi) in free.iter().enumerate() {
-        for d in 0..=ai.min(HALF_BANDWIDTH) {
-            let gj = free[ai - d];
-            r.rows[ai][HALF_BANDWIDTH - d] = a.get(gi, gj);
+        let src = a.rows[gi];
+        // Away from constrained DOFs the band row is kept whole.
+        if ai >= HALF_BANDWIDTH && gi - free[ai - HALF_BANDWIDTH] == HALF_BANDWIDTH {
+            a.rows[ai] = src;
+            continue;
         }
+        let mut row = [0.0; HALF_BANDWIDTH + 1];
+        for d in 0..=ai.min(HALF_BANDWIDTH) {
+            let dg = gi - free[ai - d];
+            if dg <= HALF_BANDWIDTH {
+                row[HALF_BANDWIDTH - d] = src[HALF_BANDWIDTH - dg];
+            }
+        }
+        a.rows[ai] = row;
     }
-    r
+    a.rows.truncate(free.len());
+    a
 }

@@ -23,8 +23,13 @@
 //!   Sturm (inertia) check that
 //!   no mode below the k-th was missed (a single Lanczos vector cannot see a repeated eigenvalue,
 //!   e.g. the two rigid modes of a free-free link; the block size grows if one was), and a final
-//!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements one subspace-iteration step with
-//!   *refined* solves precedes it (below).
+//!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements ([`nested`]) it starts from the modes of
+//!   a mesh about 250 elements coarse on a subset of the nodes — the Galerkin projection of the
+//!   fine model, so its prolonged modes are already within its discretisation error — and needs
+//!   one step of blocked subspace iteration (one preconditioned CG step per vector) and a
+//!   Rayleigh–Ritz step, accepted by Temple's bound on each residual and a Sturm count; if that
+//!   does not verify (or more than 7 modes are asked for), one subspace-iteration step with
+//!   *refined* solves after fine-mesh Lanczos (below).
 //!
 //! In both, ω² of each returned mode is the Rayleigh quotient of its shape with the strain energy
 //! evaluated from element deformations ([`Link::energy_form`]), which keeps the low frequencies
@@ -36,13 +41,15 @@
 //! conjugate gradients on `K + σM` with `K` in its deformation form ([`Link::apply_stiffness`]),
 //! preconditioned by the banded factor (ω₁ to ~1e-15 at n = 10 000 after two iterations). Near a
 //! *free end* the pivots are σ·(segment mass) computed as differences of
-//! `EI/l³`-sized numbers; σ is raised tenfold until the factor is positive definite, and rigid
-//! mode shapes keep a measured relative contamination of ~4e-10 (n = 100), 1.5e-7 (n = 1000),
-//! 9e-6 (n = 10 000) for free-free; pinned-free at n = 10 000 is worse (~4e-4, its rigid mode then
-//! comes out with ω ≈ 1.5e-4 ω₁ instead of 0). A structure-preserving factorisation (elimination
-//! in element-deformation coordinates) would remove this; not done yet.
+//! `EI/l³`-sized numbers; σ is raised tenfold until the factor is positive definite, and on the
+//! single-mesh (Lanczos) path rigid mode shapes keep a measured relative contamination of ~4e-10
+//! (n = 100), 1.5e-7 (n = 1000) for free-free (9e-6 at n = 10 000, ~4e-4 pinned-free, before the
+//! nested iteration took over there). The nested iteration uses the factor only as a
+//! preconditioner of corrections, so its rigid modes stay rigid (2e-13 free-free, 4e-14
+//! pinned-free at n = 10 000, measured) and its frequencies carry no factor round-off.
 
 mod band;
+mod nested;
 
 use crate::fem::{FemError, Link, SymBand};
 use band::{BandLdlt, BandMul, PairSolve};
@@ -256,6 +263,26 @@ struct Prepared<'a> {
 }
 
 fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
+    prepare_with(link, None).map(|(p, _)| p)
+}
+
+/// The shift σ of [`prepare`] before any raise: `min EI / (m_total L³)`.
+fn base_shift(link: &Link) -> f64 {
+    let ei_min = link
+        .elements()
+        .iter()
+        .map(|e| e.section.ei())
+        .fold(f64::INFINITY, f64::min);
+    let len = link.length();
+    ei_min / (link.total_mass() * len * len * len)
+}
+
+/// [`prepare`], and with `sturm = Some(s)` the number of eigenvalues `ω² < s` (the inertia of
+/// `K − sM`), eliminated in the same loop as the first factor.
+fn prepare_with(
+    link: &Link,
+    sturm: Option<f64>,
+) -> Result<(Prepared<'_>, Option<usize>), ModalError> {
     let (k, m, free) = link.reduced();
     if free.is_empty() {
         return Err(ModalError::NoFreeDofs);
@@ -264,22 +291,15 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
     if let Some(i) = m.rows.iter().position(|r| !positive(r[3])) {
         return Err(ModalError::SingularMass { dof: free[i] });
     }
-    let ei_min = link
-        .elements()
-        .iter()
-        .map(|e| e.section.ei())
-        .fold(f64::INFINITY, f64::min);
-    let len = link.length();
-    let mut sigma = ei_min / (link.total_mass() * len * len * len);
-    // The factor of M (only to check it is positive definite) and the first one of K + σM are
-    // independent: computed together, their elimination chains overlap.
-    let ((fm, _), first) = BandLdlt::factor_two((&m, None), (&k, Some((sigma, &m))));
+    let mut sigma = base_shift(link);
+    // The factor of M (only to check it is positive definite, kept as a streaming elimination)
+    // and the Sturm count run in the loop of the first factor of K + σM: independent
+    // elimination chains that overlap.
+    let (first, (ratio, i), below) = band::factor_with_checks(&k, &m, sigma, sturm);
     let mut first = Some(first);
-    let (ratio, i) = fm.min_pivot_ratio(&m);
     if !positive(ratio - 1e-12) {
         return Err(ModalError::SingularMass { dof: free[i] });
     }
-    drop(fm);
     // Near a free end the pivots of K + σM are σ·(segment mass) computed as differences of
     // EI/l³-sized numbers; on very fine meshes round-off can make them negative. Raise σ until
     // the factor is positive definite (refinement in `solve` repairs the factor's accuracy).
@@ -305,26 +325,29 @@ fn prepare(link: &Link) -> Result<Prepared<'_>, ModalError> {
             }
         }
     };
-    Ok(Prepared {
-        link,
-        k,
-        mm: BandMul::new(&m),
-        m,
-        free_offset: free
-            .iter()
-            .enumerate()
-            .all(|(i, &g)| g == free[0] + i)
-            .then_some(free[0]),
-        free,
-        sigma,
-        fast: PairSolve::new(a),
-        // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
-        // like ε² n⁷ through rough components of the solves, faster near free ends); where
-        // `solve_many` is used, two preconditioned CG iterations follow the factor's solve
-        // (measured at n = 10 000: ω₁ to ~1e-15, free-free rigid modes rigid to ~2e-7; one
-        // iteration leaves 1e-12 and 1.4e-6).
-        refine: 2,
-    })
+    Ok((
+        Prepared {
+            link,
+            k,
+            mm: BandMul::new(&m),
+            m,
+            free_offset: free
+                .iter()
+                .enumerate()
+                .all(|(i, &g)| g == free[0] + i)
+                .then_some(free[0]),
+            free,
+            sigma,
+            fast: PairSolve::new(a),
+            // The plain factor keeps ω₁ to ~1e-13 up to a few thousand elements (its error grows
+            // like ε² n⁷ through rough components of the solves, faster near free ends); where
+            // `solve_many` is used, two preconditioned CG iterations follow the factor's solve
+            // (measured at n = 10 000: ω₁ to ~1e-15, free-free rigid modes rigid to ~2e-7; one
+            // iteration leaves 1e-12 and 1.4e-6).
+            refine: 2,
+        },
+        below,
+    ))
 }
 
 /// `x > 0`, false for NaN.
@@ -638,6 +661,10 @@ pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, Mo
     }
     Ok(assemble_model(link, modes))
 }
+
+/// Above this many elements the banded path needs refined solves (module docs), and tries the
+/// nested iteration of [`nested`] before fine-mesh Lanczos.
+const REFINED_MIN_ELEMENTS: usize = 2000;
 
 /// Smallest reduced dimension at which [`solve_dense`] looks for a few modes by Lanczos.
 const DENSE_KRYLOV_MIN: usize = 40;
@@ -1085,17 +1112,30 @@ fn rayleigh_ritz(p: &Prepared<'_>, vectors: &[Vec<f64>]) -> Result<Vec<Vec<f64>>
 /// Sturm check, Rayleigh–Ritz). Same conventions and output as [`solve_dense`]; small problems
 /// (fewer than `4 n_modes + 40` free DOFs) are handed to [`solve_dense`].
 pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalError> {
+    if link.n_elements() > REFINED_MIN_ELEMENTS
+        && let Some(modes) = nested::solve(link, n_modes)?
+    {
+        return Ok(assemble_model(link, modes));
+    }
     let p = prepare(link)?;
     let n = p.free.len();
     let k = check_count(n_modes, n)?;
     if n < 4 * k + 40 {
         return solve_dense(link, Some(k));
     }
+    Ok(assemble_model(link, lanczos(&p, k)?))
+}
+
+/// The first `k` modes by block Lanczos on the mesh of `p` itself (module docs), as
+/// `(ω, full shape)` pairs: the banded path below [`REFINED_MIN_ELEMENTS`] elements, and above it
+/// wherever the nested iteration does not apply or verify.
+fn lanczos(p: &Prepared<'_>, k: usize) -> Result<Vec<(f64, Vec<f64>)>, ModalError> {
+    let n = p.free.len();
     // Clean-up on fine meshes (below): a refined subspace-iteration step starts from M x.
-    let refined = link.n_elements() > 2000;
+    let refined = p.link.n_elements() > REFINED_MIN_ELEMENTS;
     let mut b = 1;
     let out = loop {
-        let out = krylov(&p, k, b, refined)?;
+        let out = krylov(p, k, b, refined)?;
         // Sturm check: count the eigenvalues below just above the k-th found one.
         let lam_k = 1.0 / out.theta[k - 1] - p.sigma;
         let s = lam_k.max(0.0) * (1.0 + 1e-6) + 1e-6 * p.sigma;
@@ -1110,26 +1150,24 @@ pub fn solve_banded(link: &Link, n_modes: usize) -> Result<ModalModel, ModalErro
     // meshes), then Rayleigh–Ritz; otherwise Rayleigh–Ritz alone. (No Rayleigh–Ritz before the
     // refined step: it would only rotate within the span that step maps.)
     let mut mx = std::vec![0.0; n];
-    let vecs = if refined {
+    let mut vecs = if refined {
         // The Lanczos step returned M x for its Ritz vectors x: one refined solve each.
         let mut vecs = out.vectors;
         p.solve_many(&mut vecs);
-        rayleigh_ritz(&p, &vecs)?
+        rayleigh_ritz(p, &vecs)?
     } else {
-        rayleigh_ritz(&p, &out.vectors)?
+        rayleigh_ritz(p, &out.vectors)?
     };
-    let mut vecs = vecs;
     let n_rigid = out
         .theta
         .iter()
         .filter(|&&t| t * p.sigma >= RIGID_MU_SIGMA)
         .count();
-    let modes = vecs
+    Ok(vecs
         .iter_mut()
         .enumerate()
         .map(|(r, x)| p.finish(x, r < n_rigid, &mut mx))
-        .collect();
-    Ok(assemble_model(link, modes))
+        .collect())
 }
 
 #[cfg(test)]
@@ -1257,15 +1295,24 @@ mod tests {
                 let (rows, neg_ref) = general(&k, shift, &m);
                 assert_eq!(f.rows, rows, "n_el {n_el}, shift {shift}");
                 assert_eq!(neg, neg_ref);
-                let ((fa, na), (fb, nb)) =
-                    BandLdlt::factor_two((&m, None), (&k, Some((shift, &m))));
-                assert_eq!(
-                    (fb.rows, nb),
-                    (f.rows.clone(), neg),
-                    "factor_two, shift {shift}"
-                );
-                let (fm, nm) = BandLdlt::factor(&m, None);
-                assert_eq!((fa.rows, na), (fm.rows, nm));
+                // The fused factor: the stored factor of K + σM and the two streaming
+                // eliminations (of M: smallest pivot ratio; of K − sM: negative pivots) equal
+                // the general loop's.
+                let sturm = -shift;
+                let ((fa, na), (ratio, at), below) =
+                    band::factor_with_checks(&k, &m, shift, Some(sturm));
+                assert_eq!((fa.rows, na), (f.rows.clone(), neg), "fused, shift {shift}");
+                let (fm, _) = general(&m, 0.0, &k);
+                let (ratio_ref, at_ref) = fm
+                    .iter()
+                    .zip(&m.rows)
+                    .enumerate()
+                    .map(|(i, (r, o))| (r[3] / o[3], i))
+                    .fold((f64::INFINITY, 0), |b, x| if x.0 < b.0 { x } else { b });
+                assert_eq!((ratio, at), (ratio_ref, at_ref), "mass check, n_el {n_el}");
+                let (_, below_ref) = general(&k, -sturm, &m);
+                assert_eq!(below, Some(below_ref), "Sturm count, shift {sturm}");
+                assert_eq!(band::factor_with_checks(&k, &m, shift, None).2, None);
                 if shift < 0.0 && n_el == 200 {
                     assert!(neg > 0, "the indefinite case must count negative pivots");
                 }
@@ -1315,5 +1362,92 @@ mod tests {
                 "vector {v}: plain {d_plain:e}, two {d_two:e}"
             );
         }
+    }
+
+    /// A non-uniform link with everything the coarse mesh must keep as nodes: three sections,
+    /// element lengths that vary, point masses, a spring and an interior support (custom DOFs).
+    pub(super) fn featured_link() -> Link {
+        use crate::fem::Element;
+        let els: Vec<Element> = (0..2400)
+            .map(|i| Element {
+                length: 0.001 + 1e-5 * (i % 7) as f64,
+                section: match i {
+                    0..=802 => Section::new(1.0, 0.2).unwrap(),
+                    803..=1706 => Section::new(2.5, 0.35).unwrap(),
+                    _ => Section::new(0.7, 0.1).unwrap(),
+                },
+            })
+            .collect();
+        let mut l = Link::from_elements(els, Boundary::Dofs(std::vec![0, 1, 2 * 1900])).unwrap();
+        l.add_point_mass(777, 0.05, 1e-5).unwrap();
+        l.add_point_mass(1500, 0.02, 0.0).unwrap();
+        l.add_spring(1234, 50.0, 0.3).unwrap();
+        l
+    }
+
+    /// The nested iteration (coarse-mesh start, blocked subspace iteration) and block Lanczos on
+    /// the fine mesh are two independent methods for the same modes: they must agree, on uniform
+    /// links of several boundary conditions (rigid modes included), on every block width, and on
+    /// a non-uniform link with masses, a spring and an interior support.
+    #[test]
+    fn nested_iteration_agrees_with_fine_lanczos() {
+        let cases: [(Link, usize); 5] = [
+            (link(2500, Boundary::ClampedFree), 5),
+            (link(2200, Boundary::PinnedPinned), 3),
+            (link(2100, Boundary::FreeFree), 4),
+            (link(3000, Boundary::ClampedPinned), 1),
+            (featured_link(), 6),
+        ];
+        for (l, k) in cases {
+            let nested = nested::solve(&l, k)
+                .unwrap()
+                .unwrap_or_else(|| panic!("nested iteration declined {:?}", l.boundary()));
+            let p = prepare(&l).unwrap();
+            let fine = lanczos(&p, k).unwrap();
+            assert_eq!(nested.len(), k);
+            for (r, ((wn, xn), (wl, xl))) in nested.iter().zip(&fine).enumerate() {
+                if *wl == 0.0 {
+                    assert_eq!(*wn, 0.0, "{:?} mode {r}: rigid", l.boundary());
+                    continue;
+                }
+                assert!(
+                    ((wn - wl) / wl).abs() < 1e-10,
+                    "{:?} mode {r}: ω {wn} vs {wl}",
+                    l.boundary()
+                );
+                // Up to sign: an antisymmetric mode has two extreme deflections of equal size,
+                // so the sign convention is decided by round-off.
+                let scale = xl.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                let diff = |sign: f64| {
+                    xn.iter()
+                        .zip(xl)
+                        .fold(0.0f64, |s, (a, b)| s.max((a - sign * b).abs()))
+                };
+                let diff = diff(1.0).min(diff(-1.0));
+                assert!(
+                    diff < 1e-6 * scale,
+                    "{:?} mode {r}: shape {diff:e}",
+                    l.boundary()
+                );
+            }
+        }
+    }
+
+    /// The nested iteration declines what it is not built for, and the public path still
+    /// answers: more modes than its widest block, and meshes with no coarser mesh.
+    #[test]
+    fn nested_iteration_declines_and_lanczos_answers() {
+        let l = link(2500, Boundary::ClampedFree);
+        assert!(nested::solve(&l, 8).unwrap().is_none());
+        let m = solve_banded(&l, 8).unwrap();
+        let k4 = solve_banded(&l, 4).unwrap();
+        for r in 0..4 {
+            assert!((m.omega[r] / k4.omega[r] - 1.0).abs() < 1e-10);
+        }
+        assert!(
+            nested::solve(&link(250, Boundary::ClampedFree), 3)
+                .unwrap()
+                .is_none()
+        );
     }
 }

@@ -278,11 +278,9 @@ fn modes_are_mass_and_stiffness_orthonormal() {
 
 #[test]
 fn rigid_body_modes_are_rigid_and_exactly_zero() {
-    // Pinned-free stops at n = 1000: at n = 10 000 its rigid mode keeps ~1e-4 relative
-    // contamination (round-off of the free-end pivots, see `modal` docs) and ω ≈ 1e-4 ω1.
     for (bc, rigid, ns) in [
         (Boundary::FreeFree, 2usize, &[3usize, 100, 1000, 10_000][..]),
-        (Boundary::PinnedFree, 1, &[3, 100, 1000][..]),
+        (Boundary::PinnedFree, 1, &[3, 100, 1000, 10_000][..]),
     ] {
         for &n in ns {
             let l = link(n, bc.clone());
@@ -300,12 +298,14 @@ fn rigid_body_modes_are_rigid_and_exactly_zero() {
                 let b = m.slope(k, 0);
                 let a = m.deflection(k, 0);
                 let scale = m.shape(k).iter().fold(0.0f64, |s, v| s.max(v.abs()));
-                // Round-off near a free end grows with n (module docs of `modal`): measured
-                // ~4e-10 at n = 100, 1.5e-7 at n = 1000, 9e-6 at n = 10 000.
+                // Round-off near a free end grows with n on the single-mesh path (module docs of
+                // `modal`): measured ~4e-10 at n = 100, 1.5e-7 at n = 1000. Above 2000 elements
+                // the rigid modes come from the coarse mesh (linear functions, prolonged exactly)
+                // and stay rigid to ~2e-13 (free-free) and ~4e-14 (pinned-free) at n = 10 000.
                 let tol = match n {
                     0..=999 => 1e-9,
-                    1000..=9999 => 1e-6,
-                    _ => 3e-5,
+                    1000..=2000 => 1e-6,
+                    _ => 1e-11,
                 };
                 for (j, &x) in m.node_x.iter().enumerate() {
                     assert!((m.slope(k, j) - b).abs() < tol * scale / LEN, "{bc} n={n}");

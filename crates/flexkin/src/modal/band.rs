@@ -3,6 +3,7 @@
 //! SPD, or — for the Sturm inertia check — factored only to count negative pivots).
 
 use crate::fem::SymBand;
+use std::cell::OnceCell;
 use std::vec::Vec;
 
 /// `a + shift·b` as band rows.
@@ -52,9 +53,16 @@ fn head_rows(rows: &mut [[f64; 4]]) -> usize {
 /// and re-reads made it several times slower). Returns 1 for a negative pivot.
 #[inline(always)]
 fn full_row(rows: &mut [[f64; 4]], i: usize) -> usize {
-    let (r1, r2, r3) = (rows[i - 1], rows[i - 2], rows[i - 3]);
+    let (row, negative) = eliminate(&rows[i - 3], &rows[i - 2], &rows[i - 1], rows[i]);
+    rows[i] = row;
+    negative
+}
+
+/// The elimination of one full-band row `a` given the three factored rows before it (`r3` the
+/// oldest): the new row `[L[i][i−3], L[i][i−2], L[i][i−1], D[i]]` and 1 for a negative pivot.
+#[inline(always)]
+fn eliminate(r3: &[f64; 4], r2: &[f64; 4], r1: &[f64; 4], a: [f64; 4]) -> ([f64; 4], usize) {
     let (d1, d2, d3) = (r1[3], r2[3], r3[3]);
-    let a = rows[i];
     // j = i − 3 (no k), j = i − 2 (k = i − 3), j = i − 1 (k = i − 3, i − 2).
     let l0 = a[0] / d3;
     let l1 = (a[1] - l0 * d3 * r2[2]) / d2;
@@ -67,8 +75,126 @@ fn full_row(rows: &mut [[f64; 4]], i: usize) -> usize {
     if d == 0.0 {
         d = f64::MIN_POSITIVE;
     }
-    rows[i] = [l0, l1, l2, d];
-    negative
+    ([l0, l1, l2, d], negative)
+}
+
+/// An elimination that keeps only its last three rows: the negative-pivot count (Sylvester
+/// inertia) and the smallest pivot relative to the matrix's own diagonal, without storing the
+/// factor. Rows are fed in order; each result equals [`BandLdlt::factor`]'s.
+struct Streaming {
+    /// The last three factored rows (oldest first); the raw head rows until three are in.
+    last: [[f64; 4]; 3],
+    i: usize,
+    negatives: usize,
+    min_ratio: (f64, usize),
+}
+
+impl Streaming {
+    fn new() -> Self {
+        Self {
+            last: [[0.0; 4]; 3],
+            i: 0,
+            negatives: 0,
+            min_ratio: (f64::INFINITY, 0),
+        }
+    }
+
+    fn record(&mut self, i: usize, raw_diag: f64, row: &[f64; 4]) {
+        let ratio = if raw_diag > 0.0 {
+            row[3] / raw_diag
+        } else {
+            -1.0
+        };
+        if ratio < self.min_ratio.0 {
+            self.min_ratio = (ratio, i);
+        }
+    }
+
+    /// Factors the buffered head rows (`h ≤ 3` of them) by [`head_rows`].
+    fn flush_head(&mut self, h: usize) {
+        let raw = self.last;
+        let mut head = raw;
+        self.negatives += head_rows(&mut head[..h]);
+        for i in 0..h {
+            self.record(i, raw[i][3], &head[i]);
+        }
+        self.last = head;
+    }
+
+    #[inline(always)]
+    fn push(&mut self, a: [f64; 4]) {
+        if self.i < 3 {
+            self.last[self.i] = a;
+            self.i += 1;
+            if self.i == 3 {
+                self.flush_head(3);
+            }
+            return;
+        }
+        let (row, neg) = eliminate(&self.last[0], &self.last[1], &self.last[2], a);
+        self.record(self.i, a[3], &row);
+        self.negatives += neg;
+        self.last = [self.last[1], self.last[2], row];
+        self.i += 1;
+    }
+
+    /// Negative pivots and smallest pivot ratio once every row is in.
+    fn finish(mut self) -> (usize, (f64, usize)) {
+        if self.i < 3 {
+            self.flush_head(self.i);
+        }
+        (self.negatives, self.min_ratio)
+    }
+}
+
+/// The factor of `k + σ m` (stored, with its negative-pivot count) computed in one loop with
+/// two streaming eliminations whose dependent chains overlap with it: of `m` (its smallest pivot
+/// ratio and index, the mass-definiteness check) and, if `sturm = Some(s)`, of `k − s m` (its
+/// negative-pivot count: the eigenvalues below `s`).
+pub(crate) fn factor_with_checks(
+    k: &SymBand,
+    m: &SymBand,
+    sigma: f64,
+    sturm: Option<f64>,
+) -> ((BandLdlt, usize), (f64, usize), Option<usize>) {
+    let mut rows = shifted_rows(k, Some((sigma, m)));
+    let n = rows.len();
+    let mut negatives = head_rows(&mut rows);
+    let mut mass = Streaming::new();
+    let mut below = Streaming::new();
+    let s = sturm.unwrap_or(0.0);
+    let shifted = |i: usize| {
+        let (kr, mr) = (&k.rows[i], &m.rows[i]);
+        [
+            kr[0] - s * mr[0],
+            kr[1] - s * mr[1],
+            kr[2] - s * mr[2],
+            kr[3] - s * mr[3],
+        ]
+    };
+    for i in 0..n.min(3) {
+        mass.push(m.rows[i]);
+        if sturm.is_some() {
+            below.push(shifted(i));
+        }
+    }
+    if sturm.is_some() {
+        for i in 3..n {
+            negatives += full_row(&mut rows, i);
+            mass.push(m.rows[i]);
+            below.push(shifted(i));
+        }
+    } else {
+        for i in 3..n {
+            negatives += full_row(&mut rows, i);
+            mass.push(m.rows[i]);
+        }
+    }
+    (
+        (BandLdlt { rows }, negatives),
+        mass.finish().1,
+        sturm.map(|_| below.finish().0),
+    )
 }
 
 /// `A = L D Lᵀ` with unit lower-triangular banded `L`: `rows[i][3 - d]` holds `L[i][i - d]`,
@@ -81,7 +207,7 @@ pub(crate) struct BandLdlt {
 impl BandLdlt {
     /// Factors `a + shift·b` (`b` optional). Returns the factor and the number of negative
     /// pivots (Sylvester inertia). A zero pivot is replaced by a tiny positive one so the count
-    /// stays defined; callers that need definiteness check [`Self::min_pivot_ratio`].
+    /// stays defined; callers that need definiteness check the pivots.
     pub(crate) fn factor(a: &SymBand, shifted: Option<(f64, &SymBand)>) -> (Self, usize) {
         let mut rows = shifted_rows(a, shifted);
         let n = rows.len();
@@ -90,40 +216,6 @@ impl BandLdlt {
             negatives += full_row(&mut rows, i);
         }
         (Self { rows }, negatives)
-    }
-
-    /// [`Self::factor`] of two matrices of the same order at once (each result identical to its
-    /// own `factor`): the elimination is a dependent chain through each row's pivot, and two
-    /// independent chains in one loop overlap.
-    pub(crate) fn factor_two(
-        a: (&SymBand, Option<(f64, &SymBand)>),
-        b: (&SymBand, Option<(f64, &SymBand)>),
-    ) -> ((Self, usize), (Self, usize)) {
-        if a.0.dim() != b.0.dim() {
-            return (Self::factor(a.0, a.1), Self::factor(b.0, b.1));
-        }
-        let mut ra = shifted_rows(a.0, a.1);
-        let mut rb = shifted_rows(b.0, b.1);
-        let n = ra.len();
-        let mut na = head_rows(&mut ra);
-        let mut nb = head_rows(&mut rb);
-        for i in 3..n {
-            na += full_row(&mut ra, i);
-            nb += full_row(&mut rb, i);
-        }
-        ((Self { rows: ra }, na), (Self { rows: rb }, nb))
-    }
-
-    /// Smallest pivot relative to the original diagonal `diag[i]`, and its index.
-    pub(crate) fn min_pivot_ratio(&self, orig: &SymBand) -> (f64, usize) {
-        let mut best = (f64::INFINITY, 0);
-        for (i, (r, o)) in self.rows.iter().zip(&orig.rows).enumerate() {
-            let ratio = if o[3] > 0.0 { r[3] / o[3] } else { -1.0 };
-            if ratio < best.0 {
-                best = (ratio, i);
-            }
-        }
-        best
     }
 
     /// Solves `A x = b` in place.
@@ -288,6 +380,72 @@ impl BandMul {
     }
 }
 
+impl BandMul {
+    /// `Y = A X` for a block of `B` vectors stored row-interleaved (`x[i][j]` is entry `i` of
+    /// vector `j`), each column summed in the order of [`Self::mul_vec`].
+    pub(crate) fn mul_block<const B: usize>(&self, x: &[[f64; B]], y: &mut [[f64; B]]) {
+        let g = &self.diag;
+        let n = g[3].len();
+        debug_assert!(x.len() == n && y.len() == n);
+        let edge = |i: usize| {
+            let mut acc = [0.0; B];
+            for j in 0..B {
+                acc[j] = g[3][i] * x[i][j];
+            }
+            for d in 1..=3 {
+                if i >= d {
+                    let (c, xr) = (g[3 - d][i], &x[i - d]);
+                    for j in 0..B {
+                        acc[j] += c * xr[j];
+                    }
+                }
+                if i + d < n {
+                    let (c, xr) = (g[3 - d][i + d], &x[i + d]);
+                    for j in 0..B {
+                        acc[j] += c * xr[j];
+                    }
+                }
+            }
+            acc
+        };
+        if n < 8 {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = edge(i);
+            }
+            return;
+        }
+        for i in (0..3).chain(n - 3..n) {
+            y[i] = edge(i);
+        }
+        // Rows 3..n−3: the same sums (centre, then the ∓d pairs) without bounds tests.
+        let m = n - 6;
+        let (d0, l1, l2, l3) = (
+            &g[3][3..3 + m],
+            &g[2][3..3 + m],
+            &g[1][3..3 + m],
+            &g[0][3..3 + m],
+        );
+        let (u1, u2, u3) = (&g[2][4..4 + m], &g[1][5..5 + m], &g[0][6..6 + m]);
+        let xw = x.windows(7);
+        for (i, (yi, w)) in y[3..3 + m].iter_mut().zip(xw).enumerate() {
+            let mut acc = [0.0; B];
+            for j in 0..B {
+                acc[j] = d0[i] * w[3][j];
+                acc[j] += l1[i] * w[2][j];
+                acc[j] += u1[i] * w[4][j];
+                acc[j] += l2[i] * w[1][j];
+                acc[j] += u2[i] * w[5][j];
+                acc[j] += l3[i] * w[0][j];
+                acc[j] += u3[i] * w[6][j];
+            }
+            *yi = acc;
+        }
+    }
+}
+
+/// Forward and backward pair coefficients of [`PairSolve`].
+type PairTables = (Vec<[f64; 8]>, Vec<[f64; 8]>);
+
 /// The solve of a [`BandLdlt`] rearranged two rows at a time, for the latency-bound single
 /// right-hand-side solves of the Lanczos iteration.
 ///
@@ -304,43 +462,54 @@ pub(crate) struct PairSolve {
     /// The factor itself (its first and last rows are solved one at a time).
     pub(crate) f: BandLdlt,
     /// Forward pairs starting at row `3 + 2p`: `[a_i, b_i, c_i, c_{i+1}, c_{i+1} a_i,
-    /// c_{i+1} b_i − a_{i+1}, c_{i+1} c_i − b_{i+1}, 0]`.
-    fwd: Vec<[f64; 8]>,
-    /// Backward pairs ending at row `i − 1`, `i = n − 4 − 2p`, coefficients on `x_{i+1..=i+3}`:
+    /// c_{i+1} b_i − a_{i+1}, c_{i+1} c_i − b_{i+1}, 0]`; then backward pairs ending at row
+    /// `i − 1`, `i = n − 4 − 2p`, coefficients on `x_{i+1..=i+3}`:
     /// `[e, f, g, e', e' e − f', e' f − g', e' g, 0]` with `e = L[i+1][i]`, `f = L[i+2][i]`,
     /// `g = L[i+3][i]` and the primed ones for row `i − 1`.
-    bwd: Vec<[f64; 8]>,
+    pairs: OnceCell<PairTables>,
 }
 
 impl PairSolve {
     pub(crate) fn new(f: BandLdlt) -> Self {
-        let rows = &f.rows;
-        let n = rows.len();
-        let inv_d = rows.iter().map(|r| 1.0 / r[3]).collect();
-        let mut fwd = Vec::new();
-        let mut i = 3;
-        while i + 1 < n {
-            let (r, s) = (&rows[i], &rows[i + 1]);
-            let (a, b, c) = (r[0], r[1], r[2]);
-            let (a1, b1, c1) = (s[0], s[1], s[2]);
-            fwd.push([a, b, c, c1, c1 * a, c1 * b - a1, c1 * c - b1, 0.0]);
-            i += 2;
+        let inv_d = f.rows.iter().map(|r| 1.0 / r[3]).collect();
+        Self {
+            inv_d,
+            f,
+            pairs: OnceCell::new(),
         }
-        let mut bwd = Vec::new();
-        if n >= 8 {
-            // Pair (i, i − 1) for i = n − 4, n − 6, … ≥ 1; row 0 alone if left over.
-            let mut i = n - 4;
-            while i >= 1 {
-                let (e, f, g) = (rows[i + 1][2], rows[i + 2][1], rows[i + 3][0]);
-                let (e1, f1, g1) = (rows[i][2], rows[i + 1][1], rows[i + 2][0]);
-                bwd.push([e, f, g, e1, e1 * e - f1, e1 * f - g1, e1 * g, 0.0]);
-                if i < 3 {
-                    break;
-                }
-                i -= 2;
+    }
+
+    /// The paired coefficients (built on the first single solve: the blocked solves of the
+    /// nested iteration never need them).
+    fn pairs(&self) -> &PairTables {
+        self.pairs.get_or_init(|| {
+            let rows = &self.f.rows;
+            let n = rows.len();
+            let mut fwd = Vec::new();
+            let mut i = 3;
+            while i + 1 < n {
+                let (r, s) = (&rows[i], &rows[i + 1]);
+                let (a, b, c) = (r[0], r[1], r[2]);
+                let (a1, b1, c1) = (s[0], s[1], s[2]);
+                fwd.push([a, b, c, c1, c1 * a, c1 * b - a1, c1 * c - b1, 0.0]);
+                i += 2;
             }
-        }
-        Self { inv_d, f, fwd, bwd }
+            let mut bwd = Vec::new();
+            if n >= 8 {
+                // Pair (i, i − 1) for i = n − 4, n − 6, … ≥ 1; row 0 alone if left over.
+                let mut i = n - 4;
+                while i >= 1 {
+                    let (e, f, g) = (rows[i + 1][2], rows[i + 2][1], rows[i + 3][0]);
+                    let (e1, f1, g1) = (rows[i][2], rows[i + 1][1], rows[i + 2][0]);
+                    bwd.push([e, f, g, e1, e1 * e - f1, e1 * f - g1, e1 * g, 0.0]);
+                    if i < 3 {
+                        break;
+                    }
+                    i -= 2;
+                }
+            }
+            (fwd, bwd)
+        })
     }
 
     /// Solves `A x = b` in place (`n ≥ 8`; smaller systems go through the row-by-row solve).
@@ -361,7 +530,8 @@ impl PairSolve {
         // Forward, two rows per step; (p, q, r) = (v_{i−3}, v_{i−2}, v_{i−1}).
         let (mut p, mut q, mut r) = (x[0], x[1], x[2]);
         let mut i = 3;
-        for c in &self.fwd {
+        let (fwd, bwd) = self.pairs();
+        for c in fwd {
             let (xi, xj) = (x[i], x[i + 1]);
             let vi = xi - c[0] * p - c[1] * q - c[2] * r;
             let vj = (xj - c[3] * xi) + c[4] * p + c[5] * q + c[6] * r;
@@ -387,7 +557,7 @@ impl PairSolve {
         x[n - 3] = u0;
         let (mut u, mut s, mut t) = (u0, s0, t0);
         let mut i = n - 4;
-        for c in &self.bwd {
+        for c in bwd {
             let (yi, yj) = (x[i] * id[i], x[i - 1] * id[i - 1]);
             let xi = yi - c[0] * u - c[1] * s - c[2] * t;
             let xj = (yj - c[3] * yi) + c[4] * u + c[5] * s + c[6] * t;
@@ -398,7 +568,7 @@ impl PairSolve {
             u = xj;
             i = i.saturating_sub(2);
         }
-        if n - 4 == 2 * self.bwd.len() {
+        if n - 4 == 2 * bwd.len() {
             // Row 0 left over.
             x[0] = x[0] * id[0] - rows[1][2] * u - rows[2][1] * s - rows[3][0] * t;
         }
@@ -419,7 +589,7 @@ impl PairSolve {
     /// entry `i` of right-hand side `j`), each column by exactly the operations of
     /// [`Self::solve_rows`]; the interleaving turns the latency-bound recurrence of one solve
     /// into `B` independent chains that overlap.
-    fn solve_interleaved<const B: usize>(&self, x: &mut [[f64; B]]) {
+    pub(crate) fn solve_interleaved<const B: usize>(&self, x: &mut [[f64; B]]) {
         let rows = &self.f.rows;
         let n = rows.len();
         debug_assert_eq!(x.len(), n);
