@@ -275,6 +275,12 @@ impl<'a, 'p, const B: usize> Ops<'a, 'p, B> {
         x.get(self.pos[g]).copied().unwrap_or([0.0; B])
     }
 
+    fn set(&self, y: &mut [[f64; B]], g: usize, v: [f64; B]) {
+        if let Some(r) = y.get_mut(self.pos[g]) {
+            *r = v;
+        }
+    }
+
     fn add(&self, y: &mut [[f64; B]], g: usize, v: &[f64; B]) {
         if let Some(r) = y.get_mut(self.pos[g]) {
             for j in 0..B {
@@ -315,9 +321,9 @@ impl<'a, 'p, const B: usize> Ops<'a, 'p, B> {
     /// vector's strain energy form `xᵀ K x` from element deformations (as
     /// [`Link::energy_form`]).
     fn stiffness(&self, x: &[[f64; B]], y: &mut [[f64; B]]) -> [f64; B] {
-        y.iter_mut().for_each(|r| *r = [0.0; B]);
         let mut energy = [0.0; B];
-        // Node e receives (−v, m1) from element e − 1 and (v, m0) from element e.
+        // Node e receives (−v, m1) from element e − 1 and (v, m0) from element e: each node's
+        // two entries are complete, and written once, when element e is done (no zeroing pass).
         let mut carry = ([0.0; B], [0.0; B]);
         for (e, &[c, inv_l]) in self.els.iter().enumerate() {
             let (xe, base) = self.load(x, e);
@@ -334,21 +340,19 @@ impl<'a, 'p, const B: usize> Ops<'a, 'p, B> {
             }
             match base {
                 Some(b) => {
-                    for j in 0..B {
-                        y[b][j] += fw[j];
-                        y[b + 1][j] += ft[j];
-                    }
+                    y[b] = fw;
+                    y[b + 1] = ft;
                 }
                 None => {
-                    self.add(y, 2 * e, &fw);
-                    self.add(y, 2 * e + 1, &ft);
+                    self.set(y, 2 * e, fw);
+                    self.set(y, 2 * e + 1, ft);
                 }
             }
             carry = next;
         }
         let last = self.els.len();
-        self.add(y, 2 * last, &carry.0);
-        self.add(y, 2 * last + 1, &carry.1);
+        self.set(y, 2 * last, carry.0);
+        self.set(y, 2 * last + 1, carry.1);
         for &(g, kg) in &self.springs {
             let xg = self.get(x, g);
             let mut f = [0.0; B];
