@@ -1364,6 +1364,33 @@ mod tests {
         }
     }
 
+    /// The blocked M-product of the nested iteration equals the single-vector one column by
+    /// column (to round-off: the interior rows sum in another order), edges and tiny orders
+    /// included.
+    #[test]
+    fn blocked_mass_product_equals_single_products() {
+        for n_el in [2usize, 3, 50] {
+            let l = link(n_el, Boundary::PinnedPinned);
+            let (_, m, _) = l.reduced();
+            let mm = BandMul::new(&m);
+            let n = m.dim();
+            let cols = vectors(n, 6);
+            let block: Vec<[f64; 6]> = (0..n)
+                .map(|i| core::array::from_fn(|j| cols[j][i]))
+                .collect();
+            let mut out = std::vec![[0.0; 6]; n];
+            mm.mul_block(&block, &mut out);
+            let mut y = std::vec![0.0; n];
+            for (j, c) in cols.iter().enumerate() {
+                mm.mul_vec(c, &mut y);
+                let scale = y.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                for i in 0..n {
+                    assert!((out[i][j] - y[i]).abs() <= 1e-14 * scale, "n {n}, row {i}");
+                }
+            }
+        }
+    }
+
     /// A non-uniform link with everything the coarse mesh must keep as nodes: three sections,
     /// element lengths that vary, point masses, a spring and an interior support (custom DOFs).
     pub(super) fn featured_link() -> Link {

@@ -382,7 +382,8 @@ impl BandMul {
 
 impl BandMul {
     /// `Y = A X` for a block of `B` vectors stored row-interleaved (`x[i][j]` is entry `i` of
-    /// vector `j`), each column summed in the order of [`Self::mul_vec`].
+    /// vector `j`): [`Self::mul_vec`] for each column up to round-off (the interior rows sum the
+    /// centre first, then the ∓d pairs, as the edge rows of both do).
     pub(crate) fn mul_block<const B: usize>(&self, x: &[[f64; B]], y: &mut [[f64; B]]) {
         let g = &self.diag;
         let n = g[3].len();
