@@ -621,7 +621,9 @@ impl GainMatrix {
     }
 
     /// `q_f = G y` for measurements `y` (allocating convenience for offline use). Errors on a
-    /// wrong length or non-finite entry.
+    /// wrong length ([`EstimatorError::BadDimension`] with the length given), a non-finite entry,
+    /// or finite entries whose product overflows ([`EstimatorError::Overflow`], as
+    /// [`Estimator::step`] reports it).
     pub fn estimate(&self, y: &[f64]) -> Result<Vec<f64>, EstimatorError> {
         let k = self.n_measurements();
         if y.len() != k {
@@ -630,9 +632,14 @@ impl GainMatrix {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(EstimatorError::NonFiniteInput { index });
         }
-        Ok((0..self.n_dof)
+        let q: Vec<f64> = (0..self.n_dof)
             .map(|d| self.row_in_range(d).iter().zip(y).map(|(g, v)| g * v).sum())
-            .collect())
+            .collect();
+        if q.iter().all(|v| v.is_finite()) {
+            Ok(q)
+        } else {
+            Err(EstimatorError::Overflow)
+        }
     }
 
     /// The gains as a fixed-size array `G[dof][measurement]` for [`Estimator::new`].

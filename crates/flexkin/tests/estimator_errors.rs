@@ -89,6 +89,25 @@ fn non_finite_samples_are_rejected_and_state_kept() {
     );
 }
 
+/// `GainMatrix::estimate`, the offline path, refuses what `Estimator::step` refuses: a wrong
+/// length, a non-finite measurement, and finite measurements whose product with the gains
+/// overflows (instead of returning ±inf).
+#[test]
+fn offline_gain_product_refuses_overflow() {
+    let m = platen();
+    // The slope at the first interior node is smaller than the tip's: gains above 1 there.
+    let g = design_gains(&m, &[0], &[Measurement::Slope { node: 1 }]).unwrap();
+    assert!((0..g.n_dof()).any(|d| g.row(d).unwrap()[0].abs() > 1.0));
+    let q = g.estimate(&[1e-3]).unwrap();
+    assert!(q.iter().all(|v| v.is_finite()));
+    assert_eq!(g.estimate(&[f64::MAX]), Err(EstimatorError::Overflow));
+    assert_eq!(
+        g.estimate(&[f64::NAN]),
+        Err(EstimatorError::NonFiniteInput { index: 0 })
+    );
+    assert!(g.estimate(&[1e-3, 0.0]).is_err());
+}
+
 #[test]
 fn invalid_designs_are_typed_errors() {
     let m = platen();
