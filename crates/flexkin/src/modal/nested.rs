@@ -197,7 +197,7 @@ struct Ops<'a, 'p, const B: usize> {
     els: Vec<[f64; 2]>,
     /// Free-DOF index of each nodal DOF (`usize::MAX` if constrained).
     pos: Vec<usize>,
-    /// Elements `fast.0..fast.1` have all four DOFs free, at free indices `2e + fast.2 ..`.
+    /// Elements `fast.0..fast.1` have all four DOFs free, at free indices `2e − fast.2 ..`.
     fast: (usize, usize, usize),
     /// Nodal DOFs with a spring to ground and its stiffness.
     springs: Vec<(usize, f64)>,
@@ -244,9 +244,10 @@ impl<'a, 'p, const B: usize> Ops<'a, 'p, B> {
                 e += 1;
                 continue;
             }
-            let shift = pos[2 * e] - 2 * e;
+            // Free indices never exceed nodal DOF indices: the shift is `2e − free index ≥ 0`.
+            let shift = 2 * e - pos[2 * e];
             let lo = e;
-            while e < els.len() && consecutive(e) && pos[2 * e] - 2 * e == shift {
+            while e < els.len() && consecutive(e) && 2 * e - pos[2 * e] == shift {
                 e += 1;
             }
             if e - lo > fast.1 - fast.0 {
@@ -295,7 +296,7 @@ impl<'a, 'p, const B: usize> Ops<'a, 'p, B> {
     fn load(&self, x: &[[f64; B]], e: usize) -> ([[f64; B]; 4], Option<usize>) {
         let (lo, hi, shift) = self.fast;
         if e >= lo && e < hi {
-            let b = 2 * e + shift;
+            let b = 2 * e - shift;
             let s = &x[b..b + 4];
             ([s[0], s[1], s[2], s[3]], Some(b))
         } else {
