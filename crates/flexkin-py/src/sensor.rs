@@ -498,18 +498,11 @@ impl VirtualSensor {
             }
             a.check_finite()?;
             let data = a.data();
-            let q = self
-                .gm
-                .estimate(&data)
-                .map_err(|e| estimator_err("VirtualSensor.estimate", &e))?;
-            // Finite inputs can still overflow a gain product; refuse it as the batch does
-            // rather than hand back infinities.
-            if q.iter().any(|v| !v.is_finite()) {
-                return Err(estimator_err(
-                    &format!("VirtualSensor.estimate: argument '{name}'"),
-                    &EstimatorError::Overflow,
-                ));
-            }
+            // Finite inputs can still overflow a gain product: the core refuses it, as the
+            // batch does, and the message names the argument.
+            let q = self.gm.estimate(&data).map_err(|e| {
+                estimator_err(&format!("VirtualSensor.estimate: argument '{name}'"), &e)
+            })?;
             let n = self.n_nodes;
             out.set_item(format!("tip_deflection{key}"), q[2 * n - 2])?;
             let w: Vec<f64> = q.iter().step_by(2).copied().collect();
