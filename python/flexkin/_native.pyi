@@ -513,7 +513,7 @@ class VirtualSensor:
 IntArray = npt.NDArray[np.int64]
 
 class Derivatives(TypedDict):
-    """Output of :meth:`Differentiator.differentiate`."""
+    """Output of :meth:`Differentiator.differentiate` and :meth:`ModalObserver.differentiate`."""
 
     angle: FloatArray
     rate: FloatArray
@@ -622,6 +622,90 @@ class Differentiator:
             ``angle``, ``rate``, ``acc`` of shape (samples − window + 1, ...), output ``i``
             referring to sample ``index[i] = i + window − 1 − lag`` (int64, shape (M,)), and
             ``delay`` in s. The first ``window − 1`` samples give no output (nothing is padded).
+        """
+
+class ModalObserver:
+    """Steady-state Kalman observer of 1–3 link modes from one encoder (``flexkin::encoder::
+    ModalKalman``): each mode an oscillator ``η̈ = −ω² η − 2ζω η̇ + a``, ``a`` white modal
+    acceleration noise of intensity ``accel_noise`` (rad·s^-3/2), the encoder reading
+    ``Σ η + v`` with ``v`` the quantisation (``quantum² / 12``) plus optional extra noise.
+    Outputs at the newest sample, **no delay**: angle ``Σ η`` (rad), rate ``Σ η̇`` (rad/s) and
+    the model's acceleration ``Σ (−ω² η − 2ζω η̇)`` (rad/s²) — motion outside the modelled modes is
+    attributed to the nearest mode, not differentiated. The first count initialises the lowest
+    mode; a start-up transient of :meth:`settling_samples` follows. Larger ``accel_noise`` widens
+    the bandwidth around each ω and raises the noise gain."""
+
+    def __init__(
+        self,
+        frequencies_hz: Sequence[float],
+        quantum: float,
+        sample_rate: float,
+        *,
+        accel_noise: float | Sequence[float],
+        damping: float | Sequence[float] | None = None,
+        noise_counts: float = 0.0,
+    ) -> None:
+        """Args: the modes' natural frequencies in Hz (1 to 3, each ≥ 0 and below Nyquist; 0
+        gives a constant-velocity part), the encoder quantum in rad per count, the sample rate in
+        Hz, the modal acceleration noise intensity per mode (or one for all, > 0), damping ratios
+        in [0, 1) (default 0), extra Gaussian encoder noise in counts (≥ 0).
+
+        Raises:
+            InvalidParameterError: a value out of range, or not 1–3 modes.
+            ShapeError: ``damping`` or ``accel_noise`` with a length other than the mode count.
+        """
+
+    @staticmethod
+    def for_encoder(
+        encoder: Encoder,
+        frequencies_hz: Sequence[float],
+        *,
+        accel_noise: float | Sequence[float],
+        damping: float | Sequence[float] | None = None,
+    ) -> ModalObserver:
+        """An observer matched to ``encoder``'s quantum, sample rate and noise."""
+
+    @property
+    def frequencies_hz(self) -> list[float]:
+        """The modes' natural frequencies, Hz."""
+    @property
+    def n_modes(self) -> int:
+        """Number of modes."""
+    @property
+    def sample_rate(self) -> float:
+        """Sample rate, Hz."""
+    @property
+    def quantum(self) -> float:
+        """Quantum, rad per count."""
+    @property
+    def delay(self) -> float:
+        """Delay of the output: 0 s."""
+
+    def gain(self) -> FloatArray:
+        """Steady-state gain per rad of innovation, state order ``[η0, η̇0, η1, η̇1, …]``, shape
+        (2 n_modes,)."""
+
+    def settling_samples(self, tolerance: float) -> int:
+        """Samples until the observer's state impulse response has decayed to ``tolerance`` of
+        its peak (the start-up and disturbance settling time).
+
+        Raises:
+            InvalidParameterError: a tolerance outside (0, 1), or no decay within 10⁶ samples.
+        """
+
+    def response_error(self, d: int, omega: float) -> float:
+        """Bias of output ``d`` (0 angle, 1 rate, 2 acceleration) for a unit-amplitude sinusoid
+        of circular frequency ``omega`` (rad/s), in rad/s^d: zero at the modelled frequencies of
+        an undamped model."""
+
+    def differentiate(self, counts: IntArray) -> Derivatives:
+        """Angle (rad), rate (rad/s) and acceleration (rad/s²) at every sample from int64 counts
+        shaped (samples,) or (samples, links); each link runs its own observer from a fresh
+        state.
+
+        Returns:
+            ``angle``, ``rate``, ``acc`` of the input's shape, ``index = arange(samples)``
+            (int64) and ``delay = 0.0``.
         """
 
 class LoopReadings(TypedDict, total=False):

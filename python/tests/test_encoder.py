@@ -1,5 +1,6 @@
-"""flexkin.Encoder and flexkin.Differentiator against independent truth: the quantisation bound,
-exactness of the Savitzky–Golay fit on polynomials, and a numpy least-squares fit."""
+"""flexkin.Encoder, flexkin.Differentiator and flexkin.ModalObserver against independent truth:
+the quantisation bound, exactness of the Savitzky–Golay fit on polynomials, a numpy least-squares
+fit, analytic derivatives of the observer's own modes, and its frequency response off them."""
 
 import math
 
@@ -88,3 +89,92 @@ def test_encoder_errors() -> None:
         flexkin.Differentiator.for_encoder(enc, window=5, lag=5)
     with pytest.raises(flexkin.InvalidParameterError, match="order"):
         flexkin.Differentiator.for_encoder(enc, window=5, order=5)
+
+
+def _two_tone(n: int, fs: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+    f1, f2 = 15.42, 96.94
+    w1, w2 = 2 * np.pi * f1, 2 * np.pi * f2
+    t = np.arange(n) / fs
+    a1, a2 = 2e-3, 2e-4
+    th = a1 * np.sin(w1 * t + 0.3) + a2 * np.sin(w2 * t + 1.1)
+    rate = a1 * w1 * np.cos(w1 * t + 0.3) + a2 * w2 * np.cos(w2 * t + 1.1)
+    acc = -a1 * w1**2 * np.sin(w1 * t + 0.3) - a2 * w2**2 * np.sin(w2 * t + 1.1)
+    return th, rate, acc, f1, f2
+
+
+def test_modal_observer_is_exact_on_its_modes_without_delay() -> None:
+    # A sum of the modelled (undamped) modes is in the observer's model: once the start-up
+    # transient has decayed, its rate and acceleration are the analytic derivatives, at the
+    # newest sample (no delay). A 2^40-count encoder makes quantisation negligible (5.7e-12 rad).
+    fs = 1000.0
+    enc = flexkin.Encoder(2**40, fs)
+    _, _, _, f1, f2 = _two_tone(1, fs)
+    obs = flexkin.ModalObserver.for_encoder(enc, [f1, f2], accel_noise=1.0)
+    assert (obs.n_modes, obs.delay, obs.sample_rate) == (2, 0.0, fs)
+    assert obs.gain().shape == (4,)
+    skip = obs.settling_samples(1e-9)
+    assert 0 < skip < 1000
+    th, rate, acc, _, _ = _two_tone(skip + 2000, fs)
+    out = obs.differentiate(enc.read(th))
+    np.testing.assert_array_equal(out["index"], np.arange(skip + 2000))
+    s = slice(skip, None)
+    assert np.max(np.abs(out["rate"][s] - rate[s])) < 1e-6 * np.max(np.abs(rate))
+    assert np.max(np.abs(out["acc"][s] - acc[s])) < 1e-6 * np.max(np.abs(acc))
+    assert abs(obs.response_error(1, 2 * np.pi * f1)) < 1e-9
+
+
+def test_modal_observer_off_model_error_is_its_frequency_response() -> None:
+    # Off the modelled frequencies the steady-state error is a sinusoid whose amplitude the
+    # observer's frequency response predicts (a second, frequency-domain computation).
+    fs = 1000.0
+    enc = flexkin.Encoder(2**40, fs)
+    obs = flexkin.ModalObserver.for_encoder(enc, [15.42], accel_noise=1.0, damping=0.01)
+    skip = obs.settling_samples(1e-9)
+    w = 2 * np.pi * 15.42 * 1.3
+    t = np.arange(skip + 4000) / fs
+    out = obs.differentiate(enc.read(2e-3 * np.sin(w * t)))
+    err = out["rate"][skip:] - 2e-3 * w * np.cos(w * t[skip:])
+    predicted = 2e-3 * obs.response_error(1, w)
+    assert predicted > 1e-4
+    assert np.max(np.abs(err)) == pytest.approx(predicted, rel=2e-3)
+
+
+def test_modal_observer_links_run_independently() -> None:
+    fs = 1000.0
+    enc = flexkin.Encoder(2**20, fs)
+    obs = flexkin.ModalObserver([15.42, 96.94], enc.quantum, fs, accel_noise=[1.0, 2.0])
+    th, _, _, _, _ = _two_tone(500, fs)
+    counts = enc.read(np.stack([th, 0.5 * th, -th], axis=1))
+    both = obs.differentiate(counts)
+    assert both["rate"].shape == (500, 3)
+    for link in range(3):
+        one = obs.differentiate(np.ascontiguousarray(counts[:, link]))
+        for key in ("angle", "rate", "acc"):
+            np.testing.assert_array_equal(both[key][:, link], one[key])
+
+
+def test_modal_observer_rejects_bad_arguments() -> None:
+    q, fs = 1e-6, 1000.0
+    with pytest.raises(flexkin.InvalidParameterError, match="frequencies_hz"):
+        flexkin.ModalObserver([], q, fs, accel_noise=1.0)
+    with pytest.raises(flexkin.InvalidParameterError, match="frequencies_hz"):
+        flexkin.ModalObserver([1.0, 2.0, 3.0, 4.0], q, fs, accel_noise=1.0)
+    with pytest.raises(flexkin.InvalidParameterError, match="Nyquist"):
+        flexkin.ModalObserver([600.0], q, fs, accel_noise=1.0)
+    with pytest.raises(flexkin.InvalidParameterError, match="acceleration noise"):
+        flexkin.ModalObserver([15.0], q, fs, accel_noise=0.0)
+    with pytest.raises(flexkin.InvalidParameterError, match="damping"):
+        flexkin.ModalObserver([15.0], q, fs, accel_noise=1.0, damping=1.5)
+    with pytest.raises(flexkin.ShapeError, match="damping"):
+        flexkin.ModalObserver([15.0, 90.0], q, fs, accel_noise=1.0, damping=[0.0])
+    with pytest.raises(flexkin.InvalidParameterError, match="quantum"):
+        flexkin.ModalObserver([15.0], -q, fs, accel_noise=1.0)
+    with pytest.raises(flexkin.InvalidParameterError, match="quantum"):
+        flexkin.ModalObserver([15.0], math.nan, fs, accel_noise=1.0)
+    obs = flexkin.ModalObserver([15.0], q, fs, accel_noise=1.0)
+    with pytest.raises(flexkin.DtypeError, match="counts"):
+        obs.differentiate(np.zeros(10))  # type: ignore[arg-type]
+    with pytest.raises(flexkin.ShapeError, match="counts"):
+        obs.differentiate(np.zeros((2, 2, 2), dtype=np.int64))
+    with pytest.raises(flexkin.InvalidParameterError, match="tolerance"):
+        obs.settling_samples(0.0)

@@ -1,7 +1,10 @@
-//! `flexkin.Encoder` and `flexkin.Differentiator`: the encoder model and the Savitzky–Golay
-//! differentiator of `flexkin::encoder`, over whole series.
+//! `flexkin.Encoder`, `flexkin.Differentiator` and `flexkin.ModalObserver`: the encoder model,
+//! the Savitzky–Golay differentiator and the modal Kalman observer of `flexkin::encoder`, over
+//! whole series.
 
-use flexkin::encoder::{Derivatives, Encoder as CoreEncoder, EncoderError, SavitzkyGolay};
+use flexkin::encoder::{
+    Derivatives, Encoder as CoreEncoder, EncoderError, ModalKalman, OscillatorMode, SavitzkyGolay,
+};
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -426,6 +429,255 @@ impl Differentiator {
                 .into_pyarray(py),
         )?;
         out.set_item("delay", self.sg.delay())?;
+        Ok(out)
+    }
+}
+
+/// A modal Kalman observer of one to three modes (the state size is a type parameter in the core).
+#[derive(Clone, Copy)]
+enum KfAny {
+    M1(ModalKalman<2>),
+    M2(ModalKalman<4>),
+    M3(ModalKalman<6>),
+}
+
+macro_rules! kf_each {
+    ($self:expr, $k:ident => $e:expr) => {
+        match $self {
+            KfAny::M1($k) => $e,
+            KfAny::M2($k) => $e,
+            KfAny::M3($k) => $e,
+        }
+    };
+}
+
+impl KfAny {
+    fn new(
+        modes: &[OscillatorMode],
+        quantum: f64,
+        rate: f64,
+        noise: f64,
+    ) -> Result<Option<Self>, EncoderError> {
+        Ok(match modes.len() {
+            1 => Some(KfAny::M1(ModalKalman::new(modes, quantum, rate, noise)?)),
+            2 => Some(KfAny::M2(ModalKalman::new(modes, quantum, rate, noise)?)),
+            3 => Some(KfAny::M3(ModalKalman::new(modes, quantum, rate, noise)?)),
+            _ => None,
+        })
+    }
+}
+
+/// A float or one float per mode.
+fn per_mode(obj: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(vec![v; n]);
+    }
+    let v: Vec<f64> = obj.extract().map_err(|_| {
+        err(
+            Kind::Dtype,
+            format!("argument '{name}' must be a float or a sequence of {n} floats"),
+        )
+    })?;
+    if v.len() != n {
+        return Err(err(
+            Kind::Shape,
+            format!(
+                "argument '{name}' must have one value per mode ({n}), got {}",
+                v.len()
+            ),
+        ));
+    }
+    Ok(v)
+}
+
+/// The modal Kalman observer (see the stub).
+#[pyclass(module = "flexkin", name = "ModalObserver", frozen)]
+pub struct ModalObserver {
+    kf: KfAny,
+    frequencies_hz: Vec<f64>,
+    sample_rate: f64,
+    quantum: f64,
+}
+
+fn build_observer(
+    frequencies_hz: Vec<f64>,
+    quantum: f64,
+    sample_rate: f64,
+    damping: &Bound<'_, PyAny>,
+    accel_noise: &Bound<'_, PyAny>,
+    noise_counts: f64,
+) -> PyResult<ModalObserver> {
+    let n = frequencies_hz.len();
+    if !(1..=3).contains(&n) {
+        return Err(err(
+            Kind::InvalidParameter,
+            format!("argument 'frequencies_hz' must hold 1 to 3 mode frequencies, got {n}"),
+        ));
+    }
+    let zeta = per_mode(damping, "damping", n)?;
+    let sa = per_mode(accel_noise, "accel_noise", n)?;
+    let modes: Vec<OscillatorMode> = (0..n)
+        .map(|k| OscillatorMode {
+            omega: std::f64::consts::TAU * frequencies_hz[k],
+            zeta: zeta[k],
+            accel_noise: sa[k],
+        })
+        .collect();
+    let kf = KfAny::new(&modes, quantum, sample_rate, noise_counts)
+        .map_err(|e| enc_err("ModalObserver", &e))?
+        .ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                "ModalObserver: 1 to 3 modes".to_string(),
+            )
+        })?;
+    Ok(ModalObserver {
+        kf,
+        frequencies_hz,
+        sample_rate,
+        quantum,
+    })
+}
+
+#[pymethods]
+impl ModalObserver {
+    #[new]
+    #[pyo3(signature = (frequencies_hz, quantum, sample_rate, *, accel_noise, damping = None, noise_counts = 0.0))]
+    fn new(
+        py: Python<'_>,
+        frequencies_hz: Vec<f64>,
+        quantum: f64,
+        sample_rate: f64,
+        accel_noise: &Bound<'_, PyAny>,
+        damping: Option<&Bound<'_, PyAny>>,
+        noise_counts: f64,
+    ) -> PyResult<Self> {
+        let zero = 0.0f64.into_pyobject(py)?.into_any();
+        build_observer(
+            frequencies_hz,
+            quantum,
+            sample_rate,
+            damping.unwrap_or(&zero),
+            accel_noise,
+            noise_counts,
+        )
+    }
+
+    /// Matched to an encoder's quantum, sample rate and noise.
+    #[staticmethod]
+    #[pyo3(signature = (encoder, frequencies_hz, *, accel_noise, damping = None))]
+    fn for_encoder(
+        py: Python<'_>,
+        encoder: &Encoder,
+        frequencies_hz: Vec<f64>,
+        accel_noise: &Bound<'_, PyAny>,
+        damping: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let zero = 0.0f64.into_pyobject(py)?.into_any();
+        build_observer(
+            frequencies_hz,
+            encoder.enc.quantum(),
+            encoder.enc.sample_rate(),
+            damping.unwrap_or(&zero),
+            accel_noise,
+            encoder.noise_counts,
+        )
+    }
+
+    #[getter]
+    fn frequencies_hz(&self) -> Vec<f64> {
+        self.frequencies_hz.clone()
+    }
+    #[getter]
+    fn n_modes(&self) -> usize {
+        self.frequencies_hz.len()
+    }
+    #[getter]
+    fn sample_rate(&self) -> f64 {
+        self.sample_rate
+    }
+    #[getter]
+    fn quantum(&self) -> f64 {
+        self.quantum
+    }
+    #[getter]
+    fn delay(&self) -> f64 {
+        0.0
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ModalObserver(frequencies_hz={:?}, quantum={}, sample_rate={})",
+            self.frequencies_hz, self.quantum, self.sample_rate
+        )
+    }
+
+    /// Steady-state gain per rad of innovation, state order [η0, η̇0, η1, η̇1, …].
+    fn gain<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let g: Vec<f64> = kf_each!(&self.kf, k => k.gain().to_vec());
+        array(py, &[g.len()], g)
+    }
+
+    /// Samples until the state impulse response decays to `tolerance` of its peak.
+    fn settling_samples(&self, tolerance: f64) -> PyResult<usize> {
+        kf_each!(&self.kf, k => k.settling_samples(tolerance)).ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                format!("argument 'tolerance' must be in (0, 1) with decay within 1e6 samples, got {tolerance}"),
+            )
+        })
+    }
+
+    /// Bias of output `d` for a unit sinusoid of circular frequency `omega` (rad/s).
+    fn response_error(&self, d: usize, omega: f64) -> PyResult<f64> {
+        kf_each!(&self.kf, k => k.response_error(d, omega)).ok_or_else(|| {
+            err(
+                Kind::InvalidParameter,
+                format!("arguments 'd' (0..=2) and 'omega' (finite, >= 0) invalid: d = {d}, omega = {omega}"),
+            )
+        })
+    }
+
+    /// Angle, rate and acceleration at every sample from a series of counts; see the stub.
+    fn differentiate<'py>(
+        &self,
+        py: Python<'py>,
+        counts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let c = int_counts(counts)?;
+        let shape = c.shape().to_vec();
+        let (n, links) = series_shape(&shape, "ModalObserver.differentiate", "counts")?;
+        let data: Vec<i64> = c.as_array().iter().copied().collect();
+        let base = self.kf;
+        let (angle, rate, acc) = py.detach(|| {
+            let mut angle = vec![0.0; n * links];
+            let mut rate = vec![0.0; n * links];
+            let mut acc = vec![0.0; n * links];
+            for l in 0..links {
+                let mut kf = base;
+                kf_each!(&mut kf, k => k.reset());
+                for s in 0..n {
+                    let d = kf_each!(&mut kf, k => k.push(data[s * links + l]));
+                    let o = s * links + l;
+                    angle[o] = d.angle;
+                    rate[o] = d.rate;
+                    acc[o] = d.acceleration;
+                }
+            }
+            (angle, rate, acc)
+        });
+        let index: Vec<i64> = (0..n as i64).collect();
+        let out = PyDict::new(py);
+        out.set_item("angle", array(py, &shape, angle)?)?;
+        out.set_item("rate", array(py, &shape, rate)?)?;
+        out.set_item("acc", array(py, &shape, acc)?)?;
+        out.set_item(
+            "index",
+            ArrayD::from_shape_vec(IxDyn(&[n]), index)
+                .map_err(|e| err(Kind::Shape, format!("internal shape error: {e}")))?
+                .into_pyarray(py),
+        )?;
+        out.set_item("delay", 0.0)?;
         Ok(out)
     }
 }
