@@ -389,23 +389,53 @@ impl Differentiator {
         py: Python<'py>,
         counts: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let mut base = self.sg;
+        base.reset();
+        let series = Series {
+            what: "Differentiator.differentiate",
+            first: self.window - 1,
+            lag: self.sg.lag(),
+            delay: self.sg.delay(),
+        };
+        series.run(py, counts, base, |sg, c| sg.push(c))
+    }
+}
+
+/// How a filter's outputs line up with its input series: the first sample that yields one, the
+/// lag of each output (samples before the newest) and its delay in s.
+struct Series {
+    what: &'static str,
+    first: usize,
+    lag: usize,
+    delay: f64,
+}
+
+impl Series {
+    /// Runs a fresh copy of `filter` per link over int64 counts shaped (samples,) or (samples,
+    /// links) and packs what `push` yields as the `Derivatives` dict of the stub: `angle`,
+    /// `rate`, `acc` (samples − first, ...), `index[i] = i + first − lag`, `delay`.
+    fn run<'py, F: Copy + Send + Sync>(
+        &self,
+        py: Python<'py>,
+        counts: &Bound<'py, PyAny>,
+        filter: F,
+        push: impl Fn(&mut F, i64) -> Option<Derivatives> + Sync,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let c = int_counts(counts)?;
         let shape = c.shape().to_vec();
-        let (n, links) = series_shape(&shape, "Differentiator.differentiate", "counts")?;
+        let (n, links) = series_shape(&shape, self.what, "counts")?;
         let data: Vec<i64> = c.as_array().iter().copied().collect();
-        let w = self.window;
-        let m = n.saturating_sub(w - 1);
-        let base = self.sg;
+        let m = n.saturating_sub(self.first);
+        let first = self.first;
         let (angle, rate, acc) = py.detach(|| {
             let mut angle = vec![0.0; m * links];
             let mut rate = vec![0.0; m * links];
             let mut acc = vec![0.0; m * links];
             for l in 0..links {
-                let mut sg = base;
-                sg.reset();
+                let mut f = filter;
                 for s in 0..n {
-                    if let Some(d) = sg.push(data[s * links + l]) {
-                        let o = (s + 1 - w) * links + l;
+                    if let Some(d) = push(&mut f, data[s * links + l]) {
+                        let o = (s - first) * links + l;
                         angle[o] = d.angle;
                         rate[o] = d.rate;
                         acc[o] = d.acceleration;
@@ -416,8 +446,7 @@ impl Differentiator {
         });
         let mut out_shape = shape.clone();
         out_shape[0] = m;
-        let lag = self.sg.lag();
-        let index: Vec<i64> = (0..m).map(|i| (i + w - 1 - lag) as i64).collect();
+        let index: Vec<i64> = (0..m).map(|i| (i + first - self.lag) as i64).collect();
         let out = PyDict::new(py);
         out.set_item("angle", array(py, &out_shape, angle)?)?;
         out.set_item("rate", array(py, &out_shape, rate)?)?;
@@ -428,7 +457,7 @@ impl Differentiator {
                 .map_err(|e| err(Kind::Shape, format!("internal shape error: {e}")))?
                 .into_pyarray(py),
         )?;
-        out.set_item("delay", self.sg.delay())?;
+        out.set_item("delay", self.delay)?;
         Ok(out)
     }
 }
@@ -644,40 +673,14 @@ impl ModalObserver {
         py: Python<'py>,
         counts: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let c = int_counts(counts)?;
-        let shape = c.shape().to_vec();
-        let (n, links) = series_shape(&shape, "ModalObserver.differentiate", "counts")?;
-        let data: Vec<i64> = c.as_array().iter().copied().collect();
-        let base = self.kf;
-        let (angle, rate, acc) = py.detach(|| {
-            let mut angle = vec![0.0; n * links];
-            let mut rate = vec![0.0; n * links];
-            let mut acc = vec![0.0; n * links];
-            for l in 0..links {
-                let mut kf = base;
-                kf_each!(&mut kf, k => k.reset());
-                for s in 0..n {
-                    let d = kf_each!(&mut kf, k => k.push(data[s * links + l]));
-                    let o = s * links + l;
-                    angle[o] = d.angle;
-                    rate[o] = d.rate;
-                    acc[o] = d.acceleration;
-                }
-            }
-            (angle, rate, acc)
-        });
-        let index: Vec<i64> = (0..n as i64).collect();
-        let out = PyDict::new(py);
-        out.set_item("angle", array(py, &shape, angle)?)?;
-        out.set_item("rate", array(py, &shape, rate)?)?;
-        out.set_item("acc", array(py, &shape, acc)?)?;
-        out.set_item(
-            "index",
-            ArrayD::from_shape_vec(IxDyn(&[n]), index)
-                .map_err(|e| err(Kind::Shape, format!("internal shape error: {e}")))?
-                .into_pyarray(py),
-        )?;
-        out.set_item("delay", 0.0)?;
-        Ok(out)
+        let mut base = self.kf;
+        kf_each!(&mut base, k => k.reset());
+        let series = Series {
+            what: "ModalObserver.differentiate",
+            first: 0,
+            lag: 0,
+            delay: 0.0,
+        };
+        series.run(py, counts, base, |kf, c| Some(kf_each!(kf, k => k.push(c))))
     }
 }
