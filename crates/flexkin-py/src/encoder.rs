@@ -365,12 +365,9 @@ impl Differentiator {
 
     /// Bias of derivative `d` for a unit sinusoid of circular frequency `omega` (rad/s).
     fn response_error(&self, d: usize, omega: f64) -> PyResult<f64> {
-        self.sg.response_error(d, omega).ok_or_else(|| {
-            err(
-                Kind::InvalidParameter,
-                format!("arguments 'd' (0..=2) and 'omega' (finite, >= 0) invalid: d = {d}, omega = {omega}"),
-            )
-        })
+        self.sg
+            .response_error(d, omega)
+            .ok_or_else(|| bad_response_args(d, omega))
     }
 
     /// Frequency (Hz) up to which the relative error of derivative `d` stays below `tolerance`.
@@ -399,6 +396,16 @@ impl Differentiator {
         };
         series.run(py, counts, base, |sg, c| sg.push(c))
     }
+}
+
+/// The error of a `response_error` call with an output index or frequency out of range.
+fn bad_response_args(d: usize, omega: f64) -> PyErr {
+    err(
+        Kind::InvalidParameter,
+        format!(
+            "arguments 'd' (0..=2) and 'omega' (finite, >= 0) invalid: d = {d}, omega = {omega}"
+        ),
+    )
 }
 
 /// How a filter's outputs line up with its input series: the first sample that yields one, the
@@ -659,12 +666,8 @@ impl ModalObserver {
 
     /// Bias of output `d` for a unit sinusoid of circular frequency `omega` (rad/s).
     fn response_error(&self, d: usize, omega: f64) -> PyResult<f64> {
-        kf_each!(&self.kf, k => k.response_error(d, omega)).ok_or_else(|| {
-            err(
-                Kind::InvalidParameter,
-                format!("arguments 'd' (0..=2) and 'omega' (finite, >= 0) invalid: d = {d}, omega = {omega}"),
-            )
-        })
+        kf_each!(&self.kf, k => k.response_error(d, omega))
+            .ok_or_else(|| bad_response_args(d, omega))
     }
 
     /// Angle, rate and acceleration at every sample from a series of counts; see the stub.
