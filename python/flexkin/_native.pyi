@@ -732,6 +732,8 @@ class LoopEstimate(TypedDict):
     - ``amplitudes`` (3, K), m: the pinned-pinned mode amplitudes, chord-frame deflection
       ``w_c(x) = Σ_k a_k sin(kπx/l_T)``. Mode 1 has ``δ = −π a₁``, ``θ = −2π a₁ / l_T``
       (``δ/θ = l_T/2`` to first order); mode 2 moves the tip (``δ = −2π a₂``) without turning it.
+      ``amplitude_rates`` (3, K), m/s and ``amplitude_accs`` (3, K), m/s²: their time
+      derivatives (implicit-function theorem, like the deflection's).
     - ``joints`` (3, 4), rad: the link's joint angles ``[q_na, α, ψ, φ]``: ``q_na`` the elbow
       angle about the arm's ``y`` (as in :meth:`Delta.passive_angles`), ``α`` about the link
       base frame's ``z``, ``ψ`` the platform joint's angle about the link tip's ``z``, ``φ`` the
@@ -754,6 +756,8 @@ class LoopEstimate(TypedDict):
     deflection_acc: FloatArray
     tip_slope: FloatArray
     amplitudes: FloatArray
+    amplitude_rates: FloatArray
+    amplitude_accs: FloatArray
     tcp: FloatArray
     tcp_rate: FloatArray
     tcp_acc: FloatArray
@@ -764,7 +768,8 @@ class LoopEstimate(TypedDict):
 
 class LoopRun(TypedDict):
     """A run of :meth:`LoopSensor.estimate_run`: the keys of :class:`LoopEstimate` with a
-    leading sample dimension ``n``: (n, 3), ``amplitudes`` (n, 3, K), ``joints`` (n, 3, 4),
+    leading sample dimension ``n``: (n, 3), ``amplitudes``, ``amplitude_rates`` and
+    ``amplitude_accs`` (n, 3, K), ``joints`` (n, 3, 4),
     ``iterations`` int64 (n,), ``residual`` (n,)."""
 
     deflection: FloatArray
@@ -772,6 +777,8 @@ class LoopRun(TypedDict):
     deflection_acc: FloatArray
     tip_slope: FloatArray
     amplitudes: FloatArray
+    amplitude_rates: FloatArray
+    amplitude_accs: FloatArray
     tcp: FloatArray
     tcp_rate: FloatArray
     tcp_acc: FloatArray

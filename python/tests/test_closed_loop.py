@@ -68,10 +68,24 @@ def test_mode1_tip_deflection_over_tip_slope_is_half_the_length(length: float) -
     s = flexkin.LoopSensor("C", delta=delta)
     theta = np.array([1e-4, -2e-4, 5e-5])
     theta_dot = np.array([0.03, 0.01, -0.02])
-    r = s.estimate(POSES[1], tip_slope=theta, rates={"tip_slope": theta_dot})
+    theta_acc = np.array([-4.0, 2.5, 1.0])
+    r = s.estimate(
+        POSES[1],
+        tip_slope=theta,
+        rates={"tip_slope": theta_dot},
+        accelerations={"tip_slope": theta_acc},
+    )
     # Pinned-pinned mode 1 seen from the root tangent: θ = −2π a / L exactly, δ/θ = L/2 up to
     # O(θ²) (the link is inextensible: δ = ∫ sin θ(x) dx).
     np.testing.assert_allclose(r["amplitudes"][:, 0] * (-2 * math.pi / length), theta, rtol=1e-14)
+    # The map is linear, so the amplitude's rate and acceleration follow the slope's exactly (up
+    # to the implicit-function theorem's difference quotients, ~1e-7).
+    np.testing.assert_allclose(
+        r["amplitude_rates"][:, 0] * (-2 * math.pi / length), theta_dot, rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        r["amplitude_accs"][:, 0] * (-2 * math.pi / length), theta_acc, rtol=1e-6
+    )
     np.testing.assert_allclose(r["deflection"] / theta, length / 2, rtol=1e-7)
     np.testing.assert_allclose(r["deflection_rate"] / theta_dot, length / 2, rtol=1e-7)
     np.testing.assert_allclose(r["tip_slope"], theta, rtol=1e-15)
@@ -126,6 +140,8 @@ KEYS = [
     "deflection_acc",
     "tip_slope",
     "amplitudes",
+    "amplitude_rates",
+    "amplitude_accs",
     "tcp",
     "tcp_rate",
     "tcp_acc",

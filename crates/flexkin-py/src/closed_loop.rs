@@ -186,6 +186,8 @@ struct Outputs {
     deflection_acc: Vec<f64>,
     tip_slope: Vec<f64>,
     amplitudes: Vec<f64>,
+    amplitude_rates: Vec<f64>,
+    amplitude_accs: Vec<f64>,
     tcp: Vec<f64>,
     tcp_rate: Vec<f64>,
     tcp_acc: Vec<f64>,
@@ -205,6 +207,8 @@ impl Outputs {
             deflection_acc: v3(),
             tip_slope: v3(),
             amplitudes: Vec::with_capacity(3 * k * n),
+            amplitude_rates: Vec::with_capacity(3 * k * n),
+            amplitude_accs: Vec::with_capacity(3 * k * n),
             tcp: v3(),
             tcp_rate: v3(),
             tcp_acc: v3(),
@@ -220,8 +224,11 @@ impl Outputs {
         self.deflection_rate.extend_from_slice(&e.deflection_rate);
         self.deflection_acc.extend_from_slice(&e.deflection_acc);
         self.tip_slope.extend_from_slice(&e.tip_slope);
-        for a in &e.amplitudes {
-            self.amplitudes.extend_from_slice(a);
+        for i in 0..3 {
+            self.amplitudes.extend_from_slice(&e.amplitudes[i]);
+            self.amplitude_rates
+                .extend_from_slice(&e.amplitude_rates[i]);
+            self.amplitude_accs.extend_from_slice(&e.amplitude_accs[i]);
         }
         self.tcp.extend_from_slice(e.tcp.as_slice());
         self.tcp_rate.extend_from_slice(e.tcp_rate.as_slice());
@@ -247,6 +254,8 @@ impl Outputs {
             ("deflection_acc", vec![3], self.deflection_acc),
             ("tip_slope", vec![3], self.tip_slope),
             ("amplitudes", vec![3, k], self.amplitudes),
+            ("amplitude_rates", vec![3, k], self.amplitude_rates),
+            ("amplitude_accs", vec![3, k], self.amplitude_accs),
             ("tcp", vec![3], self.tcp),
             ("tcp_rate", vec![3], self.tcp_rate),
             ("tcp_acc", vec![3], self.tcp_acc),
