@@ -58,6 +58,16 @@ pub const VARIANTS: [Variant; 4] = [
     },
 ];
 
+/// Not a sensor: arrangement A fed with its platform readings minus the part B2 attributes to
+/// the second pinned-pinned mode ([`second_mode_removed`]), to show how much of A1's error that
+/// one mode causes.
+pub const A1_WITHOUT_MODE_2: Variant = Variant {
+    label: "A1*",
+    arrangement: Arrangement::PlatformJoint,
+    measured: "platform-joint φ_i with B2's second-mode part removed, φ + 2π a₂/L",
+    modes: 1,
+};
+
 /// Per-sample inputs of the sensor: readings with their rates and accelerations.
 #[derive(Clone, Debug, Default)]
 pub struct LoopInputs {
@@ -299,6 +309,34 @@ fn run_variant<const K: usize>(
     })
 }
 
+/// The inputs of `inp` with the second pinned-pinned mode, as B2 estimates it from the same
+/// inputs, taken out of the platform readings: `φ_i + 2π a₂,i / L` and likewise its rate and
+/// acceleration. Mode 2 (`w_c = a₂ sin 2πx/L`) leaves the tip's slope relative to the root
+/// tangent unchanged but moves the tip by `δ = −2π a₂` in the root-tangent frame, so with the
+/// tip held by the platform the root tangent — and the platform joint with it — turns by
+/// `−2π a₂ / L` (the opposite sign doubles A1's error instead; checked). What remains for A1 is
+/// the part of the signal one mode can represent.
+pub fn second_mode_removed(cfg: &DeltaConfig, inp: &LoopInputs) -> Result<LoopInputs, StudyError> {
+    let kin = kinematics_for(&cfg.geometry, &cfg.link)?;
+    let err = |e: flexkin::closed_loop::LoopError| StudyError(format!("B2 (attribution): {e}"));
+    let l = cfg.link.length;
+    let shape = LinkShape::<2>::pinned_pinned(l).map_err(err)?;
+    let mut sensor = LoopSensor::new(kin, shape, Arrangement::PlatformAndElbow).map_err(err)?;
+    let mut out = inp.clone();
+    let g = 2.0 * std::f64::consts::PI / l;
+    for k in 0..inp.value.len() {
+        let e = sensor
+            .estimate(&inp.value[k], &inp.rate[k], &inp.acc[k])
+            .map_err(|e| StudyError(format!("B2 (attribution) at sample {k}: {e}")))?;
+        for i in 0..3 {
+            out.value[k].platform[i] += g * e.amplitudes[i][1];
+            out.rate[k].platform[i] += g * e.amplitude_rates[i][1];
+            out.acc[k].platform[i] += g * e.amplitude_accs[i][1];
+        }
+    }
+    Ok(out)
+}
+
 /// Evaluates one variant.
 pub fn evaluate(
     cfg: &DeltaConfig,
@@ -421,6 +459,19 @@ pub fn study(
         .collect::<Result<Vec<_>, _>>()?;
     let _ = writeln!(out, "  exact joint angles, rates and accelerations:");
     report_rows(out, &exact);
+    // Attribution: how much of A1's error the second mode causes.
+    let removed = evaluate(
+        cfg,
+        A1_WITHOUT_MODE_2,
+        &second_mode_removed(cfg, &inp)?,
+        &tr,
+    )?;
+    let _ = writeln!(
+        out,
+        "  attribution (not a sensor) {}: {}; what is left of A1's error is what one mode cannot represent:",
+        A1_WITHOUT_MODE_2.label, A1_WITHOUT_MODE_2.measured
+    );
+    report_rows(out, std::slice::from_ref(&removed));
     let mut enc = Vec::new();
     for &c in counts {
         // Centred fit compared at its own time stamp; then what a controller gets now, from the
@@ -447,5 +498,5 @@ pub fn study(
             enc.push(json!({"counts_per_rev": c, "lag_samples": lag, "aligned": aligned, "delay_s": delay, "variants": rows}));
         }
     }
-    Ok(json!({"exact": exact, "encoders": enc}))
+    Ok(json!({"exact": exact, "a1_without_mode_2": removed, "encoders": enc}))
 }

@@ -178,6 +178,22 @@ fn short_reproduce_writes_a_consistent_study() {
         worst(by("B2"), "tip_deflection"),
         worst(by("A1"), "tip_deflection")
     );
+    // Attribution: with B2's second-mode part taken out of the platform readings, A1's
+    // deflection and TCP errors must fall (the opposite sign of the correction raises them).
+    let removed = &cl["a1_without_mode_2"];
+    assert_eq!(removed["variant"]["label"], "A1*");
+    assert!(
+        worst(removed, "tip_deflection") < 0.5 * worst(by("A1"), "tip_deflection"),
+        "A1* {} vs A1 {}",
+        worst(removed, "tip_deflection"),
+        worst(by("A1"), "tip_deflection")
+    );
+    assert!(
+        tcp_worst(removed) < 0.5 * tcp_worst(by("A1")),
+        "A1* TCP {} vs A1 {}",
+        tcp_worst(removed),
+        tcp_worst(by("A1"))
+    );
     // Solving the loop for the platform pose takes the tilt into account, which eq. 42 cannot:
     // with the same idealised input (C1) the TCP error falls below eq. 42 with the TRUE
     // deflections.
