@@ -28,6 +28,7 @@ from flexkin._native import (
     UnreachableError,
     VirtualSensor,
     __version__,
+    required_resolution,
 )
 from flexkin._record import Record, load_run
 from flexkin._sim import preset, simulate, validate_config
@@ -53,6 +54,7 @@ __all__ = [
     "__version__",
     "load_run",
     "preset",
+    "required_resolution",
     "simulate",
     "validate_config",
 ]

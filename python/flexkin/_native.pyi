@@ -512,6 +512,34 @@ class VirtualSensor:
 
 IntArray = npt.NDArray[np.int64]
 
+class NoiseGains(TypedDict):
+    """Output noise per unit input noise of a linear differentiator (``flexkin::encoder::
+    NoiseGains``): for :class:`Differentiator` the norms of the rate and acceleration weights
+    (``‖c‖₂`` for ``"rms"``, ``‖c‖₁`` for ``"worst-case"``) and 1 for the position (the
+    deflection uses the raw reading); for :class:`ModalObserver` the same norms of its impulse
+    response to the total angle, rate and acceleration."""
+
+    position: float
+    """Gain of the angle used for the deflection (1 for the raw reading), dimensionless."""
+    rate: float
+    """Gain of the rate, 1/s."""
+    acceleration: float
+    """Gain of the acceleration, 1/s²."""
+
+class Resolution(TypedDict):
+    """Result of :func:`required_resolution`."""
+
+    min_counts_per_rev: float
+    """Smallest (real-valued) counts per revolution meeting the requirement, ``2π / q_max``."""
+    bits: int
+    """``⌈log2(min_counts_per_rev)⌉``."""
+    counts_per_rev: int
+    """``2**bits``."""
+    max_quantum: float
+    """Largest admissible quantum ``q_max``, rad per count."""
+    limited_by: str
+    """The requirement that set it: ``"deflection"``, ``"rate"`` or ``"acceleration"``."""
+
 class Derivatives(TypedDict):
     """Output of :meth:`Differentiator.differentiate` and :meth:`ModalObserver.differentiate`."""
 
@@ -614,6 +642,14 @@ class Differentiator:
         """Frequency in Hz (up to Nyquist) below which derivative ``d``'s relative error stays
         under ``tolerance``."""
 
+    def noise_gains(self, criterion: str = "rms") -> NoiseGains:
+        """Output noise per unit input noise: ``"rms"`` (``‖c‖₂`` of each derivative's weights)
+        or ``"worst-case"`` (``‖c‖₁``), for :func:`required_resolution`.
+
+        Raises:
+            InvalidParameterError: an unknown criterion.
+        """
+
     def differentiate(self, counts: IntArray) -> Derivatives:
         """Angle (rad), rate (rad/s) and acceleration (rad/s²) from int64 counts shaped
         (samples,) or (samples, links).
@@ -697,6 +733,15 @@ class ModalObserver:
         """Bias of output ``d`` (0 angle, 1 rate, 2 acceleration) for a unit-amplitude sinusoid
         of circular frequency ``omega`` (rad/s), in rad/s^d: zero at the modelled frequencies of
         an undamped model."""
+
+    def noise_gains(self, criterion: str = "rms") -> NoiseGains:
+        """Output noise per unit input noise of the total angle, rate and acceleration, from the
+        observer's impulse response: ``"rms"`` (its 2-norm) or ``"worst-case"`` (its 1-norm),
+        for :func:`required_resolution`.
+
+        Raises:
+            InvalidParameterError: an unknown criterion.
+        """
 
     def differentiate(self, counts: IntArray) -> Derivatives:
         """Angle (rad), rate (rad/s) and acceleration (rad/s²) at every sample from int64 counts
@@ -938,6 +983,38 @@ class LoopSensor:
             the link; a failing cycle's message names the sample, and the sensor then keeps the
             state of the last successful sample.
         """
+
+def required_resolution(
+    gain: float,
+    differentiator: Differentiator | ModalObserver,
+    *,
+    deflection: float | None = None,
+    rate: float | None = None,
+    acceleration: float | None = None,
+    criterion: str = "rms",
+) -> Resolution:
+    """Encoder resolution at which quantisation alone keeps the virtual sensor's tip deflection
+    (m), its rate (m/s) and acceleration (m/s²) within the given accuracies
+    (``flexkin::encoder::required_resolution``, the paper's open question):
+    ``q_max = min over the given accuracies of tol / (|gain| · noise_gain · κ)`` with
+    ``κ = 1/√12`` for ``criterion="rms"`` (white quantisation error) or ``1/2`` for
+    ``"worst-case"``, ``noise_gain`` from ``differentiator.noise_gains(criterion)``. The
+    differentiator's bias (its frequency response on the signal) is not included: check it with
+    ``response_error``.
+
+    Args:
+        gain: the sensor's tip-deflection gain in m/rad (e.g. ``VirtualSensor(...).tip_gains[0]``),
+            finite, non-zero (its sign is ignored).
+        differentiator: the :class:`Differentiator` or :class:`ModalObserver` that will turn the
+            counts into rates and accelerations (its quantum is not used, only its weights).
+        deflection, rate, acceleration: the accuracies, > 0; at least one.
+        criterion: ``"rms"`` or ``"worst-case"``.
+
+    Raises:
+        InvalidParameterError: no accuracy given, a non-positive or non-finite accuracy or gain,
+            an unknown criterion, another object as ``differentiator``, or a requirement beyond
+            62 bits per revolution.
+    """
 
 def sim_preset_json(name: str) -> str:
     """A preset simulator config as JSON text (private; use :func:`flexkin.preset`)."""

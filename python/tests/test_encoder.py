@@ -178,3 +178,98 @@ def test_modal_observer_rejects_bad_arguments() -> None:
         obs.differentiate(np.zeros((2, 2, 2), dtype=np.int64))
     with pytest.raises(flexkin.InvalidParameterError, match="tolerance"):
         obs.settling_samples(0.0)
+
+
+def test_noise_gains_are_the_measured_output_noise_per_count() -> None:
+    # White Gaussian count noise of σ counts on a still angle: each output's RMS is
+    # σ·q·(noise gain) for a linear estimator — for the differentiator ‖c‖₂ of its weights, for
+    # the observer the 2-norm of its impulse response. Measured, not taken from the code; the
+    # worst-case gains (1-norms) are at least the RMS ones.
+    sigma, fs = 40.0, 1000.0
+    enc = flexkin.Encoder(2**20, fs, noise_counts=sigma, seed=11)
+    counts = enc.read(np.zeros(200_000))
+    sg = flexkin.Differentiator.for_encoder(enc, window=7, order=4, lag=3)
+    kf = flexkin.ModalObserver.for_encoder(enc, [15.4, 96.6], accel_noise=0.1)
+    c1, c2 = sg.coefficients(1), sg.coefficients(2)
+    g = sg.noise_gains()
+    assert g["position"] == 1.0  # the deflection uses the raw reading, not the fitted angle
+    assert g["rate"] == pytest.approx(np.linalg.norm(c1), rel=1e-12)
+    assert g["acceleration"] == pytest.approx(np.linalg.norm(c2), rel=1e-12)
+    w = sg.noise_gains("worst-case")
+    assert w["rate"] == pytest.approx(np.abs(c1).sum(), rel=1e-12)
+    estimators: list[tuple[flexkin.Differentiator | flexkin.ModalObserver, int]] = [
+        (sg, 0),
+        (kf, kf.settling_samples(1e-9)),
+    ]
+    for est, skip in estimators:
+        out = est.differentiate(counts)
+        gains, worst = est.noise_gains("rms"), est.noise_gains("worst-case")
+        for series, rms_gain, worst_gain in [
+            (out["rate"], gains["rate"], worst["rate"]),
+            (out["acc"], gains["acceleration"], worst["acceleration"]),
+        ]:
+            measured = np.std(series[skip:]) / (sigma * enc.quantum)
+            assert measured == pytest.approx(rms_gain, rel=0.02), est
+            assert worst_gain >= rms_gain
+
+
+def test_required_resolution_meets_the_spec_and_two_bits_less_does_not() -> None:
+    # The paper's open question from Python: the resolution returned keeps the quantisation-only
+    # RMS error of g·(rate, acceleration) within the requirement on a simulated two-mode signal
+    # (moving many counts per sample, so the quantisation error is white), and a quarter of the
+    # counts breaks it.
+    fs, gain = 1000.0, 0.29059
+    t = np.arange(4000) / fs
+    theta = 1e-2 * np.sin(2 * np.pi * 15.4 * t) + 1e-3 * np.sin(2 * np.pi * 96.6 * t + 0.7)
+    sg = flexkin.Differentiator(1e-6, fs, window=7, order=4, lag=3)
+
+    def quantisation_rms(counts_per_rev: int, d: int) -> float:
+        enc = flexkin.Encoder(counts_per_rev, fs)
+        out = flexkin.Differentiator.for_encoder(enc, window=7, order=4, lag=3).differentiate(
+            enc.read(theta)
+        )
+        estimate = out["rate"] if d == 1 else out["acc"]
+        exact = np.convolve(theta, sg.coefficients(d)[::-1], mode="valid")
+        return float(gain * np.sqrt(np.mean((estimate - exact) ** 2)))
+
+    for quantity, tol, d in [("rate", 1e-4, 1), ("acceleration", 0.2, 2)]:
+        if quantity == "rate":
+            r = flexkin.required_resolution(gain, sg, rate=tol)
+        else:
+            r = flexkin.required_resolution(gain, sg, acceleration=tol)
+        assert r["limited_by"] == quantity
+        assert r["counts_per_rev"] == 2 ** r["bits"]
+        assert r["counts_per_rev"] >= r["min_counts_per_rev"] > 2 ** (r["bits"] - 1)
+        assert quantisation_rms(r["counts_per_rev"], d) <= tol
+        assert quantisation_rms(r["counts_per_rev"] // 4, d) > tol
+    # Several requirements: the tightest one decides.
+    both = flexkin.required_resolution(gain, sg, rate=1e-4, acceleration=0.2)
+    singles = [
+        flexkin.required_resolution(gain, sg, rate=1e-4)["bits"],
+        flexkin.required_resolution(gain, sg, acceleration=0.2)["bits"],
+    ]
+    assert both["bits"] == max(singles)
+    # The worst case needs at least as many bits as the RMS criterion.
+    wc = flexkin.required_resolution(gain, sg, rate=1e-4, criterion="worst-case")
+    assert wc["bits"] >= flexkin.required_resolution(gain, sg, rate=1e-4)["bits"]
+
+
+def test_required_resolution_rejects_bad_arguments() -> None:
+    sg = flexkin.Differentiator(1e-6, 1000.0, window=7)
+    for kwargs, name in [
+        ({}, "at least one"),
+        ({"rate": 0.0}, "rate"),
+        ({"deflection": float("nan")}, "deflection"),
+        ({"acceleration": -1.0}, "acceleration"),
+        ({"rate": 1e-4, "criterion": "median"}, "criterion"),
+        ({"rate": 1e-300}, "62 bits"),
+    ]:
+        with pytest.raises(flexkin.InvalidParameterError, match=name):
+            flexkin.required_resolution(0.29, sg, **kwargs)  # type: ignore[arg-type]
+    for gain in [0.0, float("inf")]:
+        with pytest.raises(flexkin.InvalidParameterError, match="gain"):
+            flexkin.required_resolution(gain, sg, rate=1e-4)
+    with pytest.raises(flexkin.InvalidParameterError, match="differentiator"):
+        flexkin.required_resolution(0.29, "sg", rate=1e-4)  # type: ignore[arg-type]
+    with pytest.raises(flexkin.InvalidParameterError, match="criterion"):
+        sg.noise_gains("median")

@@ -3,7 +3,8 @@
 //! whole series.
 
 use flexkin::encoder::{
-    Derivatives, Encoder as CoreEncoder, EncoderError, ModalKalman, OscillatorMode, SavitzkyGolay,
+    AccuracySpec, Derivatives, Encoder as CoreEncoder, EncoderError, ModalKalman, NoiseCriterion,
+    NoiseGains, OscillatorMode, Quantity, SavitzkyGolay, required_resolution as core_resolution,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
@@ -222,6 +223,9 @@ macro_rules! sg_enum {
             fn reset(&mut self) {
                 match self { $(SgAny::$v(s) => s.reset()),* }
             }
+            fn noise_gains(&self, c: NoiseCriterion) -> NoiseGains {
+                match self { $(SgAny::$v(s) => s.noise_gains(c)),* }
+            }
         }
     };
 }
@@ -381,6 +385,12 @@ impl Differentiator {
     }
 
     /// Angle, rate and acceleration from a series of counts; see the stub.
+    /// Output noise per unit input noise (angle, rate, acceleration); see the stub.
+    #[pyo3(signature = (criterion = "rms"))]
+    fn noise_gains<'py>(&self, py: Python<'py>, criterion: &str) -> PyResult<Bound<'py, PyDict>> {
+        gains_dict(py, self.sg.noise_gains(parse_criterion(criterion)?))
+    }
+
     fn differentiate<'py>(
         &self,
         py: Python<'py>,
@@ -670,6 +680,13 @@ impl ModalObserver {
             .ok_or_else(|| bad_response_args(d, omega))
     }
 
+    /// Output noise per unit input noise of the total angle, rate, acceleration; see the stub.
+    #[pyo3(signature = (criterion = "rms"))]
+    fn noise_gains<'py>(&self, py: Python<'py>, criterion: &str) -> PyResult<Bound<'py, PyDict>> {
+        let c = parse_criterion(criterion)?;
+        gains_dict(py, kf_each!(&self.kf, k => k.noise_gains(c)))
+    }
+
     /// Angle, rate and acceleration at every sample from a series of counts; see the stub.
     fn differentiate<'py>(
         &self,
@@ -686,4 +703,108 @@ impl ModalObserver {
         };
         series.run(py, counts, base, |kf, c| Some(kf_each!(kf, k => k.push(c))))
     }
+}
+
+fn parse_criterion(criterion: &str) -> PyResult<NoiseCriterion> {
+    match criterion
+        .to_ascii_lowercase()
+        .replace(['_', ' '], "-")
+        .as_str()
+    {
+        "rms" => Ok(NoiseCriterion::Rms),
+        "worst-case" | "max" => Ok(NoiseCriterion::WorstCase),
+        _ => Err(err(
+            Kind::InvalidParameter,
+            format!("argument 'criterion' must be \"rms\" or \"worst-case\", got {criterion:?}"),
+        )),
+    }
+}
+
+fn gains_dict(py: Python<'_>, g: NoiseGains) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("position", g.position)?;
+    d.set_item("rate", g.rate)?;
+    d.set_item("acceleration", g.acceleration)?;
+    Ok(d)
+}
+
+/// Encoder resolution for a tip-deflection / rate / acceleration accuracy (see the stub).
+#[pyfunction]
+#[pyo3(signature = (gain, differentiator, *, deflection = None, rate = None, acceleration = None, criterion = "rms"))]
+pub fn required_resolution<'py>(
+    py: Python<'py>,
+    gain: f64,
+    differentiator: &Bound<'py, PyAny>,
+    deflection: Option<f64>,
+    rate: Option<f64>,
+    acceleration: Option<f64>,
+    criterion: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let c = parse_criterion(criterion)?;
+    let noise = if let Ok(d) = differentiator.cast::<Differentiator>() {
+        d.get().sg.noise_gains(c)
+    } else if let Ok(o) = differentiator.cast::<ModalObserver>() {
+        kf_each!(&o.get().kf, k => k.noise_gains(c))
+    } else {
+        let got = differentiator
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_default();
+        return Err(err(
+            Kind::InvalidParameter,
+            format!(
+                "argument 'differentiator' must be a Differentiator or a ModalObserver, got {got}"
+            ),
+        ));
+    };
+    for (name, v) in [
+        ("deflection", deflection),
+        ("rate", rate),
+        ("acceleration", acceleration),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && v > 0.0)
+        {
+            return Err(err(
+                Kind::InvalidParameter,
+                format!("argument '{name}' must be a positive finite accuracy, got {v}"),
+            ));
+        }
+    }
+    if !(gain.is_finite() && gain != 0.0) {
+        return Err(err(
+            Kind::InvalidParameter,
+            format!(
+                "argument 'gain' must be a finite non-zero tip-deflection gain (m/rad), got {gain}"
+            ),
+        ));
+    }
+    let spec = AccuracySpec {
+        deflection,
+        rate,
+        acceleration,
+    };
+    let r = core_resolution(&spec, gain, &noise, c).map_err(|e| match e {
+        EncoderError::EmptySpec => err(
+            Kind::InvalidParameter,
+            "required_resolution: give at least one of 'deflection', 'rate', 'acceleration'"
+                .to_string(),
+        ),
+        e => enc_err("required_resolution", &e),
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("min_counts_per_rev", r.min_counts_per_rev)?;
+    d.set_item("bits", r.bits)?;
+    d.set_item("counts_per_rev", r.counts_per_rev)?;
+    d.set_item("max_quantum", r.max_quantum)?;
+    d.set_item(
+        "limited_by",
+        match r.limited_by {
+            Quantity::Deflection => "deflection",
+            Quantity::Rate => "rate",
+            Quantity::Acceleration => "acceleration",
+        },
+    )?;
+    Ok(d)
 }

@@ -26,6 +26,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<encoder::Encoder>()?;
     m.add_class::<encoder::Differentiator>()?;
     m.add_class::<encoder::ModalObserver>()?;
+    m.add_function(wrap_pyfunction!(encoder::required_resolution, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_validate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_run, m)?)?;
