@@ -37,9 +37,11 @@
 //! `J z̈ = −(∂R/∂u · ü + D²R[(ż, u̇)])`, with the measured joint rates and accelerations `u̇, ü`
 //! (from an encoder differentiator, [`crate::encoder`]).
 //!
-//! Everything is `no_std` and allocation-free (fixed-size nalgebra types); the Jacobians are
-//! forward differences on the scaled variables (the solution itself does not depend on them, and
-//! the rate mapping is accurate to ≈ 1e-7 relative).
+//! Everything is `no_std` and allocation-free (fixed-size nalgebra types). The derivatives of
+//! the loop closure with respect to every slot (unknowns and inputs) are exact, derived by hand
+//! (the platform rotation through the left Jacobian of the exponential map, the amplitudes
+//! through the tip quadrature) and checked against central differences to 2e-10; only the
+//! second-order term `D²R[(ż, u̇)]` of the accelerations is a central second difference.
 //!
 //! # Frames, units and signs
 //!
@@ -277,6 +279,30 @@ impl<const K: usize> LinkShape<K> {
             slope += a[k] * self.tip_psi[k];
         }
         LinkTip { x, z, slope }
+    }
+
+    /// [`Self::tip`] and its derivatives with respect to each amplitude: per mode `k`,
+    /// `[∂X/∂a_k, ∂Z/∂a_k, ∂θ_tip/∂a_k]` = `[−∫sin θ ψ_k, ∫cos θ ψ_k, ψ_k(L)]` (same quadrature).
+    fn tip_and_derivatives(&self, a: &[f64; K]) -> (LinkTip, [[f64; 3]; K]) {
+        let th = self.tangent_angles(a);
+        let (mut x, mut z) = (0.0, 0.0);
+        let mut d = [[0.0; 3]; K];
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = small_sin_cos(th[q]);
+            let (ws, wc) = (self.weights[q] * s, self.weights[q] * c);
+            x += wc;
+            z += ws;
+            for k in 0..K {
+                d[k][0] -= ws * self.psi[k][q];
+                d[k][1] += wc * self.psi[k][q];
+            }
+        }
+        let mut slope = 0.0;
+        for k in 0..K {
+            slope += a[k] * self.tip_psi[k];
+            d[k][2] = self.tip_psi[k];
+        }
+        (LinkTip { x, z, slope }, d)
     }
 
     /// Tip deflection with its rate and acceleration from the amplitudes and their derivatives:
@@ -525,6 +551,42 @@ fn rotation(rho: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + k * a + k * k * b
 }
 
+/// `[w]×`, the cross-product matrix.
+#[inline]
+fn hat(w: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0)
+}
+
+/// Left Jacobian of `exp([ρ]×)`: `d exp([ρ]×) = [J_l(ρ) dρ]× exp([ρ]×)`, series near zero.
+#[inline]
+fn left_jacobian(rho: &Vector3<f64>) -> Matrix3<f64> {
+    let t2 = rho.norm_squared();
+    let (b, c) = if t2 < 1e-8 {
+        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
+    } else {
+        let t = sqrt(t2);
+        let (s, co) = sin_cos(t);
+        ((1.0 - co) / t2, (t - s) / (t2 * t))
+    };
+    let k = hat(rho);
+    Matrix3::identity() + k * b + k * k * c
+}
+
+/// The orientation residual's change for a change `dm` of the relative rotation `m`: the
+/// derivative of `vee(skew(m))`, linear in `m`.
+#[inline]
+fn vee_skew(dm: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        0.5 * (dm[(2, 1)] - dm[(1, 2)]),
+        0.5 * (dm[(0, 2)] - dm[(2, 0)]),
+        0.5 * (dm[(1, 0)] - dm[(0, 1)]),
+    )
+}
+
+/// Derivatives of the 18 scaled residuals with respect to all 27 scaled slots (measured and
+/// fixed ones included: their columns carry the input rates into the rate equations).
+type Derivatives = SMatrix<f64, NR, NZ>;
+
 impl<const K: usize> LoopSensor<K> {
     /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
     /// `arrangement`. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
@@ -698,6 +760,115 @@ impl<const K: usize> LoopSensor<K> {
         ]
     }
 
+    /// The residual and its exact derivatives [`Derivatives`] at `z` (module docs: the
+    /// position and orientation closure of each arm, differentiated by hand — `ρ` through the
+    /// left Jacobian of the exponential map, the amplitudes through the tip quadrature). Each
+    /// link's rows depend on its own slots, its motor angle and the platform's six.
+    fn residual_and_derivatives(&self, z: &Slots) -> (SVector<f64, NR>, Derivatives) {
+        let g = &self.geometry;
+        let l = g.lower_arm();
+        let rho = Vector3::new(z[3], z[4], z[5]);
+        let rp = rotation(&rho);
+        let jl = left_jacobian(&rho);
+        let (ey, ez) = (Vector3::y(), Vector3::z());
+        let mut r = SVector::<f64, NR>::zeros();
+        let mut d = Derivatives::zeros();
+        for i in 0..3 {
+            let q = z[24 + i];
+            let b = leg_slot(i, 0);
+            let (qna, alpha, psi, phi) = (z[b], z[b + 1], z[b + 2], z[b + 3]);
+            let (tip, dtip) = self.shape.tip_and_derivatives(&Self::amplitudes(z, i));
+            let (sq, cq) = sin_cos(q);
+            let rzb = &self.rz[i];
+            let elbow = rzb
+                * Vector3::new(
+                    g.base_radius() + g.upper_arm() * cq,
+                    0.0,
+                    -g.upper_arm() * sq,
+                );
+            let d_elbow = rzb * Vector3::new(-g.upper_arm() * sq, 0.0, -g.upper_arm() * cq);
+            let r0 = rzb * ry(q + qna) * rz(alpha);
+            let t = Vector3::new(tip.x, 0.0, tip.z);
+            let bm = ry(-tip.slope) * rz(psi);
+            let leg = r0 * bm;
+            let c = rzb * Vector3::new(g.platform_radius(), 0.0, 0.0);
+            let rpc = rp * c;
+            let plat = rp * rzb * ry(phi);
+            let m = plat.transpose() * leg;
+            let p = Vector3::new(z[0], z[1], z[2]);
+            let pos = elbow + r0 * t - p - rpc;
+            let row = 6 * i;
+            let mut put = |slot: usize, dpos: Vector3<f64>, dm: Vector3<f64>| {
+                let sc = self.scale[slot];
+                for k in 0..3 {
+                    d[(row + k, slot)] = dpos[k] / l * sc;
+                    d[(row + 3 + k, slot)] = dm[k] * sc;
+                }
+            };
+            // Platform position and rotation.
+            for k in 0..3 {
+                let mut e = Vector3::zeros();
+                e[k] = -1.0;
+                put(k, e, Vector3::zeros());
+                let w = jl.column(k).into_owned();
+                let wp = plat.transpose() * w;
+                put(3 + k, -w.cross(&rpc), vee_skew(&(-hat(&wp) * m)));
+            }
+            // Elbow angle q_na (and the motor angle, which also moves the elbow): r0 turns
+            // about u = Rz(α)ᵀ y.
+            let (sa, ca) = sin_cos(alpha);
+            let u = Vector3::new(sa, ca, 0.0);
+            let dpos_u = r0 * u.cross(&t);
+            let dm_u = vee_skew(&(m * hat(&(bm.transpose() * u))));
+            put(b, dpos_u, dm_u);
+            put(24 + i, dpos_u + d_elbow, dm_u);
+            // α: r0 turns about its z.
+            put(
+                b + 1,
+                r0 * ez.cross(&t),
+                vee_skew(&(m * hat(&(bm.transpose() * ez)))),
+            );
+            // ψ: the leg turns about its tip z.
+            put(b + 2, Vector3::zeros(), vee_skew(&(m * hat(&ez))));
+            // φ: the platform joint turns about the arm's y.
+            put(b + 3, Vector3::zeros(), vee_skew(&(-hat(&ey) * m)));
+            // Amplitudes: tip position through the quadrature, tip slope about v = Rz(ψ)ᵀ y.
+            let (sp, cp) = sin_cos(psi);
+            let v = Vector3::new(sp, cp, 0.0);
+            let dm_v = vee_skew(&(m * hat(&v)));
+            for k in 0..K {
+                let dt = Vector3::new(dtip[k][0], 0.0, dtip[k][1]);
+                put(b + 4 + k, r0 * dt, dm_v * (-dtip[k][2]));
+            }
+            let o = vee_skew(&m);
+            for k in 0..3 {
+                r[row + k] = pos[k] / l;
+                r[row + 3 + k] = o[k];
+            }
+        }
+        (r, d)
+    }
+
+    /// The active (unknown) columns of `d`, compressed: column `c` for slot `self.act[c]`.
+    fn active_columns(&self, d: &Derivatives) -> Jac {
+        let mut j = Jac::zeros();
+        for c in 0..self.n_active {
+            j.set_column(c, &d.column(self.act[c]));
+        }
+        j
+    }
+
+    /// `Σ_s ∂R/∂z_s · v_s` over the measured and fixed slots (unscaled `v`).
+    fn along_inputs(&self, d: &Derivatives, v: &Slots) -> SVector<f64, NR> {
+        let mut out = SVector::<f64, NR>::zeros();
+        for s in 0..NZ {
+            if !self.active[s] && v[s] != 0.0 {
+                out += d.column(s) * (v[s] / self.scale[s]);
+            }
+        }
+        out
+    }
+
     fn residual(&self, z: &Slots) -> SVector<f64, NR> {
         let rp = rotation(&Vector3::new(z[3], z[4], z[5]));
         let mut r = SVector::<f64, NR>::zeros();
@@ -710,9 +881,10 @@ impl<const K: usize> LoopSensor<K> {
         r
     }
 
-    /// Jacobian of the residual with respect to the active slots (scaled variables, column `c`
-    /// for slot `self.act[c]`), by forward differences; link slots only perturb their own
-    /// link's rows. Columns beyond the unknowns stay zero.
+    /// Forward-difference Jacobian of the residual with respect to the active slots (scaled
+    /// variables, column `c` for slot `self.act[c]`) — the independent check of
+    /// [`Self::residual_and_derivatives`] in the tests.
+    #[cfg(test)]
     fn jacobian(&self, z: &Slots, r0: &SVector<f64, NR>) -> Jac {
         const H: f64 = 1e-7;
         let mut j = Jac::zeros();
@@ -894,10 +1066,7 @@ impl<const K: usize> LoopSensor<K> {
         // cycle in the usual case — the one at the solution, needed for the rates anyway.
         let mut factor = match self.factor {
             Some(f) => f,
-            None => {
-                let r = self.residual(&z);
-                self.factor(&self.jacobian(&z, &r))?
-            }
+            None => self.factor(&self.active_columns(&self.residual_and_derivatives(&z).1))?,
         };
         let mut iterations = 0;
         let mut last = f64::INFINITY;
@@ -911,8 +1080,7 @@ impl<const K: usize> LoopSensor<K> {
                 break;
             }
             if last > 0.25 * prev {
-                let r = self.residual(&z);
-                factor = self.factor(&self.jacobian(&z, &r))?;
+                factor = self.factor(&self.active_columns(&self.residual_and_derivatives(&z).1))?;
             }
             prev = last;
         }
@@ -922,9 +1090,8 @@ impl<const K: usize> LoopSensor<K> {
                 step: last,
             });
         }
-        let mut r = self.residual(&z);
-        let j = self.jacobian(&z, &r);
-        let factor = self.factor(&j)?;
+        let (mut r, dr) = self.residual_and_derivatives(&z);
+        let factor = self.factor(&self.active_columns(&dr))?;
         if self.n_active < NR {
             // Gauss–Newton: one step with the Jacobian at the solution, so that Jᵀr = 0 holds
             // for this Jacobian and not the previous cycle's.
@@ -933,7 +1100,7 @@ impl<const K: usize> LoopSensor<K> {
             r = self.residual(&z);
         }
         let residual = r.amax();
-        // Rates: J ż = −R_u u̇ (central difference along u̇).
+        // Rates: J ż = −R_u u̇, with R_u the exact derivatives' input columns.
         let dir_u = |v: &Slots| {
             let mut d = [0.0; NZ];
             for s in 0..NZ {
@@ -957,16 +1124,9 @@ impl<const K: usize> LoopSensor<K> {
             }
             if m > 0.0 { target / m } else { 0.0 }
         };
-        let first = |d: &Slots| -> SVector<f64, NR> {
-            let h = step_for(d, 1e-6);
-            if h == 0.0 {
-                return SVector::zeros();
-            }
-            (self.residual(&along(d, h, 1.0)) - self.residual(&along(d, h, -1.0))) / (2.0 * h)
-        };
         let du = dir_u(ud);
         let mut zdot = du;
-        let x = Self::apply(&factor, &first(&du))?;
+        let x = Self::apply(&factor, &self.along_inputs(&dr, &du))?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zdot[s] = x[c] * self.scale[s];
@@ -982,7 +1142,7 @@ impl<const K: usize> LoopSensor<K> {
         };
         let duu = dir_u(udd);
         let mut zddot = duu;
-        let x = Self::apply(&factor, &(first(&duu) + second))?;
+        let x = Self::apply(&factor, &(self.along_inputs(&dr, &duu) + second))?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zddot[s] = x[c] * self.scale[s];
@@ -1027,5 +1187,65 @@ impl<const K: usize> LoopSensor<K> {
             }
         }
         Ok(est)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The hand-derived derivatives of the loop closure against central differences of the
+    //! residual itself, at states that are not solutions (the derivatives hold everywhere):
+    //! a tilted platform both beyond and inside the rotation's series branch, two bent modes,
+    //! passive angles off their rigid values.
+    use super::*;
+
+    fn state(g: &DeltaGeometry, rho: [f64; 3]) -> Slots {
+        let q = [0.3, -0.15, 0.42];
+        let p = g.forward(q).unwrap();
+        let pa = g.passive_angles(q, [0.0; 3], &p).unwrap();
+        let mut z = [0.0; NZ];
+        z[0] = p.x + 1e-3;
+        z[1] = p.y - 2e-3;
+        z[2] = p.z + 5e-4;
+        z[3..6].copy_from_slice(&rho);
+        for i in 0..3 {
+            let b = leg_slot(i, 0);
+            z[b] = pa[i].q_na + 0.01 * (i as f64 + 1.0);
+            z[b + 1] = pa[i].alpha - 0.02;
+            z[b + 2] = -pa[i].alpha + 0.03;
+            z[b + 3] = q[i] + pa[i].q_na - 0.015;
+            z[b + 4] = 2e-3 * (1.0 - i as f64);
+            z[b + 5] = -5e-4 + 3e-4 * i as f64;
+            z[24 + i] = q[i];
+        }
+        z
+    }
+
+    #[test]
+    fn exact_derivatives_equal_central_differences() {
+        let g = DeltaGeometry::paper();
+        let shape = LinkShape::<2>::pinned_pinned(g.lower_arm()).unwrap();
+        let s = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow).unwrap();
+        for rho in [[0.03, -0.02, 0.05], [2e-5, 1e-5, -3e-5]] {
+            let z = state(&g, rho);
+            let (r, d) = s.residual_and_derivatives(&z);
+            assert!((r - s.residual(&z)).amax() < 1e-15);
+            let h = 1e-6;
+            let mut worst = 0.0f64;
+            for slot in 0..NZ {
+                let (mut zp, mut zm) = (z, z);
+                zp[slot] += h * s.scale[slot];
+                zm[slot] -= h * s.scale[slot];
+                let fd = (s.residual(&zp) - s.residual(&zm)) / (2.0 * h);
+                let col = d.column(slot);
+                worst = worst.max((fd - col).amax());
+                assert!(col.amax() > 1e-3, "slot {slot} moves no residual");
+            }
+            println!("ρ = {rho:?}: worst mismatch {worst:e}");
+            assert!(worst < 1e-8, "ρ = {rho:?}: worst mismatch {worst:e}");
+            // The forward-difference Jacobian of the active columns agrees to its own accuracy.
+            let fdj = s.jacobian(&z, &r);
+            let exact = s.active_columns(&d);
+            assert!((fdj - exact).amax() < 1e-5, "{:e}", (fdj - exact).amax());
+        }
     }
 }
