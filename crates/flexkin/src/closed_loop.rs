@@ -587,6 +587,40 @@ fn vee_skew(dm: &Matrix3<f64>) -> Vector3<f64> {
 /// fixed ones included: their columns carry the input rates into the rate equations).
 type Derivatives = SMatrix<f64, NR, NZ>;
 
+/// One link's loop closure at a state ([`LoopSensor::leg_pose`]).
+struct LegPose {
+    /// Root-tangent frame `F_i Ry(q_na) Rz(α)`.
+    r0: Matrix3<f64>,
+    /// Tip in that frame `(X, 0, Z)`, m.
+    t: Vector3<f64>,
+    /// Tip frame relative to `r0`: `Ry(−θ_tip) Rz(ψ)`.
+    bm: Matrix3<f64>,
+    /// Platform joint's offset from the TCP, world frame, m.
+    rpc: Vector3<f64>,
+    /// Platform joint frame `R_p Rz(β_i) Ry(φ)`.
+    plat: Matrix3<f64>,
+    /// Relative rotation platform joint → link tip (identity when closed).
+    m: Matrix3<f64>,
+    /// Position gap link tip − platform joint, m.
+    pos: Vector3<f64>,
+}
+
+impl LegPose {
+    /// The six scaled residuals: position gap / `l_T`, `vee(skew(m))` (rad).
+    #[inline]
+    fn residual(&self, l: f64) -> [f64; 6] {
+        let o = vee_skew(&self.m);
+        [
+            self.pos.x / l,
+            self.pos.y / l,
+            self.pos.z / l,
+            o.x,
+            o.y,
+            o.z,
+        ]
+    }
+}
+
 impl<const K: usize> LoopSensor<K> {
     /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
     /// `arrangement`. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
@@ -729,35 +763,46 @@ impl<const K: usize> LoopSensor<K> {
         a
     }
 
-    /// Scaled residual of link `i` (position / `l_T`, orientation in rad).
+    /// The closure of link `i` for the tip `tip` of its amplitudes (the module's equations):
+    /// the intermediate frames the derivatives need, the position gap (m) and the relative
+    /// rotation between the link's tip and its platform joint.
     #[inline]
-    fn leg_residual(&self, z: &Slots, rp: &Matrix3<f64>, i: usize) -> [f64; 6] {
+    fn leg_pose(&self, z: &Slots, rp: &Matrix3<f64>, i: usize, tip: &LinkTip) -> LegPose {
         let g = &self.geometry;
-        let l = g.lower_arm();
         let q = z[24 + i];
         let b = leg_slot(i, 0);
         let (qna, alpha, psi, phi) = (z[b], z[b + 1], z[b + 2], z[b + 3]);
-        let tip = self.shape.tip(&Self::amplitudes(z, i));
         let (sq, cq) = sin_cos(q);
-        let h = g.base_radius() + g.upper_arm() * cq;
         let rzb = &self.rz[i];
-        let elbow = rzb * Vector3::new(h, 0.0, -g.upper_arm() * sq);
+        let elbow = rzb
+            * Vector3::new(
+                g.base_radius() + g.upper_arm() * cq,
+                0.0,
+                -g.upper_arm() * sq,
+            );
         let r0 = rzb * ry(q + qna) * rz(alpha);
-        let p = Vector3::new(z[0], z[1], z[2]);
-        let pos = elbow + r0 * Vector3::new(tip.x, 0.0, tip.z)
-            - p
-            - rp * (rzb * Vector3::new(g.platform_radius(), 0.0, 0.0));
-        let leg = r0 * ry(-tip.slope) * rz(psi);
+        let t = Vector3::new(tip.x, 0.0, tip.z);
+        let bm = ry(-tip.slope) * rz(psi);
+        let rpc = rp * (rzb * Vector3::new(g.platform_radius(), 0.0, 0.0));
         let plat = rp * rzb * ry(phi);
-        let m = plat.transpose() * leg;
-        [
-            pos.x / l,
-            pos.y / l,
-            pos.z / l,
-            0.5 * (m[(2, 1)] - m[(1, 2)]),
-            0.5 * (m[(0, 2)] - m[(2, 0)]),
-            0.5 * (m[(1, 0)] - m[(0, 1)]),
-        ]
+        let m = plat.transpose() * (r0 * bm);
+        let pos = elbow + r0 * t - Vector3::new(z[0], z[1], z[2]) - rpc;
+        LegPose {
+            r0,
+            t,
+            bm,
+            rpc,
+            plat,
+            m,
+            pos,
+        }
+    }
+
+    /// Scaled residual of link `i` (position / `l_T`, orientation in rad).
+    #[inline]
+    fn leg_residual(&self, z: &Slots, rp: &Matrix3<f64>, i: usize) -> [f64; 6] {
+        let pose = self.leg_pose(z, rp, i, &self.shape.tip(&Self::amplitudes(z, i)));
+        pose.residual(self.geometry.lower_arm())
     }
 
     /// The residual and its exact derivatives [`Derivatives`] at `z` (module docs: the
@@ -774,29 +819,13 @@ impl<const K: usize> LoopSensor<K> {
         let mut r = SVector::<f64, NR>::zeros();
         let mut d = Derivatives::zeros();
         for i in 0..3 {
-            let q = z[24 + i];
             let b = leg_slot(i, 0);
-            let (qna, alpha, psi, phi) = (z[b], z[b + 1], z[b + 2], z[b + 3]);
             let (tip, dtip) = self.shape.tip_and_derivatives(&Self::amplitudes(z, i));
-            let (sq, cq) = sin_cos(q);
-            let rzb = &self.rz[i];
-            let elbow = rzb
-                * Vector3::new(
-                    g.base_radius() + g.upper_arm() * cq,
-                    0.0,
-                    -g.upper_arm() * sq,
-                );
-            let d_elbow = rzb * Vector3::new(-g.upper_arm() * sq, 0.0, -g.upper_arm() * cq);
-            let r0 = rzb * ry(q + qna) * rz(alpha);
-            let t = Vector3::new(tip.x, 0.0, tip.z);
-            let bm = ry(-tip.slope) * rz(psi);
-            let leg = r0 * bm;
-            let c = rzb * Vector3::new(g.platform_radius(), 0.0, 0.0);
-            let rpc = rp * c;
-            let plat = rp * rzb * ry(phi);
-            let m = plat.transpose() * leg;
-            let p = Vector3::new(z[0], z[1], z[2]);
-            let pos = elbow + r0 * t - p - rpc;
+            let pose = self.leg_pose(z, &rp, i, &tip);
+            let (r0, t, bm, rpc, plat, m) = (pose.r0, pose.t, pose.bm, pose.rpc, pose.plat, pose.m);
+            let (sq, cq) = sin_cos(z[24 + i]);
+            let d_elbow = self.rz[i] * Vector3::new(-g.upper_arm() * sq, 0.0, -g.upper_arm() * cq);
+            let (alpha, psi) = (z[b + 1], z[b + 2]);
             let row = 6 * i;
             let mut put = |slot: usize, dpos: Vector3<f64>, dm: Vector3<f64>| {
                 let sc = self.scale[slot];
@@ -840,10 +869,9 @@ impl<const K: usize> LoopSensor<K> {
                 let dt = Vector3::new(dtip[k][0], 0.0, dtip[k][1]);
                 put(b + 4 + k, r0 * dt, dm_v * (-dtip[k][2]));
             }
-            let o = vee_skew(&m);
-            for k in 0..3 {
-                r[row + k] = pos[k] / l;
-                r[row + 3 + k] = o[k];
+            let leg_r = pose.residual(l);
+            for k in 0..6 {
+                r[row + k] = leg_r[k];
             }
         }
         (r, d)
