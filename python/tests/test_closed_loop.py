@@ -328,8 +328,13 @@ def test_failed_cycles_raise_and_keep_the_state() -> None:
 
 def test_run_releases_the_gil() -> None:
     # While a run computes in another thread, this thread must keep running Python code: with
-    # the GIL held the longest pause here would be the whole run.
-    tr = trajectory(5000)
+    # the GIL held the longest pause here would be the whole run. The run is sized from a short
+    # calibration run to last about 0.3 s, whatever the machine's speed.
+    cal = trajectory(500)
+    start = time.perf_counter()
+    flexkin.LoopSensor("C").estimate_run(cal["q"], tip_slope=cal["th"])
+    per_cycle = (time.perf_counter() - start) / 500
+    tr = trajectory(int(min(max(0.3 / per_cycle, 5000), 500_000)))
     window: list[float] = []
 
     def work() -> None:
