@@ -877,10 +877,12 @@ class LoopSensor:
         modes: int = 1,
         delta: Delta | None = None,
         *,
+        link: LinkModel | None = None,
         max_iterations: int | None = None,
         step_tolerance: float | None = None,
     ) -> None:
-        """A sensor with the exact pinned-pinned modes of the lower arm.
+        """A sensor with the exact pinned-pinned modes of the lower arm, or with the first
+        flexible modes of an FEM model of it.
 
         Args:
             arrangement: ``"A"``/``"platform-joint"``, ``"B"``/``"platform-and-elbow"`` or
@@ -888,13 +890,22 @@ class LoopSensor:
             modes: modes per link, 1 or 2 (2 only with ``"B"``: one tip reading cannot see
                 mode 2, which does not turn the tip).
             delta: the robot geometry; default :meth:`Delta.paper`.
+            link: an FEM model of the lower arm whose first ``modes`` flexible modes (``ω > 0``;
+                rigid modes are skipped), seen from the root tangent and interpolated with its
+                Hermite shape functions, replace the exact pinned-pinned ones — any boundary
+                conditions, sections and point masses (``flexkin::closed_loop::LinkShape::
+                from_modal``). Each mode is scaled to a largest chord-frame deflection of 1 m per
+                unit amplitude, positive chord slope at the root, so a ``"pinned-pinned"`` model
+                reproduces the default up to discretisation. Its length must equal the geometry's
+                lower arm.
             max_iterations: Newton iteration cap per cycle, >= 1 (default 12).
             step_tolerance: convergence when the max-norm of the scaled step (angles in rad,
                 lengths divided by ``l_T``) is at or below this, > 0 (default 1e-10).
 
         Raises:
             InvalidParameterError: unknown arrangement, ``modes`` not 1 or 2, an arrangement
-                that cannot determine that many modes, or a bad option.
+                that cannot determine that many modes, a bad option, a ``link`` whose length is
+                not the lower arm's or with fewer than ``modes`` flexible modes.
         """
 
     @property

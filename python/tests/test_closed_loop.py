@@ -8,6 +8,8 @@
 * Round trip between arrangements: the platform-joint and elbow angles that C's solution implies,
   fed to A and B, must give back C's tip slopes and TCP.
 * A run is the loop of single cycles, bit for bit; errors are typed and name the argument.
+* FEM link shapes: a pinned-pinned `LinkModel` converges to the exact sine modes under mesh
+  refinement; a clamped-free one gives the cantilever's analytic mode-1 ratio φ(L)/φ'(L).
 """
 
 import math
@@ -353,3 +355,53 @@ def test_run_releases_the_gil() -> None:
     inside = np.array([t0] + [t for t in stamps if t0 < t < t1] + [t1])
     assert t1 - t0 > 0.05, "run too short to tell"
     assert np.diff(inside).max() < 0.5 * (t1 - t0)
+
+
+def paper_link(n: int, bc: str) -> flexkin.LinkModel:
+    return flexkin.LinkModel(L, 71e9, 2740.0, 0.015, 0.003, n, bc=bc)
+
+
+def test_fem_link_shapes_converge_to_the_exact_pinned_pinned_ones() -> None:
+    # An FEM pinned-pinned model must reproduce the exact sine modes up to its discretisation:
+    # the estimates from the same readings converge to the default sensor's as the mesh is refined.
+    q = POSES[1]
+    theta = np.array([0.02, -0.03, 0.015])
+    exact = flexkin.LoopSensor("C").estimate(q, tip_slope=theta)
+    phi, q_na = exact["joints"][:, 3], exact["joints"][:, 0]
+    errors = []
+    for n in (6, 12, 40):
+        c = flexkin.LoopSensor("C", link=paper_link(n, "pinned-pinned")).estimate(
+            q, tip_slope=theta
+        )
+        b2 = flexkin.LoopSensor("B", 2, link=paper_link(n, "pinned-pinned")).estimate(
+            q, platform=phi, elbow=q_na
+        )
+        errors.append(
+            max(
+                rel(c["deflection"], exact["deflection"]),
+                rel(b2["deflection"], exact["deflection"]),
+            )
+        )
+    assert errors[2] < 1e-8, errors  # Hermite cubics: 1.1e-10 measured at 40 elements
+    assert errors[0] > errors[1] > errors[2], errors
+
+
+def test_fem_link_clamped_free_gives_the_cantilever_gain() -> None:
+    # With the paper's clamped-free modes (arrangement C, small slopes) the deflection over the
+    # tip slope is the cantilever's mode-1 ratio φ(L)/φ'(L) (βL = 1.875104...), not L/2.
+    bl = 1.8751040687119611
+    sigma = (math.cosh(bl) + math.cos(bl)) / (math.sinh(bl) + math.sin(bl))
+    phi_l = math.cosh(bl) - math.cos(bl) - sigma * (math.sinh(bl) - math.sin(bl))
+    dphi_l = (bl / L) * (math.sinh(bl) + math.sin(bl) - sigma * (math.cosh(bl) - math.cos(bl)))
+    theta = np.array([1e-5, -2e-5, 1.5e-5])
+    s = flexkin.LoopSensor("C", link=paper_link(40, "clamped-free"))
+    r = s.estimate(POSES[2], tip_slope=theta)
+    np.testing.assert_allclose(r["deflection"] / theta, phi_l / dphi_l, rtol=1e-4)
+    assert abs(phi_l / dphi_l - L / 2) > 0.1 * L
+
+
+def test_fem_link_must_fit_the_robot() -> None:
+    with pytest.raises(flexkin.InvalidParameterError, match="lower arm"):
+        flexkin.LoopSensor("C", link=flexkin.LinkModel(0.3, 71e9, 2740.0, 0.015, 0.003, 10))
+    with pytest.raises(flexkin.InvalidParameterError, match="modes"):
+        flexkin.LoopSensor("B", 3, link=paper_link(10, "pinned-pinned"))

@@ -23,6 +23,7 @@ use crate::arrays::{
 };
 use crate::delta::Delta;
 use crate::errors::{Kind, delta_kind, err};
+use crate::link::LinkModel;
 
 /// The class of a core closed-loop error.
 fn loop_kind(e: &LoopError) -> Kind {
@@ -391,11 +392,13 @@ impl LoopSensor {
 impl LoopSensor {
     /// A sensor for an arrangement and number of modes; see the stub.
     #[new]
-    #[pyo3(signature = (arrangement, modes = 1, delta = None, *, max_iterations = None, step_tolerance = None))]
+    #[pyo3(signature = (arrangement, modes = 1, delta = None, *, link = None, max_iterations = None, step_tolerance = None))]
     fn new(
+        py: Python<'_>,
         arrangement: &str,
         modes: i64,
         delta: Option<PyRef<'_, Delta>>,
+        link: Option<PyRef<'_, LinkModel>>,
         max_iterations: Option<i64>,
         step_tolerance: Option<f64>,
     ) -> PyResult<Self> {
@@ -420,23 +423,44 @@ impl LoopSensor {
         );
         let e = |e: LoopError| loop_err(&context, &e);
         let l = geometry.lower_arm();
-        let inner = match modes {
-            1 => Inner::One(
-                CoreSensor::new(geometry, LinkShape::<1>::pinned_pinned(l).map_err(e)?, arr)
-                    .and_then(|s| s.with_options(options))
-                    .map_err(e)?,
-            ),
-            2 => Inner::Two(
-                CoreSensor::new(geometry, LinkShape::<2>::pinned_pinned(l).map_err(e)?, arr)
-                    .and_then(|s| s.with_options(options))
-                    .map_err(e)?,
-            ),
-            _ => {
-                return Err(err(
-                    Kind::InvalidParameter,
-                    format!("parameter 'modes' must be 1 or 2, got {modes}"),
-                ));
+        if !(modes == 1 || modes == 2) {
+            return Err(err(
+                Kind::InvalidParameter,
+                format!("parameter 'modes' must be 1 or 2, got {modes}"),
+            ));
+        }
+        // The FEM model's modes when a link is given: up to two rigid modes (ω = 0, skipped by
+        // `from_modal`) come first for free or pinned-free links, so ask for two more.
+        let modal = match &link {
+            Some(lm) => {
+                let free = lm.link.free_dofs().len();
+                Some(lm.modes(py, (modes as usize + 2).min(free), "LoopSensor(link=...)")?)
             }
+            None => None,
+        };
+        fn shape<const K: usize>(
+            l: f64,
+            link: Option<&LinkModel>,
+            modal: Option<&flexkin::modal::ModalModel>,
+        ) -> Result<LinkShape<K>, LoopError> {
+            match (link, modal) {
+                (Some(lm), Some(m)) => LinkShape::<K>::from_modal(&lm.link, m),
+                _ => LinkShape::<K>::pinned_pinned(l),
+            }
+        }
+        let lm = link.as_deref();
+        let inner = if modes == 1 {
+            Inner::One(
+                CoreSensor::new(geometry, shape::<1>(l, lm, modal.as_ref()).map_err(e)?, arr)
+                    .and_then(|s| s.with_options(options))
+                    .map_err(e)?,
+            )
+        } else {
+            Inner::Two(
+                CoreSensor::new(geometry, shape::<2>(l, lm, modal.as_ref()).map_err(e)?, arr)
+                    .and_then(|s| s.with_options(options))
+                    .map_err(e)?,
+            )
         };
         Ok(Self {
             inner,
