@@ -13,6 +13,7 @@ use crate::chain::{
     node_quantities, revolute, spring_energy,
 };
 use crate::config::DeltaConfig;
+use crate::drive::reset_user_forces;
 use crate::energy::{BodyInfo, GRAVITY};
 use crate::error::SimError;
 use crate::geometry::{DeltaKinematics, arm_angle};
@@ -40,6 +41,9 @@ pub(crate) struct DeltaSim {
     bodies: Vec<BodyInfo>,
     max_loop_error: f64,
     max_platform_rotation: f64,
+    /// Constant body loads (force, torque; world frame, N and N m) added every step — the
+    /// d'Alembert loads of the quasi-static check (`crate::quasi_static`); empty in a dynamic run.
+    pub(crate) static_loads: Vec<(RigidBodyHandle, DVec3, DVec3)>,
 }
 
 fn assembly_id(world: &PhysicsWorld, jh: MultibodyJointHandle) -> Option<usize> {
@@ -232,6 +236,7 @@ pub(crate) fn build(cfg: &DeltaConfig, world: &mut PhysicsWorld) -> Result<Delta
         bodies,
         max_loop_error: 0.0,
         max_platform_rotation: 0.0,
+        static_loads: Vec::new(),
     })
 }
 
@@ -239,6 +244,11 @@ impl DeltaSim {
     /// Largest loop-closure position error seen at the recorded samples, m.
     pub fn max_loop_error(&self) -> f64 {
         self.max_loop_error
+    }
+
+    /// Every moving body (platform, then per arm: upper arm, crosses, segments), in build order.
+    pub fn body_handles(&self) -> impl Iterator<Item = RigidBodyHandle> + '_ {
+        self.bodies.iter().map(|b| b.handle)
     }
 
     /// Largest platform rotation angle seen at the recorded samples, rad.
@@ -364,6 +374,7 @@ impl Scenario for DeltaSim {
     }
 
     fn before_step(&mut self, world: &mut PhysicsWorld, t: f64, dt: f64) {
+        reset_user_forces(world);
         for (i, arm) in self.arms.iter().enumerate() {
             let (q, _) = chain::joint_state(world, arm.motor, 3);
             let target = self.cfg.motors[i].angle(t + dt);
@@ -372,6 +383,11 @@ impl Scenario for DeltaSim {
             {
                 mb.generalized_velocity_mut()[idx] = (target - q) / dt;
             }
+        }
+        for &(h, force, torque) in &self.static_loads {
+            let rb = &mut world.bodies[h];
+            rb.add_force(force, false);
+            rb.add_torque(torque, false);
         }
     }
 

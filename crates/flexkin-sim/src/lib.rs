@@ -8,6 +8,7 @@
 //! | [`geometry`] | independent rigid Delta kinematics (initial pose, rigid reference) |
 //! | [`record`] | the recorded columns and metadata |
 //! | [`output`] | CSV + JSON writing, atomic |
+//! | [`validation`] | the d'Alembert quasi-static check of the Delta's dynamics, zero-phase low-pass |
 //!
 //! Modelling (DESIGN.md §7): each link is `N` rigid segments joined by revolute joints about the
 //! bending axis carrying rapier's implicit joint springs `k = EI / l`; rapier's default joint
@@ -26,6 +27,7 @@
 pub mod chain;
 pub mod config;
 mod delta;
+mod drive;
 mod energy;
 mod error;
 pub mod geometry;
@@ -33,6 +35,7 @@ pub mod output;
 pub mod record;
 mod runner;
 mod single;
+pub mod validation;
 
 pub use config::{
     CantileverConfig, Config, DeltaConfig, DeltaGeometry, HubConfig, LinkSpec, MotorProfile,
