@@ -202,6 +202,24 @@ pub struct HubConfig {
     pub nodes: usize,
     /// Encoder resolution in counts per revolution for the quantised tip-slope reading.
     pub encoder_counts_per_rev: u64,
+    /// How the hub's prescribed rotation is imposed (default `joint`, the Delta's mechanism).
+    pub drive: HubDrive,
+}
+
+/// How the hub-driven link's prescribed rotation is simulated. Both give the same dynamics; the
+/// second exists as an independent cross-check of the first.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HubDrive {
+    /// A kinematic hub joint in the world frame, driven by the prescribed-motion mechanism the
+    /// Delta's motors use (velocity written each step plus the inertial loads of its acceleration
+    /// on every body, `crates/flexkin-sim/src/drive.rs`).
+    #[default]
+    Joint,
+    /// The link in the hub frame: the clamp fixed, each segment loaded with the exact fictitious
+    /// forces of the prescribed rotation (Euler, centrifugal, Coriolis, Euler torque) and gravity
+    /// rotated into the hub frame.
+    HubFrame,
 }
 
 impl Default for HubConfig {
@@ -220,6 +238,7 @@ impl Default for HubConfig {
             substeps: 8,
             nodes: 3,
             encoder_counts_per_rev: 1 << 16,
+            drive: HubDrive::Joint,
         }
     }
 }

@@ -5,6 +5,10 @@
 //! platform, a free rigid body, joined to each platform-joint cross by an impulse revolute
 //! joint about the arm's y axis. A rigid robot's platform then only translates; with bending
 //! links it may tilt, and its rotation is recorded, never suppressed (DESIGN.md §6).
+//!
+//! The motors are driven by [`crate::drive::PrescribedJoint`]: the motor angle is exact to
+//! round-off and its acceleration loads every body of the arm (the upper arm, the crosses and
+//! the link's segments) as rapier's kinematic joint alone would not.
 
 use rapier3d_f64::prelude::*;
 
@@ -13,7 +17,7 @@ use crate::chain::{
     node_quantities, revolute, spring_energy,
 };
 use crate::config::DeltaConfig;
-use crate::drive::reset_user_forces;
+use crate::drive::{PrescribedJoint, reset_user_forces};
 use crate::energy::{BodyInfo, GRAVITY};
 use crate::error::SimError;
 use crate::geometry::{DeltaKinematics, arm_angle};
@@ -376,13 +380,11 @@ impl Scenario for DeltaSim {
     fn before_step(&mut self, world: &mut PhysicsWorld, t: f64, dt: f64) {
         reset_user_forces(world);
         for (i, arm) in self.arms.iter().enumerate() {
-            let (q, _) = chain::joint_state(world, arm.motor, 3);
-            let target = self.cfg.motors[i].angle(t + dt);
-            if let Some(idx) = assembly_id(world, arm.motor)
-                && let Some((mb, _)) = world.multibody_joints.get_mut(arm.motor)
-            {
-                mb.generalized_velocity_mut()[idx] = (target - q) / dt;
-            }
+            let motor = PrescribedJoint {
+                joint: arm.motor,
+                axis: 3,
+            };
+            motor.drive(world, self.cfg.motors[i].angle(t + dt), dt);
         }
         for &(h, force, torque) in &self.static_loads {
             let rb = &mut world.bodies[h];

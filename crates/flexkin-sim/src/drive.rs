@@ -31,7 +31,6 @@ use crate::glam::DVec3;
 
 /// A kinematic single-DOF multibody joint whose coordinate is prescribed.
 #[derive(Clone, Copy, Debug)]
-#[allow(dead_code)]
 pub(crate) struct PrescribedJoint {
     /// The kinematic joint.
     pub joint: MultibodyJointHandle,

@@ -38,8 +38,8 @@ mod single;
 pub mod validation;
 
 pub use config::{
-    CantileverConfig, Config, DeltaConfig, DeltaGeometry, HubConfig, LinkSpec, MotorProfile,
-    Numerics,
+    CantileverConfig, Config, DeltaConfig, DeltaGeometry, HubConfig, HubDrive, LinkSpec,
+    MotorProfile, Numerics,
 };
 pub use energy::GRAVITY;
 pub use error::SimError;

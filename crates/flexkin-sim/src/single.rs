@@ -5,20 +5,25 @@
 //! frame of DESIGN.md §4 is the clamp (cantilever: world; hub: the hub frame, i.e. world rotated
 //! by the hub angle about y). The tip-slope encoder reads the tip slope relative to the clamp.
 //!
-//! The hub-driven link is simulated **in the hub frame**: the clamp is fixed and every segment
-//! carries the exact fictitious loads of the prescribed rotation ω = θ̇ ŷ, α = θ̈ ŷ about the hub
-//! axis — Euler `−m α×r`, centrifugal `−m ω×(ω×r)`, Coriolis `−2m ω×v` at its centre of mass and
-//! the Euler torque `−I_yy θ̈ ŷ` — plus gravity rotated into the hub frame, `Ry(−θ) g`. (Driving a
-//! kinematic hub joint by overwriting its velocity instead leaves the chain's relative
-//! coordinates untouched, so the hub's acceleration never reaches the link: with gravity off that
-//! link did not bend at all.) The motion is planar, so the gyroscopic cross terms vanish.
+//! The hub-driven link has two formulations of the same dynamics ([`HubDrive`]):
+//! - `joint` (default): a kinematic hub joint about world y carries the chain, driven by the
+//!   prescribed-motion mechanism of [`crate::drive`] that also drives the Delta's motors — the
+//!   velocity written each step plus the inertial loads of its acceleration on every body. (The
+//!   velocity alone leaves the chain's relative coordinates untouched, so the hub's acceleration
+//!   never reaches the link: with gravity off that link did not bend at all.)
+//! - `hub_frame`, the independent cross-check: the clamp fixed and every segment carrying the
+//!   exact fictitious loads of the prescribed rotation ω = θ̇ ŷ, α = θ̈ ŷ — Euler `−m α×r`,
+//!   centrifugal `−m ω×(ω×r)`, Coriolis `−2m ω×v` at its centre of mass and the Euler torque
+//!   `−I_yy θ̈ ŷ` — plus gravity rotated into the hub frame, `Ry(−θ) g`. The motion is planar, so
+//!   the gyroscopic cross terms vanish.
 
 use rapier3d_f64::prelude::*;
 
 use crate::chain::{
     self, ChainHandles, ChainLayout, build_chain, chain_state, node_quantities, spring_energy,
 };
-use crate::config::{CantileverConfig, HubConfig, LinkSpec, Numerics};
+use crate::config::{CantileverConfig, HubConfig, HubDrive, LinkSpec, Numerics};
+use crate::drive::{PrescribedJoint, reset_user_forces};
 use crate::energy::{BodyInfo, GRAVITY};
 use crate::glam::DVec3;
 use crate::record::{ColumnSpec, Columns, quantise};
@@ -34,6 +39,7 @@ pub(crate) enum Root {
         radius: f64,
         amplitude: f64,
         frequency_hz: f64,
+        drive: HubDrive,
     },
 }
 
@@ -65,6 +71,8 @@ pub(crate) struct SingleLink {
     counts: u64,
     gravity: bool,
     bodies: Vec<BodyInfo>,
+    /// The kinematic hub joint (hub driven by [`HubDrive::Joint`]).
+    hub: Option<PrescribedJoint>,
 }
 
 /// Parameters common to both single-link scenarios.
@@ -104,6 +112,7 @@ impl SingleParams<'_> {
                 radius: c.hub_radius,
                 amplitude: c.amplitude,
                 frequency_hz: c.frequency_hz,
+                drive: c.drive,
             },
             tip_load: 0.0,
             initial_tip_load: 0.0,
@@ -114,17 +123,54 @@ impl SingleParams<'_> {
 /// Builds the world of a single-link scenario.
 pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLink {
     let layout = ChainLayout::new(p.link, p.segments, p.damping_ratio);
+    let hub_frame = matches!(
+        p.root,
+        Root::Hub {
+            drive: HubDrive::HubFrame,
+            ..
+        }
+    );
     // In the hub frame gravity turns with the hub: it is applied per body in `before_step`.
-    world.gravity = if p.gravity && matches!(p.root, Root::Fixed) {
+    world.gravity = if p.gravity && !hub_frame {
         DVec3::new(0.0, 0.0, -GRAVITY)
     } else {
         DVec3::ZERO
     };
     let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
     let mut bodies = Vec::new();
+    let mut hub = None;
     let (root_body, root_frame) = match p.root {
         Root::Fixed => (ground, Pose::IDENTITY),
-        Root::Hub { radius, .. } => (ground, Pose::from_translation(DVec3::new(radius, 0.0, 0.0))),
+        Root::Hub {
+            radius,
+            drive: HubDrive::HubFrame,
+            ..
+        } => (ground, Pose::from_translation(DVec3::new(radius, 0.0, 0.0))),
+        Root::Hub {
+            radius,
+            drive: HubDrive::Joint,
+            ..
+        } => {
+            // The hub body's own inertia loads only the kinematic DOF: any small value will do.
+            let hub_mp = MassProperties::new(DVec3::ZERO, 1.0e-3, DVec3::splat(1.0e-9));
+            let h = world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .can_sleep(false)
+                    .additional_mass_properties(hub_mp)
+                    .build(),
+            );
+            let joint = world
+                .multibody_joints
+                .insert_kinematic(
+                    ground,
+                    h,
+                    chain::revolute(DVec3::ZERO, chain::axis_y(), DVec3::ZERO, chain::axis_y()),
+                    true,
+                )
+                .expect("a hub joint on a fresh ground body is always a valid multibody link");
+            hub = Some(PrescribedJoint { joint, axis: 3 });
+            (h, Pose::from_translation(DVec3::new(radius, 0.0, 0.0)))
+        }
     };
     let chain = build_chain(world, root_body, root_frame, &layout);
     for (j, &h) in chain.bodies.iter().enumerate() {
@@ -157,7 +203,15 @@ pub(crate) fn build(p: &SingleParams<'_>, world: &mut PhysicsWorld) -> SingleLin
         counts: p.numerics.encoder_counts_per_rev,
         gravity: p.gravity,
         bodies,
+        hub,
     };
+    if let Some(hub) = s.hub
+        && let Some((mb, id)) = world.multibody_joints.get_mut(hub.joint)
+        && let Some(idx) = mb.link(id).map(|l| l.assembly_id())
+    {
+        // Start on the prescribed motion: the hub turning at θ̇(0), the link carried rigidly.
+        mb.generalized_velocity_mut()[idx] = s.root.motion(0.0).1;
+    }
     sync_poses(world, s.chain.joints[0]);
     sync_velocities(world, s.chain.joints[0]);
     s
@@ -228,8 +282,6 @@ impl SingleLink {
             let force = m * g - m * a.cross(r) - m * w.cross(w.cross(r)) - 2.0 * m * w.cross(v);
             // The segment's rotational inertia about the bending (y) axis: its local y is world y.
             let torque = DVec3::new(0.0, -b.inertia.y * alpha, 0.0);
-            rb.reset_forces(false);
-            rb.reset_torques(false);
             rb.add_force(force, false);
             rb.add_torque(torque, false);
         }
@@ -264,7 +316,7 @@ impl Scenario for SingleLink {
         c.push_with_derivatives(
             "hub_angle",
             "rad",
-            "prescribed root (hub) angle, right-handed about world +y",
+            "hub angle, right-handed about world +y (the hub joint's coordinate: the prescription to round-off)",
         );
         c.push("energy_kinetic", "J", "kinetic energy of the moving bodies");
         c.push("energy_spring", "J", "elastic energy Σ ½ k q²");
@@ -278,17 +330,18 @@ impl Scenario for SingleLink {
     }
 
     fn before_step(&mut self, world: &mut PhysicsWorld, t: f64, dt: f64) {
-        let _ = dt;
-        if matches!(self.root, Root::Hub { .. }) {
-            self.apply_hub_loads(world, t);
+        reset_user_forces(world);
+        match (&self.root, self.hub) {
+            (Root::Hub { .. }, Some(hub)) => {
+                hub.drive(world, self.root.motion(t + dt).0, dt);
+            }
+            (Root::Hub { .. }, None) => self.apply_hub_loads(world, t),
+            (Root::Fixed, _) => {}
         }
         if self.tip_load != 0.0 {
             let p = self.tip_point(world);
             let tip = *self.chain.bodies.last().expect("N ≥ 1");
-            let rb = &mut world.bodies[tip];
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-            rb.add_force_at_point(DVec3::new(0.0, 0.0, self.tip_load), p, false);
+            world.bodies[tip].add_force_at_point(DVec3::new(0.0, 0.0, self.tip_load), p, false);
         }
     }
 
@@ -308,7 +361,13 @@ impl Scenario for SingleLink {
         nq.record_row(n, &mut put);
         put(nq.theta_base[n], false);
         put(quantise(nq.theta_base[n], self.counts), false);
-        let (hq, hqd, _) = self.root.motion(t);
+        let (hq, hqd) = match self.hub {
+            Some(hub) => chain::joint_state(world, hub.joint, 3),
+            None => {
+                let (q, qd, _) = self.root.motion(t);
+                (q, qd)
+            }
+        };
         put(hq, false);
         put(hqd, true);
         let ke: f64 = self.bodies.iter().map(|b| b.kinetic(world)).sum();

@@ -110,13 +110,13 @@ fn lowpass_has_the_butterworth_gain_and_no_phase() {
         let y = lowpass_zero_phase(&x, dt, 20.0);
         // Fit a sin + b cos over the middle half: gain √(a² + b²), phase atan2(b, a).
         let (mut ss, mut sc, mut cc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for k in n / 4..3 * n / 4 {
+        for (k, yk) in y.iter().enumerate().take(3 * n / 4).skip(n / 4) {
             let (s, c) = (w * k as f64 * dt).sin_cos();
             ss += s * s;
             sc += s * c;
             cc += c * c;
-            ys += y[k] * s;
-            yc += y[k] * c;
+            ys += yk * s;
+            yc += yk * c;
         }
         let det = ss * cc - sc * sc;
         let a = (ys * cc - yc * sc) / det;
