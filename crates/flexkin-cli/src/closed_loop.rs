@@ -7,7 +7,9 @@
 // Index loops read parallel per-link arrays.
 #![allow(clippy::needless_range_loop)]
 
-use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
+use flexkin::closed_loop::{
+    Arrangement, JointReadings, LinkShape, LoopError, LoopSensor, SampleStatus,
+};
 use flexkin::encoder::{Encoder, SavitzkyGolay};
 use flexkin_sim::{DeltaConfig, Record};
 use serde::Serialize;
@@ -110,6 +112,116 @@ pub struct VariantErrors {
     /// encoder cannot separate it from mode 1; then the same share of the tip-deflection rate
     /// and acceleration, `max |2π ȧ₂| / max |δ̇|`, `max |2π ä₂| / max |δ̈|`.
     pub second_mode_share: Option<Vec<[f64; 4]>>,
+    /// What the sensor's self-checks reported over the run (issue 17).
+    pub quality: RunQuality,
+}
+
+/// Per-run record of the sensor's self-checks: how many samples had each status
+/// ([`SampleStatus`]), where, and the extremes of the quality record.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct RunQuality {
+    /// Samples solved and checked against the prediction.
+    pub ok: usize,
+    /// Samples solved without a prediction to check (run start, re-acquisition).
+    pub unchecked: usize,
+    /// Samples solved with a loop-Jacobian condition estimate above the limit.
+    pub ill_conditioned: usize,
+    /// Samples whose cycle failed, the last good estimate held: by error kind.
+    pub held: HeldCounts,
+    /// Time spans (s, first and last sample, from the start of the inputs) where the
+    /// estimate was ill-conditioned or held, merged across gaps under 10 ms; at most 20.
+    pub flagged_spans_s: Vec<[f64; 2]>,
+    /// Largest condition estimate, and its time (s).
+    pub max_condition: [f64; 2],
+    /// Condition estimate: median over the run.
+    pub median_condition: f64,
+    /// Largest innovation of an accepted sample (scaled max-norm).
+    pub max_innovation: f64,
+    /// Largest distance of an accepted solution from its prediction (scaled max-norm).
+    pub max_prediction_distance: f64,
+    /// Largest fresh-factor refreshes in a cycle.
+    pub max_refreshes: usize,
+    /// Samples accepted at the residual floor (step above tolerance).
+    pub at_residual_floor: usize,
+    /// Largest residual of an accepted sample: position gap m, orientation rad.
+    pub max_residual: [f64; 2],
+}
+
+/// Held samples by the error that failed them.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct HeldCounts {
+    /// Readings inconsistent with the prediction (innovation).
+    pub inconsistent: usize,
+    /// Solution jumped away from the prediction.
+    pub branch_jump: usize,
+    /// Newton did not converge (both phases).
+    pub not_converged: usize,
+    /// Anything else (singular, non-finite, kinematics).
+    pub other: usize,
+}
+
+impl RunQuality {
+    /// Total held samples.
+    pub fn held_total(&self) -> usize {
+        let h = &self.held;
+        h.inconsistent + h.branch_jump + h.not_converged + h.other
+    }
+
+    fn flag(&mut self, t: f64) {
+        let spans = &mut self.flagged_spans_s;
+        if let Some(span) = spans.last_mut().filter(|s| t - s[1] < 0.010) {
+            span[1] = t;
+        } else if spans.len() < 20 {
+            spans.push([t, t]);
+        }
+    }
+
+    /// Records one sample's status (and quality when solved).
+    pub fn record<const K: usize>(
+        &mut self,
+        t: f64,
+        e: &flexkin::closed_loop::LoopEstimate<K>,
+        status: &SampleStatus,
+        conditions: &mut Vec<f64>,
+    ) {
+        match status {
+            SampleStatus::Held(err) => {
+                match err {
+                    LoopError::Inconsistent { .. } => self.held.inconsistent += 1,
+                    LoopError::BranchJump { .. } => self.held.branch_jump += 1,
+                    LoopError::NotConverged { .. } => self.held.not_converged += 1,
+                    _ => self.held.other += 1,
+                }
+                self.flag(t);
+                return;
+            }
+            SampleStatus::IllConditioned => {
+                self.ill_conditioned += 1;
+                self.flag(t);
+            }
+            SampleStatus::Unchecked => self.unchecked += 1,
+            _ => self.ok += 1,
+        }
+        let q = &e.quality;
+        conditions.push(q.condition);
+        if q.condition > self.max_condition[0] {
+            self.max_condition = [q.condition, t];
+        }
+        self.max_innovation = self.max_innovation.max(q.innovation.unwrap_or(0.0));
+        self.max_prediction_distance = self
+            .max_prediction_distance
+            .max(q.prediction_distance.unwrap_or(0.0));
+        self.max_refreshes = self.max_refreshes.max(q.refreshes);
+        self.at_residual_floor += usize::from(q.at_residual_floor);
+        self.max_residual[0] = self.max_residual[0].max(q.residual_position);
+        self.max_residual[1] = self.max_residual[1].max(q.residual_angle);
+    }
+
+    /// Sets the median condition from the values recorded.
+    pub fn finish(&mut self, mut conditions: Vec<f64>) {
+        conditions.sort_by(f64::total_cmp);
+        self.median_condition = conditions.get(conditions.len() / 2).copied().unwrap_or(0.0);
+    }
 }
 
 const CHANNELS: [&str; 4] = ["motor_angle", "platform_joint_y", "elbow_q_na", "tip_slope"];
@@ -251,10 +363,19 @@ fn run_variant<const K: usize>(
     let mut share = [[0.0f64; 5]; 3];
     let l = cfg.link.length;
     let started = std::time::Instant::now();
+    let mut quality = RunQuality::default();
+    let mut conditions = Vec::with_capacity(n);
     for k in 0..n {
-        let e = sensor
-            .estimate(&inp.value[k], &inp.rate[k], &inp.acc[k])
-            .map_err(|e| StudyError(format!("{} at sample {k}: {e}", variant.label)))?;
+        // Never stop on a failed cycle: hold the last good estimate and count the sample.
+        let (e, status) = sensor
+            .estimate_or_hold(&inp.value[k], &inp.rate[k], &inp.acc[k])
+            .map_err(|e| {
+                StudyError(format!(
+                    "{} at sample {k} (no good estimate yet to hold): {e}",
+                    variant.label
+                ))
+            })?;
+        quality.record(k as f64 / cfg.sample_rate, &e, &status, &mut conditions);
         for i in 0..3 {
             est[i][0].push(e.deflection[i]);
             est[i][1].push(e.deflection_rate[i]);
@@ -279,6 +400,7 @@ fn run_variant<const K: usize>(
         iters = iters.max(e.iterations);
     }
     let wall = started.elapsed().as_secs_f64() / n.max(1) as f64;
+    quality.finish(conditions);
     let links = (0..3)
         .map(|i| link_errors(&est[i], &truth.links[i]))
         .collect::<Result<Vec<_>, _>>()?;
@@ -292,6 +414,7 @@ fn run_variant<const K: usize>(
         max_platform_rotation: rot,
         max_iterations: iters,
         wall_time_per_cycle_s: wall,
+        quality,
         second_mode_share: (K == 2).then(|| {
             (0..3)
                 .map(|i| {
@@ -325,8 +448,8 @@ pub fn second_mode_removed(cfg: &DeltaConfig, inp: &LoopInputs) -> Result<LoopIn
     let mut out = inp.clone();
     let g = 2.0 * std::f64::consts::PI / l;
     for k in 0..inp.value.len() {
-        let e = sensor
-            .estimate(&inp.value[k], &inp.rate[k], &inp.acc[k])
+        let (e, _) = sensor
+            .estimate_or_hold(&inp.value[k], &inp.rate[k], &inp.acc[k])
             .map_err(|e| StudyError(format!("B2 (attribution) at sample {k}: {e}")))?;
         for i in 0..3 {
             out.value[k].platform[i] += g * e.amplitudes[i][1];
@@ -443,6 +566,42 @@ pub fn report_rows(out: &mut String, rows: &[VariantErrors]) {
     );
 }
 
+/// One line per variant of what the sensor's self-checks reported (issue 17).
+pub fn quality_rows(out: &mut String, rows: &[VariantErrors]) {
+    use std::fmt::Write;
+    for r in rows {
+        let q = &r.quality;
+        let spans = q
+            .flagged_spans_s
+            .iter()
+            .map(|s| format!("{:.3}–{:.3} s", s[0], s[1]))
+            .collect::<Vec<_>>();
+        let _ = writeln!(
+            out,
+            "  {} self-checks: ok {}, unchecked {}, ill-conditioned (κ > limit) {}, held {} (inconsistent {}, branch jump {}, not converged {}, other {}); κ median {:.0}, max {:.3e} at {:.3} s; accepted at the residual floor {}; max refreshes/cycle {}; flagged: {}",
+            r.variant.label,
+            q.ok,
+            q.unchecked,
+            q.ill_conditioned,
+            q.held_total(),
+            q.held.inconsistent,
+            q.held.branch_jump,
+            q.held.not_converged,
+            q.held.other,
+            q.median_condition,
+            q.max_condition[0],
+            q.max_condition[1],
+            q.at_residual_floor,
+            q.max_refreshes,
+            if spans.is_empty() {
+                "none".to_string()
+            } else {
+                spans.join(", ")
+            }
+        );
+    }
+}
+
 /// The whole study on one record: exact inputs, then each encoder resolution in `counts`
 /// (aligned and real time). Returns the JSON and appends the report.
 pub fn study(
@@ -459,6 +618,7 @@ pub fn study(
         .collect::<Result<Vec<_>, _>>()?;
     let _ = writeln!(out, "  exact joint angles, rates and accelerations:");
     report_rows(out, &exact);
+    quality_rows(out, &exact);
     // Attribution: how much of A1's error the second mode causes.
     let removed = evaluate(
         cfg,
@@ -495,6 +655,7 @@ pub fn study(
                 }
             );
             report_rows(out, &rows);
+            quality_rows(out, &rows);
             enc.push(json!({"counts_per_rev": c, "lag_samples": lag, "aligned": aligned, "delay_s": delay, "variants": rows}));
         }
     }

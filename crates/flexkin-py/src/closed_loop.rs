@@ -10,7 +10,7 @@ use std::borrow::Cow;
 
 use flexkin::closed_loop::{
     Arrangement, JointReadings, LinkShape, LoopError, LoopEstimate, LoopOptions,
-    LoopSensor as CoreSensor,
+    LoopSensor as CoreSensor, SampleStatus,
 };
 use flexkin::delta::DeltaGeometry;
 use numpy::IntoPyArray;
@@ -32,9 +32,12 @@ fn loop_kind(e: &LoopError) -> Kind {
             Kind::InvalidParameter
         }
         LoopError::NonFinite { .. } => Kind::NonFinite,
-        LoopError::NotConverged { .. } => Kind::Convergence,
+        LoopError::NotConverged { .. }
+        | LoopError::Inconsistent { .. }
+        | LoopError::BranchJump { .. } => Kind::Convergence,
         LoopError::Singular => Kind::Singular,
         LoopError::Kinematics(d) => delta_kind(d),
+        _ => Kind::Convergence,
     }
 }
 
@@ -196,6 +199,12 @@ struct Outputs {
     joints: Vec<f64>,
     iterations: Vec<i64>,
     residual: Vec<f64>,
+    status: Vec<i8>,
+    condition: Vec<f64>,
+    innovation: Vec<f64>,
+    refreshes: Vec<i64>,
+    /// `(sample, message)` of every held sample.
+    held: Vec<(usize, String)>,
 }
 
 impl Outputs {
@@ -217,10 +226,20 @@ impl Outputs {
             joints: Vec::with_capacity(12 * n),
             iterations: Vec::with_capacity(n),
             residual: Vec::with_capacity(n),
+            status: Vec::with_capacity(n),
+            condition: Vec::with_capacity(n),
+            innovation: Vec::with_capacity(n),
+            refreshes: Vec::with_capacity(n),
+            held: Vec::new(),
         }
     }
 
-    fn push<const K: usize>(&mut self, e: &LoopEstimate<K>) {
+    fn push<const K: usize>(&mut self, e: &LoopEstimate<K>, status: &SampleStatus) {
+        self.status.push(status.code() as i8);
+        self.condition.push(e.quality.condition);
+        self.innovation.push(e.quality.innovation.unwrap_or(0.0));
+        self.refreshes
+            .push(i64::try_from(e.quality.refreshes).unwrap_or(i64::MAX));
         self.deflection.extend_from_slice(&e.deflection);
         self.deflection_rate.extend_from_slice(&e.deflection_rate);
         self.deflection_acc.extend_from_slice(&e.deflection_acc);
@@ -269,6 +288,10 @@ impl Outputs {
             None => {
                 d.set_item("iterations", self.iterations[0])?;
                 d.set_item("residual", self.residual[0])?;
+                d.set_item("status", self.status[0])?;
+                d.set_item("condition", self.condition[0])?;
+                d.set_item("innovation", self.innovation[0])?;
+                d.set_item("refreshes", self.refreshes[0])?;
             }
             Some(_) => {
                 d.set_item(
@@ -276,31 +299,56 @@ impl Outputs {
                     Array1::from_vec(self.iterations).into_pyarray(py),
                 )?;
                 d.set_item("residual", batch_array(py, n, &[], self.residual)?)?;
+                d.set_item("status", Array1::from_vec(self.status).into_pyarray(py))?;
+                d.set_item("condition", batch_array(py, n, &[], self.condition)?)?;
+                d.set_item("innovation", batch_array(py, n, &[], self.innovation)?)?;
+                d.set_item(
+                    "refreshes",
+                    Array1::from_vec(self.refreshes).into_pyarray(py),
+                )?;
+                d.set_item("held", self.held)?;
             }
         }
         Ok(d)
     }
 }
 
-/// Runs `count` cycles of `s` in order, appending to `out`; stops at the first failure (its
-/// sample index and error), the sensor keeping the state of the last successful cycle.
+/// Runs `count` cycles of `s` in order, appending to `out`. Without `hold` it stops at the
+/// first failure (its sample index and error), the sensor keeping the state of the last
+/// successful cycle; with `hold` a failed cycle appends the last good estimate with status
+/// "held" and its message, and only a failure before any good cycle stops the run.
 fn run<const K: usize>(
     s: &mut CoreSensor<K>,
     data: &Data<'_>,
     count: usize,
+    hold: bool,
     out: &mut Outputs,
 ) -> Result<(), (usize, LoopError)> {
     for i in 0..count {
-        let e = s
-            .estimate(
-                &joint(&data[0], i),
-                &joint(&data[1], i),
-                &joint(&data[2], i),
-            )
-            .map_err(|e| (i, e))?;
-        out.push(&e);
+        let (x, v, a) = (joint(&data[0], i), joint(&data[1], i), joint(&data[2], i));
+        if hold {
+            let (e, st) = s.estimate_or_hold(&x, &v, &a).map_err(|e| (i, e))?;
+            if let SampleStatus::Held(err) = &st {
+                out.held.push((i, err.to_string()));
+            }
+            out.push(&e, &st);
+        } else {
+            let e = s.estimate(&x, &v, &a).map_err(|e| (i, e))?;
+            out.push(&e, &s.status(&e));
+        }
     }
     Ok(())
+}
+
+fn parse_on_failure(v: &str) -> PyResult<bool> {
+    match v {
+        "raise" => Ok(false),
+        "hold" => Ok(true),
+        _ => Err(err(
+            Kind::InvalidParameter,
+            format!("parameter 'on_failure' must be 'raise' or 'hold', got {v:?}"),
+        )),
+    }
 }
 
 impl LoopSensor {
@@ -392,7 +440,8 @@ impl LoopSensor {
 impl LoopSensor {
     /// A sensor for an arrangement and number of modes; see the stub.
     #[new]
-    #[pyo3(signature = (arrangement, modes = 1, delta = None, *, link = None, max_iterations = None, step_tolerance = None))]
+    #[pyo3(signature = (arrangement, modes = 1, delta = None, *, link = None, max_iterations = None, position_tolerance = None, angle_tolerance = None, condition_limit = None, innovation_tolerance = None, jump_tolerance = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         arrangement: &str,
@@ -400,7 +449,11 @@ impl LoopSensor {
         delta: Option<PyRef<'_, Delta>>,
         link: Option<PyRef<'_, LinkModel>>,
         max_iterations: Option<i64>,
-        step_tolerance: Option<f64>,
+        position_tolerance: Option<f64>,
+        angle_tolerance: Option<f64>,
+        condition_limit: Option<f64>,
+        innovation_tolerance: Option<f64>,
+        jump_tolerance: Option<f64>,
     ) -> PyResult<Self> {
         let arr = parse_arrangement(arrangement)?;
         let geometry = delta.map_or_else(DeltaGeometry::paper, |d| d.geometry());
@@ -414,8 +467,21 @@ impl LoopSensor {
                     )
                 })?;
         }
-        if let Some(t) = step_tolerance {
-            options.step_tolerance = check_param("step_tolerance", t, true)?;
+        if let Some(t) = position_tolerance {
+            options.position_tolerance = check_param("position_tolerance", t, true)?;
+        }
+        if let Some(t) = angle_tolerance {
+            options.angle_tolerance = check_param("angle_tolerance", t, true)?;
+        }
+        if let Some(t) = condition_limit {
+            options.condition_limit = check_param("condition_limit", t, true)?;
+        }
+        // Infinity turns these checks off; the core refuses anything not > 0.
+        if let Some(t) = innovation_tolerance {
+            options.innovation_tolerance = t;
+        }
+        if let Some(t) = jump_tolerance {
+            options.jump_tolerance = t;
         }
         let context = format!(
             "LoopSensor: arrangement '{}' with modes={modes}",
@@ -502,8 +568,28 @@ impl LoopSensor {
     }
 
     #[getter]
-    fn step_tolerance(&self) -> f64 {
-        self.options.step_tolerance
+    fn position_tolerance(&self) -> f64 {
+        self.options.position_tolerance
+    }
+
+    #[getter]
+    fn angle_tolerance(&self) -> f64 {
+        self.options.angle_tolerance
+    }
+
+    #[getter]
+    fn condition_limit(&self) -> f64 {
+        self.options.condition_limit
+    }
+
+    #[getter]
+    fn innovation_tolerance(&self) -> f64 {
+        self.options.innovation_tolerance
+    }
+
+    #[getter]
+    fn jump_tolerance(&self) -> f64 {
+        self.options.jump_tolerance
     }
 
     fn __repr__(&self) -> String {
@@ -551,15 +637,15 @@ impl LoopSensor {
             std::array::from_fn(|l| std::array::from_fn(|f| args[l][f].as_ref().map(|a| a.data())));
         let mut out = Outputs::new(1, self.k());
         match &mut self.inner {
-            Inner::One(s) => run(s, &data, 1, &mut out),
-            Inner::Two(s) => run(s, &data, 1, &mut out),
+            Inner::One(s) => run(s, &data, 1, false, &mut out),
+            Inner::Two(s) => run(s, &data, 1, false, &mut out),
         }
         .map_err(|(_, e)| loop_err("LoopSensor.estimate", &e))?;
         out.into_dict(py, None)
     }
 
     /// A whole run, state carried from sample to sample; see the stub.
-    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None))]
+    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None, on_failure = "raise"))]
     #[allow(clippy::too_many_arguments)]
     fn estimate_run<'py>(
         &mut self,
@@ -570,7 +656,9 @@ impl LoopSensor {
         tip_slope: Option<&Bound<'py, PyAny>>,
         rates: Option<&Bound<'py, PyAny>>,
         accelerations: Option<&Bound<'py, PyAny>>,
+        on_failure: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let hold = parse_on_failure(on_failure)?;
         let (args, n) = self.gather(
             "estimate_run",
             true,
@@ -590,8 +678,8 @@ impl LoopSensor {
             .detach(|| {
                 let mut out = Outputs::new(count, k);
                 match inner {
-                    Inner::One(s) => run(s, &data, count, &mut out),
-                    Inner::Two(s) => run(s, &data, count, &mut out),
+                    Inner::One(s) => run(s, &data, count, hold, &mut out),
+                    Inner::Two(s) => run(s, &data, count, hold, &mut out),
                 }
                 .map(|()| out)
             })

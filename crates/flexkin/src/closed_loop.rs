@@ -91,8 +91,10 @@ fn quadrature(length: f64) -> ([f64; QUADRATURE_POINTS], [f64; QUADRATURE_POINTS
     (x, w)
 }
 
-/// Errors of the closed-loop sensor. Never a NaN instead.
+/// Errors of the closed-loop sensor. Never a NaN instead. A failed cycle leaves the sensor's
+/// state (warm start, history, last good estimate) as it was.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum LoopError {
     /// A shape or option parameter is non-finite or out of range.
     InvalidParameter {
@@ -117,13 +119,35 @@ pub enum LoopError {
         /// Which input.
         argument: &'static str,
     },
-    /// Newton's method did not converge (reading inconsistent with the model, or a jump larger
-    /// than the warm start can follow; [`LoopSensor::reset`] restarts from the rigid pose).
+    /// Newton's method did not converge, the refreshed (full Newton) phase included (reading
+    /// inconsistent with the model, or a jump larger than the warm start can follow;
+    /// [`LoopSensor::reset`] restarts from the rigid pose).
     NotConverged {
-        /// Iterations taken.
+        /// Iterations taken (both phases).
         iterations: usize,
-        /// Scaled max-norm of the last step.
+        /// Scaled max-norm of the last step (angles in rad, lengths divided by `l_T` or `l_T/π`).
         step: f64,
+    },
+    /// The readings do not fit the state the last three cycles predict: the loop residual at the
+    /// predicted state with the new readings (the *innovation*, scaled max-norm: position gap /
+    /// `l_T`, orientation in rad) exceeds [`LoopOptions::innovation_tolerance`] — an encoder
+    /// fault (stuck channel, count jump, stale or garbage value) or a motion the model cannot
+    /// follow. `channel` is the measured channel whose loop-closure column best explains the
+    /// innovation (its direction cosine with the innovation, 1 = fully explained), when one does.
+    Inconsistent {
+        /// The innovation, scaled max-norm.
+        innovation: f64,
+        /// The channel that best explains it, if its direction cosine exceeds 0.9.
+        channel: Option<Channel>,
+        /// That direction cosine (0 when no channel is named).
+        fit: f64,
+    },
+    /// The Newton solution is further from the predicted state than
+    /// [`LoopOptions::jump_tolerance`] while the readings fit the prediction: the iteration
+    /// jumped to another solution branch of the loop closure. The solution is not passed on.
+    BranchJump {
+        /// Scaled max-norm distance between the solution and the prediction.
+        distance: f64,
     },
     /// The linearised loop closure is singular (a kinematic singularity, or a sensor set that
     /// does not observe a mode here).
@@ -150,6 +174,25 @@ impl fmt::Display for LoopError {
             Self::NotConverged { iterations, step } => write!(
                 f,
                 "loop closure did not converge in {iterations} iterations (last step {step:e})"
+            ),
+            Self::Inconsistent {
+                innovation,
+                channel,
+                fit,
+            } => {
+                write!(
+                    f,
+                    "readings inconsistent with the predicted state (innovation {innovation:e})"
+                )?;
+                match channel {
+                    Some(c) => write!(f, ", best explained by {c} (direction cosine {fit:.3})"),
+                    None => write!(f, ", no single channel explains it"),
+                }
+            }
+            Self::BranchJump { distance } => write!(
+                f,
+                "the loop closure jumped to another solution branch (distance {distance:e} from \
+                 the prediction)"
             ),
             Self::Singular => write!(f, "the linearised loop closure is singular here"),
             Self::Kinematics(e) => write!(f, "rigid start pose: {e}"),
@@ -429,21 +472,144 @@ pub struct JointReadings {
     pub tip_slope: [f64; 3],
 }
 
-/// Newton options of [`LoopSensor`].
+/// One measured joint channel: which reading and which link (0, 1, 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Channel {
+    /// Which reading of [`JointReadings`].
+    pub reading: Reading,
+    /// Link index 0, 1, 2.
+    pub link: usize,
+}
+
+/// The fields of [`JointReadings`], as channel kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Reading {
+    /// Motor angle `q_a,i`.
+    Motor,
+    /// Platform-joint angle `φ_i`.
+    Platform,
+    /// Elbow angle `q_na,i`.
+    Elbow,
+    /// Root-tangent tip slope `θ_i`.
+    TipSlope,
+}
+
+impl fmt::Display for Channel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let name = match self.reading {
+            Reading::Motor => "motor",
+            Reading::Platform => "platform",
+            Reading::Elbow => "elbow",
+            Reading::TipSlope => "tip_slope",
+        };
+        write!(f, "{name} channel of link {}", self.link + 1)
+    }
+}
+
+/// Residual floor of the loop closure, scaled max-norm (position gap / `l_T`, orientation in
+/// rad): a cycle of a square arrangement whose residual is at or below it has solved the
+/// equations to round-off and is accepted whatever its last step (near a singular pose the
+/// steps cannot fall below `κ ε` and the tolerance test alone would refuse a solved cycle).
+/// `2⁹ ε ≈ 1.1e-13`; the residual of a solution evaluated in f64 is 1–3e-16 (measured at
+/// converged poses), so the floor leaves a 400× margin and still bounds the solution error by
+/// `κ · 1.1e-13`. In physical units: `1.1e-13 l_T` m of position gap (4.5e-14 m for the
+/// paper's 0.4 m link) and 1.1e-13 rad. Not used for the least-squares arrangement, whose
+/// residual at the solution is the model's misfit.
+pub const RESIDUAL_FLOOR: f64 = 512.0 * f64::EPSILON;
+
+/// Samples a prediction may coast over failed cycles before the sensor re-acquires without
+/// one ([`SampleStatus::Unchecked`]).
+pub const COAST_SAMPLES: usize = 4;
+
+/// Newton options and the thresholds of the self-checks of [`LoopSensor`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct LoopOptions {
-    /// Iteration cap per cycle.
+    /// Iteration cap of each phase per cycle: the warm-started phase (the previous cycle's
+    /// factor, refreshed when it contracts by less than 4× per step), then, only if that hits
+    /// the cap, a full-Newton phase (fresh Jacobian every step) with the same cap.
     pub max_iterations: usize,
-    /// Converged when the max-norm of the scaled step (angles in rad, lengths divided by `l_T`)
-    /// is at or below this.
-    pub step_tolerance: f64,
+    /// Converged when every length step (TCP, mode amplitudes) is at or below this, m ...
+    pub position_tolerance: f64,
+    /// ... and every angle step (passive angles, platform rotation) at or below this, rad
+    /// (or the residual is at [`RESIDUAL_FLOOR`]).
+    pub angle_tolerance: f64,
+    /// A cycle whose loop-Jacobian condition estimate ([`LoopQuality::condition`]) exceeds this
+    /// is flagged [`SampleStatus::IllConditioned`] (dimensionless, scaled variables).
+    pub condition_limit: f64,
+    /// Innovation above which the readings are refused as inconsistent
+    /// ([`LoopError::Inconsistent`]), scaled max-norm; `f64::INFINITY` turns the check off.
+    pub innovation_tolerance: f64,
+    /// Distance of the solution from the prediction above which it is refused as a branch jump
+    /// ([`LoopError::BranchJump`]), scaled max-norm; `f64::INFINITY` turns the check off.
+    pub jump_tolerance: f64,
 }
 
 impl Default for LoopOptions {
     fn default() -> Self {
         Self {
             max_iterations: 12,
-            step_tolerance: 1e-10,
+            position_tolerance: 1e-11,
+            angle_tolerance: 1e-10,
+            condition_limit: 1e3,
+            innovation_tolerance: 5e-3,
+            jump_tolerance: 5e-3,
+        }
+    }
+}
+
+/// How one cycle converged and how well the state is determined, for a controller to decide.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopQuality {
+    /// Newton iterations, both phases.
+    pub iterations: usize,
+    /// Fresh Jacobian factorisations during the iteration (0 in the usual warm-started cycle).
+    pub refreshes: usize,
+    /// True when the residual floor, not the step tolerance, ended the iteration.
+    pub at_residual_floor: bool,
+    /// Largest loop position gap at the solution, m.
+    pub residual_position: f64,
+    /// Largest loop orientation gap at the solution, rad.
+    pub residual_angle: f64,
+    /// Estimated 2-norm condition number of the loop Jacobian in scaled variables,
+    /// `‖J‖_F / σ_min` with `σ_min` from one step of inverse iteration on `JᵀJ` per cycle, warm
+    /// started from the last cycle's vector (six steps on a cold start). Large: the readings
+    /// stop observing some combination of the unknowns.
+    pub condition: f64,
+    /// Innovation (residual at the predicted state with the new readings, scaled max-norm), or
+    /// `None` without a prediction (fewer than three consecutive good cycles, or a coast longer
+    /// than [`COAST_SAMPLES`]).
+    pub innovation: Option<f64>,
+    /// Scaled max-norm distance of the solution from the prediction, or `None` without one.
+    pub prediction_distance: Option<f64>,
+}
+
+/// The per-sample status of [`LoopSensor::estimate_or_hold`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum SampleStatus {
+    /// Solved, checked against the prediction, well conditioned.
+    Ok,
+    /// Solved and well conditioned, but without a prediction to check it against (the first
+    /// cycles of a run, or re-acquisition after more than [`COAST_SAMPLES`] failed ones).
+    Unchecked,
+    /// Solved, but the loop Jacobian's condition estimate exceeds
+    /// [`LoopOptions::condition_limit`]: the estimate may be poorly determined.
+    IllConditioned,
+    /// The cycle failed with this error; the estimate returned is the last good one.
+    Held(LoopError),
+}
+
+impl SampleStatus {
+    /// Integer code for the adapters' status arrays: 0 Ok, 1 Unchecked, 2 IllConditioned,
+    /// 3 held (any error).
+    pub fn code(&self) -> u8 {
+        match self {
+            Self::Ok => 0,
+            Self::Unchecked => 1,
+            Self::IllConditioned => 2,
+            Self::Held(_) => 3,
         }
     }
 }
@@ -480,6 +646,8 @@ pub struct LoopEstimate<const K: usize> {
     /// Max-norm of the scaled loop-closure residual at the solution (≈ round-off for the square
     /// systems; the model's misfit for the least-squares arrangement).
     pub residual: f64,
+    /// Convergence and conditioning record of this cycle.
+    pub quality: LoopQuality,
 }
 
 /// Unknown/input slots: `[p(3), ρ(3), per link (q_na, α, ψ, φ, a₁, a₂), q_a(3)]`.
@@ -511,6 +679,19 @@ pub struct LoopSensor<const K: usize> {
     /// Factor of the linearised loop closure at the last solution (the next cycle's Newton
     /// matrix).
     factor: Option<Factor>,
+    /// Last three accepted solutions, newest first, `hist_len` of them consecutive.
+    hist: [Slots; 3],
+    /// Their residuals (zero to round-off unless least squares).
+    hist_r: [SVector<f64, NR>; 3],
+    /// Residual of the current solution.
+    last_r: SVector<f64, NR>,
+    hist_len: usize,
+    /// Failed cycles since the last accepted one.
+    gap: usize,
+    /// Inverse-iteration vector of the condition estimate (unit 2-norm, or zero: cold).
+    cond_v: SVector<f64, NR>,
+    /// Last good estimate, held by [`LoopSensor::estimate_or_hold`].
+    last_good: Option<LoopEstimate<K>>,
 }
 
 /// Compressed Jacobian: 18 residuals × at most 18 unknowns.
@@ -712,17 +893,36 @@ impl<const K: usize> LoopSensor<K> {
             z: [0.0; NZ],
             warm: false,
             factor: None,
+            hist: [[0.0; NZ]; 3],
+            hist_r: [SVector::zeros(); 3],
+            last_r: SVector::zeros(),
+            hist_len: 0,
+            gap: 0,
+            cond_v: SVector::zeros(),
+            last_good: None,
         })
     }
 
-    /// Replaces the Newton options. Errors: a tolerance that is not a positive finite number, or
-    /// zero iterations.
+    /// Replaces the Newton options. Errors: a tolerance or the condition limit not a positive
+    /// finite number, an innovation or jump tolerance not positive (infinity allowed: check
+    /// off), or zero iterations.
     pub fn with_options(mut self, options: LoopOptions) -> Result<Self, LoopError> {
-        if !(options.step_tolerance > 0.0 && options.step_tolerance.is_finite()) {
-            return Err(LoopError::InvalidParameter {
-                parameter: "step_tolerance",
-                value: options.step_tolerance,
-            });
+        for (parameter, value) in [
+            ("position_tolerance", options.position_tolerance),
+            ("angle_tolerance", options.angle_tolerance),
+            ("condition_limit", options.condition_limit),
+        ] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(LoopError::InvalidParameter { parameter, value });
+            }
+        }
+        for (parameter, value) in [
+            ("innovation_tolerance", options.innovation_tolerance),
+            ("jump_tolerance", options.jump_tolerance),
+        ] {
+            if !(value > 0.0) {
+                return Err(LoopError::InvalidParameter { parameter, value });
+            }
         }
         if options.max_iterations == 0 {
             return Err(LoopError::InvalidParameter {
@@ -744,10 +944,20 @@ impl<const K: usize> LoopSensor<K> {
         &self.shape
     }
 
-    /// Forgets the warm start: the next cycle starts from the rigid pose of its motor angles.
+    /// Forgets the warm start, the prediction history and the last good estimate: the next
+    /// cycle starts from the rigid pose of its motor angles.
     pub fn reset(&mut self) {
         self.warm = false;
         self.factor = None;
+        self.hist_len = 0;
+        self.gap = 0;
+        self.cond_v = SVector::zeros();
+        self.last_good = None;
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &LoopOptions {
+        &self.options
     }
 
     /// Number of unknowns of the loop-closure system (18 unless least squares).
@@ -1048,9 +1258,17 @@ impl<const K: usize> LoopSensor<K> {
     /// One control cycle: readings (rad), their rates (rad/s) and accelerations (rad/s²) →
     /// [`LoopEstimate`]. The state moves to the new solution only on success.
     ///
+    /// The cycle checks itself: Newton starts from the state the last three good cycles predict
+    /// (quadratic extrapolation; the previous solution before there are three), the innovation
+    /// (residual there with the new readings, minus the residual the history predicts — zero
+    /// for the square arrangements) must stay within [`LoopOptions::innovation_tolerance`], the
+    /// warm-started iteration falls back to full Newton before giving up, a residual at
+    /// [`RESIDUAL_FLOOR`] is accepted, and the solution must stay within
+    /// [`LoopOptions::jump_tolerance`] of the prediction. [`LoopEstimate::quality`] records how.
+    ///
     /// Errors: [`LoopError::NonFinite`] for a used input that is NaN/inf,
-    /// [`LoopError::NotConverged`], [`LoopError::Singular`], [`LoopError::Kinematics`] (rigid
-    /// start out of the workspace).
+    /// [`LoopError::Inconsistent`], [`LoopError::NotConverged`], [`LoopError::BranchJump`],
+    /// [`LoopError::Singular`], [`LoopError::Kinematics`] (rigid start out of the workspace).
     pub fn estimate(
         &mut self,
         reading: &JointReadings,
@@ -1064,17 +1282,211 @@ impl<const K: usize> LoopSensor<K> {
         let mut udd = [0.0; NZ];
         self.inputs(acc, &mut udd, "acceleration")?;
         let (saved, saved_factor, saved_warm) = (self.z, self.factor, self.warm);
-        if !self.warm {
-            self.rigid_start(reading.motor)?;
+        // Cold start on the first cycle and when re-acquiring after more than COAST_SAMPLES
+        // failed ones: the stale warm start could lead Newton onto another solution branch; the
+        // rigid pose (zero amplitudes) leads it to the one of small deflections.
+        if !self.warm || self.gap > COAST_SAMPLES {
+            if let Err(e) = self.rigid_start(reading.motor) {
+                self.gap = self.gap.saturating_add(1);
+                return Err(e);
+            }
             self.factor = None;
+            self.hist_len = 0;
         }
         let result = self.solve(&zin, &ud, &udd);
-        if result.is_err() {
-            self.z = saved;
-            self.factor = saved_factor;
-            self.warm = saved_warm;
+        match &result {
+            Ok(e) => {
+                if self.gap > 0 {
+                    self.hist_len = 0;
+                }
+                self.hist[2] = self.hist[1];
+                self.hist[1] = self.hist[0];
+                self.hist[0] = self.z;
+                self.hist_r[2] = self.hist_r[1];
+                self.hist_r[1] = self.hist_r[0];
+                self.hist_r[0] = self.last_r;
+                self.hist_len = (self.hist_len + 1).min(3);
+                self.gap = 0;
+                self.last_good = Some(*e);
+            }
+            Err(_) => {
+                self.z = saved;
+                self.factor = saved_factor;
+                self.warm = saved_warm;
+                self.gap = self.gap.saturating_add(1);
+            }
         }
         result
+    }
+
+    /// [`Self::estimate`] for a controller that must not stop: on failure the last good
+    /// estimate with [`SampleStatus::Held`] (the error inside), else the new one with its
+    /// status ([`Self::status`]). A later good sample recovers by itself (no [`Self::reset`]).
+    /// Errors: only when a cycle fails before any good one (nothing to hold).
+    pub fn estimate_or_hold(
+        &mut self,
+        reading: &JointReadings,
+        rate: &JointReadings,
+        acc: &JointReadings,
+    ) -> Result<(LoopEstimate<K>, SampleStatus), LoopError> {
+        match self.estimate(reading, rate, acc) {
+            Ok(e) => Ok((e, self.status(&e))),
+            Err(err) => match self.last_good {
+                Some(g) => Ok((g, SampleStatus::Held(err))),
+                None => Err(err),
+            },
+        }
+    }
+
+    /// The status of a successful cycle's estimate: [`SampleStatus::IllConditioned`] above
+    /// [`LoopOptions::condition_limit`], else [`SampleStatus::Unchecked`] without a prediction,
+    /// else [`SampleStatus::Ok`].
+    pub fn status(&self, e: &LoopEstimate<K>) -> SampleStatus {
+        if !(e.quality.condition <= self.options.condition_limit) {
+            SampleStatus::IllConditioned
+        } else if e.quality.innovation.is_none() {
+            SampleStatus::Unchecked
+        } else {
+            SampleStatus::Ok
+        }
+    }
+
+    /// The last good estimate (what [`Self::estimate_or_hold`] holds), if any since the last
+    /// [`Self::reset`].
+    pub fn last_good(&self) -> Option<&LoopEstimate<K>> {
+        self.last_good.as_ref()
+    }
+
+    /// The state and residual the last good cycles predict for this one: quadratic
+    /// extrapolation over uniformly spaced samples, coasting over `gap` failed ones (at most
+    /// [`COAST_SAMPLES`]); `None` with fewer than three consecutive good cycles.
+    fn prediction(&self) -> Option<(Slots, SVector<f64, NR>)> {
+        if self.hist_len < 3 || self.gap > COAST_SAMPLES {
+            return None;
+        }
+        let s = (self.gap + 1) as f64;
+        let c = 0.5 * s * (s + 1.0);
+        let (z1, z2, z3) = (&self.hist[0], &self.hist[1], &self.hist[2]);
+        let mut p = [0.0; NZ];
+        for k in 0..NZ {
+            p[k] = z1[k] + s * (z1[k] - z2[k]) + c * (z1[k] - 2.0 * z2[k] + z3[k]);
+        }
+        let (r1, r2, r3) = (&self.hist_r[0], &self.hist_r[1], &self.hist_r[2]);
+        let r = r1 + (r1 - r2) * s + (r1 - r2 * 2.0 + r3) * c;
+        Some((p, r))
+    }
+
+    /// Whether every component of the active step `dx` (scaled) is within the physical
+    /// tolerances (lengths in m, angles in rad).
+    fn small_step(&self, dx: &SVector<f64, NR>) -> bool {
+        (0..self.n_active).all(|c| {
+            let s = self.act[c];
+            let is_length = s < 3 || (6..24).contains(&s) && (s - 6) % 6 >= 4;
+            let tol = if is_length {
+                self.options.position_tolerance
+            } else {
+                self.options.angle_tolerance
+            };
+            abs(dx[c] * self.scale[s]) <= tol
+        })
+    }
+
+    /// The inconsistency error for the innovation `r` at state `z`: the measured channel whose
+    /// loop-closure column is most nearly parallel to `r`.
+    fn inconsistent(&self, z: &Slots, r: &SVector<f64, NR>) -> LoopError {
+        let (_, d) = self.residual_and_derivatives(z);
+        let rn = r.norm();
+        let (mut best, mut fit) = (None, 0.0f64);
+        for s in 0..NZ {
+            if self.active[s] {
+                continue;
+            }
+            let channel = if s >= 24 {
+                Channel {
+                    reading: Reading::Motor,
+                    link: s - 24,
+                }
+            } else {
+                let (link, k) = ((s - 6) / 6, (s - 6) % 6);
+                let reading = match k {
+                    0 => Reading::Elbow,
+                    3 => Reading::Platform,
+                    4 => Reading::TipSlope,
+                    _ => continue,
+                };
+                Channel { reading, link }
+            };
+            let col = d.column(s);
+            let cn = col.norm();
+            if cn > 0.0 && rn > 0.0 {
+                let cos = abs(col.dot(r)) / (cn * rn);
+                if cos > fit {
+                    fit = cos;
+                    best = Some(channel);
+                }
+            }
+        }
+        let named = fit > 0.9;
+        LoopError::Inconsistent {
+            innovation: r.amax(),
+            channel: if named { best } else { None },
+            fit: if named { fit } else { 0.0 },
+        }
+    }
+
+    /// `(JᵀJ)⁻¹ x` with the factor of `J`.
+    fn inverse_normal(f: &Factor, x: &SVector<f64, NR>) -> Option<SVector<f64, NR>> {
+        match f {
+            Factor::Square(lu) => {
+                // P J = L U, so Jᵀ y = x is Uᵀ Lᵀ (P y) = x.
+                let mut b = *x;
+                if !lu.u().tr_solve_upper_triangular_mut(&mut b) {
+                    return None;
+                }
+                if !lu.l().tr_solve_lower_triangular_mut(&mut b) {
+                    return None;
+                }
+                lu.p().inv_permute_rows(&mut b);
+                lu.solve(&b)
+            }
+            Factor::LeastSquares(chol, _) => Some(chol.solve(x)),
+        }
+    }
+
+    /// Condition estimate `‖J‖_F / σ_min` ([`LoopQuality::condition`]) and the next
+    /// inverse-iteration vector; infinity when the solves fail.
+    fn condition(&self, f: &Factor, j: &Jac) -> (f64, SVector<f64, NR>) {
+        let mut v = self.cond_v;
+        let steps = if v.norm_squared() > 0.0 {
+            1
+        } else {
+            let e = 1.0 / sqrt(self.n_active as f64);
+            for c in 0..self.n_active {
+                v[c] = e;
+            }
+            6
+        };
+        let mut lam = 0.0;
+        for _ in 0..steps {
+            let Some(y) = Self::inverse_normal(f, &v) else {
+                return (f64::INFINITY, SVector::zeros());
+            };
+            lam = y.norm();
+            if !(lam > 0.0 && lam.is_finite()) {
+                return (f64::INFINITY, SVector::zeros());
+            }
+            v = y / lam;
+        }
+        let k = j.norm() * sqrt(lam);
+        if k.is_finite() {
+            (k, v)
+        } else {
+            (f64::INFINITY, SVector::zeros())
+        }
+    }
+
+    fn fresh_factor(&self, z: &Slots) -> Result<Factor, LoopError> {
+        self.factor(&self.active_columns(&self.residual_and_derivatives(z).1))
     }
 
     fn solve(
@@ -1083,36 +1495,68 @@ impl<const K: usize> LoopSensor<K> {
         ud: &Slots,
         udd: &Slots,
     ) -> Result<LoopEstimate<K>, LoopError> {
-        let mut z = self.z;
+        let pred = self.prediction();
+        let mut z = match &pred {
+            Some((p, _)) => *p,
+            None => self.z,
+        };
         for s in 0..NZ {
             if !self.active[s] {
                 z[s] = zin[s];
             }
         }
         // Newton with the factor of the previous cycle's solution (1 ms away at 1 kHz: linear
-        // convergence with a small ratio); a fresh Jacobian when that stalls. One Jacobian per
-        // cycle in the usual case — the one at the solution, needed for the rates anyway.
+        // convergence with a small ratio), refreshed when a step contracts by less than 4×; if
+        // that hits the cap, full Newton (fresh Jacobian every step) with the same cap. One
+        // Jacobian per cycle in the usual case — the one at the solution, needed for the rates.
         let mut factor = match self.factor {
             Some(f) => f,
-            None => self.factor(&self.active_columns(&self.residual_and_derivatives(&z).1))?,
+            None => self.fresh_factor(&z)?,
         };
-        let mut iterations = 0;
+        let square = self.n_active == NR;
+        let cap = self.options.max_iterations;
+        let (mut iterations, mut refreshes) = (0usize, 0usize);
+        let (mut converged, mut at_floor) = (false, false);
+        let mut innovation = None;
         let mut last = f64::INFINITY;
-        let mut prev = f64::INFINITY;
-        while iterations < self.options.max_iterations {
-            let r = self.residual(&z);
-            let dx = Self::apply(&factor, &r)?;
-            last = self.step(&mut z, &dx);
-            iterations += 1;
-            if last <= self.options.step_tolerance {
-                break;
+        'phases: for phase in 0..2 {
+            if phase == 1 {
+                factor = self.fresh_factor(&z)?;
+                refreshes += 1;
             }
-            if last > 0.25 * prev {
-                factor = self.factor(&self.active_columns(&self.residual_and_derivatives(&z).1))?;
+            let mut prev = f64::INFINITY;
+            for _ in 0..cap {
+                let r = self.residual(&z);
+                if iterations == 0
+                    && let Some((_, rp)) = &pred
+                {
+                    let inn = r - rp;
+                    let v = inn.amax();
+                    innovation = Some(v);
+                    if !(v <= self.options.innovation_tolerance) {
+                        return Err(self.inconsistent(&z, &inn));
+                    }
+                }
+                if square && r.amax() <= RESIDUAL_FLOOR {
+                    converged = true;
+                    at_floor = true;
+                    break 'phases;
+                }
+                let dx = Self::apply(&factor, &r)?;
+                last = self.step(&mut z, &dx);
+                iterations += 1;
+                if self.small_step(&dx) {
+                    converged = true;
+                    break 'phases;
+                }
+                if phase == 1 || last > 0.25 * prev {
+                    factor = self.fresh_factor(&z)?;
+                    refreshes += 1;
+                }
+                prev = last;
             }
-            prev = last;
         }
-        if !(last <= self.options.step_tolerance) {
+        if !converged {
             return Err(LoopError::NotConverged {
                 iterations,
                 step: last,
@@ -1128,6 +1572,37 @@ impl<const K: usize> LoopSensor<K> {
             r = self.residual(&z);
         }
         let residual = r.amax();
+        let prediction_distance = pred.as_ref().map(|(p, _)| {
+            let mut m = 0.0f64;
+            for c in 0..self.n_active {
+                let s = self.act[c];
+                m = m.max(abs(z[s] - p[s]) / self.scale[s]);
+            }
+            m
+        });
+        if let Some(d) = prediction_distance
+            && !(d <= self.options.jump_tolerance)
+        {
+            return Err(LoopError::BranchJump { distance: d });
+        }
+        let (condition, cond_v) = self.condition(&factor, &self.active_columns(&dr));
+        let (mut res_pos, mut res_ang) = (0.0f64, 0.0f64);
+        for i in 0..3 {
+            for k in 0..3 {
+                res_pos = res_pos.max(abs(r[6 * i + k]));
+                res_ang = res_ang.max(abs(r[6 * i + 3 + k]));
+            }
+        }
+        let quality = LoopQuality {
+            iterations,
+            refreshes,
+            at_residual_floor: at_floor,
+            residual_position: res_pos * self.geometry.lower_arm(),
+            residual_angle: res_ang,
+            condition,
+            innovation,
+            prediction_distance,
+        };
         // Rates: J ż = −R_u u̇, with R_u the exact derivatives' input columns.
         let dir_u = |v: &Slots| {
             let mut d = [0.0; NZ];
@@ -1183,6 +1658,8 @@ impl<const K: usize> LoopSensor<K> {
         }
         self.z = z;
         self.factor = Some(factor);
+        self.cond_v = cond_v;
+        self.last_r = r;
         let mut est = LoopEstimate {
             deflection: [0.0; 3],
             deflection_rate: [0.0; 3],
@@ -1198,6 +1675,7 @@ impl<const K: usize> LoopSensor<K> {
             joints: [[0.0; 4]; 3],
             iterations,
             residual,
+            quality,
         };
         for i in 0..3 {
             let a = Self::amplitudes(&z, i);
@@ -1274,6 +1752,47 @@ mod tests {
             let fdj = s.jacobian(&z, &r);
             let exact = s.active_columns(&d);
             assert!((fdj - exact).amax() < 1e-5, "{:e}", (fdj - exact).amax());
+        }
+    }
+
+    #[test]
+    fn condition_estimate_brackets_the_svd() {
+        // Independent truth: nalgebra's SVD of the same Jacobian. With `‖J‖_F ∈ [σ_max,
+        // √n σ_max]` and inverse iteration converging to `σ_min`, the estimate lies in
+        // `[κ₂, √n κ₂]` once the vector has converged (a few cycles at one pose).
+        let g = DeltaGeometry::paper();
+        for arr in [Arrangement::PlatformJoint, Arrangement::RootTangentSlope] {
+            let shape = LinkShape::<1>::pinned_pinned(g.lower_arm()).unwrap();
+            let mut s = LoopSensor::new(g, shape, arr).unwrap();
+            for q in [[0.3, -0.15, 0.42], [0.0, 0.0, 0.0], [-0.45, 0.5, 0.1]] {
+                let p = g.forward(q).unwrap();
+                let pa = g.passive_angles(q, [0.0; 3], &p).unwrap();
+                let r = JointReadings {
+                    motor: q,
+                    platform: [0, 1, 2].map(|i| q[i] + pa[i].q_na),
+                    elbow: [0, 1, 2].map(|i| pa[i].q_na),
+                    tip_slope: [0.0; 3],
+                };
+                s.reset();
+                let zero = JointReadings::default();
+                let mut e = s.estimate(&r, &zero, &zero).unwrap();
+                for _ in 0..30 {
+                    e = s.estimate(&r, &zero, &zero).unwrap();
+                }
+                let j = s.active_columns(&s.residual_and_derivatives(&s.z).1);
+                let sv = j.svd(false, false).singular_values;
+                let kappa = sv.max() / sv.min();
+                let est = e.quality.condition;
+                println!(
+                    "{arr:?} {q:?}: estimate {est:.4e}, SVD {kappa:.4e}, residual {:.2e}",
+                    e.residual
+                );
+                assert!(est >= kappa * (1.0 - 1e-6), "{est} < {kappa}");
+                assert!(
+                    est <= kappa * sqrt(NR as f64) * (1.0 + 1e-6),
+                    "{est} > √18 {kappa}"
+                );
+            }
         }
     }
 }

@@ -110,7 +110,13 @@ fn closed_loop_cycle_allocates_nothing() {
             v.motor[i] = 0.3 * w * (w * t).cos();
             x.tip_slope[i] = 0.02 * (270.0 * t + i as f64).sin();
         }
-        let e = s.estimate(&x, &v, &JointReadings::default()).unwrap();
+        if (100..104).contains(&k) {
+            // The failure path too (issue 17): a garbage reading refused and held.
+            x.tip_slope[1] += 0.5;
+        }
+        let (e, _) = s
+            .estimate_or_hold(&x, &v, &JointReadings::default())
+            .unwrap();
         sum += e.deflection[0] + e.tcp[2];
     }
     assert_eq!(allocs() - before, 0, "the closed-loop cycle allocated");
