@@ -791,9 +791,17 @@ class LoopEstimate(TypedDict):
     - ``platform_rotation`` (3,), rad: the platform's rotation vector (axis × angle), zero for a
       rigid robot; the bent links tilt it.
 
-    Solver: ``iterations`` (Newton steps this cycle) and ``residual`` (max-norm of the scaled
-    loop-closure residual at the solution: round-off for the square systems, the model's misfit
-    for arrangement B with one mode).
+    Solver: ``iterations`` (Newton steps this cycle, both phases) and ``residual`` (max-norm of
+    the scaled loop-closure residual at the solution: round-off for the square systems, the
+    model's misfit for arrangement B with one mode).
+
+    Self-checks (``flexkin::closed_loop::LoopQuality``, issue 17): ``status`` (int: 0 ok,
+    1 unchecked — no prediction yet, the first cycles or a re-acquisition, 2 ill-conditioned —
+    ``condition`` above :attr:`LoopSensor.condition_limit`, 3 held — the cycle failed and this is
+    the last good estimate, only from ``estimate_run(on_failure="hold")``); ``condition``
+    (estimated condition number of the loop Jacobian in scaled variables, ``‖J‖_F / σ_min``);
+    ``innovation`` (scaled residual at the predicted state with the new readings; 0.0 when
+    unchecked); ``refreshes`` (fresh Jacobian factorisations in the iteration, usually 0).
     """
 
     deflection: FloatArray
@@ -810,12 +818,18 @@ class LoopEstimate(TypedDict):
     joints: FloatArray
     iterations: int
     residual: float
+    status: int
+    condition: float
+    innovation: float
+    refreshes: int
 
 class LoopRun(TypedDict):
     """A run of :meth:`LoopSensor.estimate_run`: the keys of :class:`LoopEstimate` with a
     leading sample dimension ``n``: (n, 3), ``amplitudes``, ``amplitude_rates`` and
     ``amplitude_accs`` (n, 3, K), ``joints`` (n, 3, 4),
-    ``iterations`` int64 (n,), ``residual`` (n,)."""
+    ``iterations`` int64 (n,), ``residual`` (n,), ``status`` int8 (n,), ``condition`` (n,),
+    ``innovation`` (n,), ``refreshes`` int64 (n,); and ``held``: ``(sample, message)`` of every
+    sample held by ``on_failure="hold"`` (empty otherwise)."""
 
     deflection: FloatArray
     deflection_rate: FloatArray
@@ -831,6 +845,11 @@ class LoopRun(TypedDict):
     joints: FloatArray
     iterations: IntArray
     residual: FloatArray
+    status: IntArray
+    condition: FloatArray
+    innovation: FloatArray
+    refreshes: IntArray
+    held: list[tuple[int, str]]
 
 class LoopSensor:
     """The closed-loop virtual sensor (``flexkin::closed_loop``, DESIGN.md §4 "What an encoder
@@ -865,10 +884,18 @@ class LoopSensor:
     (DESIGN.md §3–4); ``φ`` and ``q_na`` are what the reference simulator records as the
     platform-joint and elbow angles about the arm's ``y``, ``θ`` as ``l{i}_tip_slope``.
 
-    The sensor is stateful: each cycle starts Newton's method from the previous cycle's solution
-    (the first, and the first after :meth:`reset`, from the rigid pose of its motor angles). A
-    failed cycle raises; the warm start stays that of the last successful cycle (or, right after
-    construction or :meth:`reset`, the rigid pose).
+    The sensor is stateful: each cycle starts Newton's method from the state the last three
+    good cycles predict (quadratic extrapolation; the previous solution before there are three;
+    the rigid pose of the motor angles on the first cycle, after :meth:`reset`, and when
+    re-acquiring after more than 4 failed cycles). A cycle checks itself: readings whose
+    innovation exceeds ``innovation_tolerance`` (an encoder fault — stuck, count jump, stale or
+    garbage — or a motion the model cannot follow) and solutions further than
+    ``jump_tolerance`` from the prediction (another solution branch) are refused; the
+    warm-started iteration falls back to full Newton before giving up; a residual at the round-off
+    floor (1.1e-13 scaled: 4.5e-14 m for a 0.4 m link, 1.1e-13 rad) is accepted. A failed cycle
+    raises; the state stays that of the last successful cycle. ``estimate_run(...,
+    on_failure="hold")`` instead holds the last good estimate and marks the sample (``status``
+    3, message in ``held``); a later good sample recovers by itself, no :meth:`reset` needed.
     """
 
     def __init__(
@@ -879,7 +906,11 @@ class LoopSensor:
         *,
         link: LinkModel | None = None,
         max_iterations: int | None = None,
-        step_tolerance: float | None = None,
+        position_tolerance: float | None = None,
+        angle_tolerance: float | None = None,
+        condition_limit: float | None = None,
+        innovation_tolerance: float | None = None,
+        jump_tolerance: float | None = None,
     ) -> None:
         """A sensor with the exact pinned-pinned modes of the lower arm, or with the first
         flexible modes of an FEM model of it.
@@ -898,9 +929,18 @@ class LoopSensor:
                 unit amplitude, positive chord slope at the root, so a ``"pinned-pinned"`` model
                 reproduces the default up to discretisation. Its length must equal the geometry's
                 lower arm.
-            max_iterations: Newton iteration cap per cycle, >= 1 (default 12).
-            step_tolerance: convergence when the max-norm of the scaled step (angles in rad,
-                lengths divided by ``l_T``) is at or below this, > 0 (default 1e-10).
+            max_iterations: Newton iteration cap of each of the two phases per cycle (warm
+                started, then full Newton), >= 1 (default 12).
+            position_tolerance: convergence when every length step (TCP, mode amplitudes) is at
+                or below this, m, > 0 (default 1e-11) ...
+            angle_tolerance: ... and every angle step at or below this, rad, > 0 (default 1e-10).
+            condition_limit: ``status`` 2 (ill-conditioned) above this condition estimate, > 0
+                (default 1e3; on the paper run A reaches 2.9e3 near t = 4.09 s, B and C stay
+                below 60).
+            innovation_tolerance: readings refused as inconsistent above this innovation
+                (scaled max-norm), > 0, ``math.inf`` turns the check off (default 5e-3).
+            jump_tolerance: solutions refused as a branch jump further than this from the
+                prediction (scaled max-norm), > 0, ``math.inf`` off (default 5e-3).
 
         Raises:
             InvalidParameterError: unknown arrangement, ``modes`` not 1 or 2, an arrangement
@@ -926,12 +966,24 @@ class LoopSensor:
     def max_iterations(self) -> int:
         """Newton iteration cap per cycle."""
     @property
-    def step_tolerance(self) -> float:
-        """Newton step tolerance (scaled max-norm)."""
+    def position_tolerance(self) -> float:
+        """Newton step tolerance of lengths, m."""
+    @property
+    def angle_tolerance(self) -> float:
+        """Newton step tolerance of angles, rad."""
+    @property
+    def condition_limit(self) -> float:
+        """Condition estimate above which a cycle is flagged ill-conditioned."""
+    @property
+    def innovation_tolerance(self) -> float:
+        """Innovation (scaled max-norm) above which readings are refused."""
+    @property
+    def jump_tolerance(self) -> float:
+        """Distance from the prediction (scaled max-norm) above which a solution is refused."""
 
     def reset(self) -> None:
-        """Forgets the warm start: the next cycle starts from the rigid pose of its motor
-        angles."""
+        """Forgets the warm start, the prediction history and the last good estimate: the next
+        cycle starts from the rigid pose of its motor angles."""
 
     def estimate(
         self,
@@ -964,7 +1016,9 @@ class LoopSensor:
                 it), or a bad ``rates`` / ``accelerations`` key.
             ShapeError, DtypeError, NonFiniteError: a bad array (the message names it).
             ConvergenceError: Newton's method did not converge (a reading no robot of this model
-                can produce, or a jump the warm start cannot follow; :meth:`reset` helps).
+                can produce, or a jump the warm start cannot follow), the readings are
+                inconsistent with the predicted state (the message names the channel that best
+                explains it), or the solution jumped to another branch.
             SingularError: the linearised loop closure is singular here.
             UnreachableError: the rigid start pose of the motor angles does not exist.
         """
@@ -978,13 +1032,17 @@ class LoopSensor:
         *,
         rates: LoopReadings | None = None,
         accelerations: LoopReadings | None = None,
+        on_failure: str = "raise",
     ) -> LoopRun:
         """A whole run: :meth:`estimate` for samples ``0..n`` in order, the warm start carried
         from sample to sample (starting from the sensor's current state, which is left at the
         last sample's), GIL released. Bit for bit equal to the loop of :meth:`estimate` calls.
 
         Args: as for :meth:`estimate`, each array of shape (n, 3) (samples × links), one common
-        ``n`` (that of ``motor``).
+        ``n`` (that of ``motor``); ``on_failure``: ``"raise"`` (stop at the first failed cycle)
+        or ``"hold"`` (a controller's contract: a failed cycle gives the last good estimate with
+        ``status`` 3 and its message in ``held``; never a NaN; only a failure before any good
+        cycle raises).
 
         Returns:
             :class:`LoopRun`.

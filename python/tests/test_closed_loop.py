@@ -232,8 +232,13 @@ def test_properties_and_aliases() -> None:
     assert flexkin.LoopSensor("B").unknowns == 6 + 3 * 3
     assert flexkin.LoopSensor("B", 2).unknowns == 6 + 3 * 4
     assert flexkin.LoopSensor("C").unknowns == 6 + 3 * 4
-    s = flexkin.LoopSensor("B", modes=2, max_iterations=20, step_tolerance=1e-11)
-    assert s.modes == 2 and s.max_iterations == 20 and s.step_tolerance == 1e-11
+    s = flexkin.LoopSensor(
+        "B", modes=2, max_iterations=20, position_tolerance=1e-12, angle_tolerance=1e-11
+    )
+    assert s.modes == 2 and s.max_iterations == 20
+    assert s.position_tolerance == 1e-12 and s.angle_tolerance == 1e-11
+    assert s.condition_limit == 1e3 and s.innovation_tolerance == 5e-3
+    assert flexkin.LoopSensor("A", jump_tolerance=math.inf).jump_tolerance == math.inf
     assert "platform-and-elbow" in repr(s)
 
 
@@ -252,8 +257,16 @@ def test_bad_construction() -> None:
             flexkin.LoopSensor("B", modes=modes)
     with pytest.raises(flexkin.InvalidParameterError, match="max_iterations"):
         flexkin.LoopSensor("A", max_iterations=0)
-    with pytest.raises(flexkin.InvalidParameterError, match="step_tolerance"):
-        flexkin.LoopSensor("A", step_tolerance=math.nan)
+    with pytest.raises(flexkin.InvalidParameterError, match="position_tolerance"):
+        flexkin.LoopSensor("A", position_tolerance=math.nan)
+    with pytest.raises(flexkin.InvalidParameterError, match="angle_tolerance"):
+        flexkin.LoopSensor("A", angle_tolerance=0.0)
+    with pytest.raises(flexkin.InvalidParameterError, match="innovation_tolerance"):
+        flexkin.LoopSensor("A", innovation_tolerance=-1.0)
+    with pytest.raises(flexkin.InvalidParameterError, match="on_failure"):
+        flexkin.LoopSensor("C").estimate_run(
+            np.zeros((2, 3)), tip_slope=np.zeros((2, 3)), on_failure="skip"
+        )
 
 
 def test_missing_readings_are_named() -> None:
@@ -405,3 +418,41 @@ def test_fem_link_must_fit_the_robot() -> None:
         flexkin.LoopSensor("C", link=flexkin.LinkModel(0.3, 71e9, 2740.0, 0.015, 0.003, 10))
     with pytest.raises(flexkin.InvalidParameterError, match="modes"):
         flexkin.LoopSensor("B", 3, link=paper_link(10, "pinned-pinned"))
+
+
+def _consistent_run(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Motor sines and a 43 Hz tip-slope oscillation; the platform readings arrangement C's
+    solution implies (a robot of the sensor's own model). Returns motor, tip slope, platform."""
+    t = np.arange(n) * 1e-3
+    f = np.array([3.0, 2.25, 3.6])
+    motor = 0.5 * np.sin(2 * np.pi * f[None, :] * t[:, None])
+    slope = 0.03 * np.sin(2 * np.pi * 43.0 * t[:, None] + np.arange(3)[None, :])
+    c = flexkin.LoopSensor("C").estimate_run(motor, tip_slope=slope)
+    return motor, slope, c["joints"][:, :, 3].copy()
+
+
+def test_hold_marks_failed_samples_and_recovers_without_reset() -> None:
+    # The controller's contract (issue 17): a garbage platform reading on link 2 for three
+    # samples is refused (status 3, the last good estimate held, never a NaN); the run goes on
+    # and later samples are good again without reset().
+    motor, slope, phi = _consistent_run(80)
+    truth = flexkin.LoopSensor("C").estimate_run(motor, tip_slope=slope)["deflection"]
+    bad = phi.copy()
+    bad[30:33, 1] += 0.8
+    with pytest.raises(flexkin.ConvergenceError, match="sample 30.*platform channel of link 2"):
+        flexkin.LoopSensor("A").estimate_run(motor, platform=bad)
+    r = flexkin.LoopSensor("A").estimate_run(motor, platform=bad, on_failure="hold")
+    status = r["status"]
+    assert status.dtype == np.int8 and status.shape == (80,)
+    assert list(status[:3]) == [1, 1, 1]
+    assert np.all(status[30:33] == 3)
+    assert [h[0] for h in r["held"]] == [int(i) for i in np.flatnonzero(status == 3)]
+    assert "inconsistent" in r["held"][0][1]
+    assert np.all(np.isfinite(r["deflection"])) and np.all(np.isfinite(r["tcp"]))
+    np.testing.assert_array_equal(r["deflection"][30], r["deflection"][29])
+    last_held = int(np.flatnonzero(status == 3)[-1])
+    assert last_held <= 32 + 4
+    good = status != 3
+    assert np.all(status[last_held + 1 :] != 3)
+    np.testing.assert_allclose(r["deflection"][good], truth[good], atol=1e-10)
+    assert np.all(r["condition"] > 1.0) and np.all(r["condition"] < 1e3)

@@ -9,8 +9,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use flexkin::closed_loop::{
-    Arrangement, COAST_SAMPLES, JointReadings, LinkShape, LoopError, LoopOptions, LoopSensor,
-    RESIDUAL_FLOOR, SampleStatus,
+    Arrangement, COAST_SAMPLES, Channel, JointReadings, LinkShape, LoopError, LoopOptions,
+    LoopSensor, RESIDUAL_FLOOR, Reading, SampleStatus,
 };
 use flexkin::delta::DeltaGeometry;
 use std::f64::consts::PI;
@@ -253,4 +253,370 @@ fn a_solution_far_from_the_prediction_is_refused_as_a_branch_jump() {
     );
     // Then it re-acquires from a cold start, unchecked: reported, not silent.
     assert_eq!(statuses[4 + COAST_SAMPLES], SampleStatus::Unchecked);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Encoder faults injected into a run.
+
+/// Quantum of the 2^20-count encoders of the fault runs, rad.
+const QUANTUM: f64 = 2.0 * PI / (1u64 << 20) as f64;
+
+fn quantise(x: f64) -> f64 {
+    (x / QUANTUM).round() * QUANTUM
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Fault {
+    /// The channel repeats the value of the sample before the fault.
+    Stuck,
+    /// Missed counts: the channel reads this many counts low until the index pulse restores it.
+    CountJump(i64),
+    /// One sample lost: the driver repeats the previous value for one sample.
+    Dropped,
+    /// The channel returns values uniform in [−π, π).
+    Garbage,
+}
+
+fn get(r: &JointReadings, c: Reading, i: usize) -> f64 {
+    match c {
+        Reading::Motor => r.motor[i],
+        Reading::Platform => r.platform[i],
+        Reading::Elbow => r.elbow[i],
+        _ => r.tip_slope[i],
+    }
+}
+
+fn put(r: &mut JointReadings, c: Reading, i: usize, v: f64) {
+    match c {
+        Reading::Motor => r.motor[i] = v,
+        Reading::Platform => r.platform[i] = v,
+        Reading::Elbow => r.elbow[i] = v,
+        _ => r.tip_slope[i] = v,
+    }
+}
+
+/// Outcome of one fault run: statuses and deflection errors of the faulted and fault-free runs.
+struct FaultRun {
+    status: Vec<SampleStatus>,
+    err: Vec<f64>,
+    clean_err: Vec<f64>,
+}
+
+fn fault_run<const K: usize>(
+    arr: Arrangement,
+    channel: Reading,
+    link: usize,
+    fault: Fault,
+    k0: usize,
+    k1: usize,
+    cycles: &[Cycle],
+    truth: &[[f64; 3]],
+) -> FaultRun {
+    let mut s = sensor::<K>(arr);
+    let mut clean = sensor::<K>(arr);
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let (mut status, mut err, mut clean_err) = (Vec::new(), Vec::new(), Vec::new());
+    let q = |r: &JointReadings| {
+        let mut o = *r;
+        for i in 0..3 {
+            for c in [
+                Reading::Motor,
+                Reading::Platform,
+                Reading::Elbow,
+                Reading::TipSlope,
+            ] {
+                put(&mut o, c, i, quantise(get(r, c, i)));
+            }
+        }
+        o
+    };
+    for k in 0..cycles.len() {
+        let (x, v, a) = &cycles[k];
+        let xq = q(x);
+        let mut xf = xq;
+        if (k0..k1).contains(&k) {
+            let value = match fault {
+                Fault::Stuck => get(&q(&cycles[k0 - 1].0), channel, link),
+                Fault::CountJump(n) => get(&xq, channel, link) - n as f64 * QUANTUM,
+                Fault::Dropped => get(&q(&cycles[k - 1].0), channel, link),
+                Fault::Garbage => {
+                    rng ^= rng << 13;
+                    rng ^= rng >> 7;
+                    rng ^= rng << 17;
+                    quantise((rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 * PI - PI)
+                }
+            };
+            put(&mut xf, channel, link, value);
+        }
+        let (e, st) = s.estimate_or_hold(&xf, v, a).expect("a good first sample");
+        assert!(
+            e.deflection
+                .iter()
+                .chain(e.tcp.iter())
+                .all(|v| v.is_finite())
+        );
+        let (c, _) = clean.estimate_or_hold(&xq, v, a).unwrap();
+        status.push(st);
+        err.push(max_err(&e.deflection, &truth[k]));
+        clean_err.push(max_err(&c.deflection, &truth[k]));
+    }
+    FaultRun {
+        status,
+        err,
+        clean_err,
+    }
+}
+
+/// The sample of the fastest motion of a channel in `from..to` (where a stale value matters).
+fn fastest(cycles: &[Cycle], channel: Reading, link: usize, from: usize, to: usize) -> usize {
+    (from..to)
+        .max_by(|&a, &b| {
+            let r = |k: usize| {
+                (get(&cycles[k].0, channel, link) - get(&cycles[k - 1].0, channel, link)).abs()
+            };
+            r(a).total_cmp(&r(b))
+        })
+        .unwrap()
+}
+
+/// Acceptance (issue 17): detected at the fault's first sample or the next — for B with the
+/// faulty channel named — and, from 10 ms after the fault ends on, back within 1.5× the
+/// fault-free error (and never held).
+fn check_fault<const K: usize>(arr: Arrangement, channel: Reading, fault: Fault, length: usize) {
+    let (cycles, truth) = run(400, 0.5, 0.03);
+    let link = 1;
+    let k0 = fastest(&cycles, channel, link, 100, 250);
+    let k1 = k0 + length;
+    let r = fault_run::<K>(arr, channel, link, fault, k0, k1, &cycles, &truth);
+    // B must refuse it as inconsistent and name the channel; A and C report it as an
+    // unexplained residual (inconsistent) or a cycle that cannot be solved near the prediction.
+    let detected = (k0..k0 + 2).find_map(|k| match r.status[k] {
+        SampleStatus::Held(LoopError::Inconsistent { channel: c, .. }) => Some((k, c)),
+        SampleStatus::Held(LoopError::NotConverged { .. } | LoopError::BranchJump { .. })
+            if arr != Arrangement::PlatformAndElbow =>
+        {
+            Some((k, None::<Channel>))
+        }
+        _ => None,
+    });
+    let (k_det, named) = detected.unwrap_or_else(|| {
+        panic!(
+            "{arr:?} {channel:?} {fault:?} at {k0}: not detected: {:?}",
+            &r.status[k0..k0 + 2]
+        )
+    });
+    if arr == Arrangement::PlatformAndElbow {
+        let c = named.unwrap_or_else(|| panic!("{fault:?}: B must name the channel"));
+        assert_eq!((c.reading, c.link), (channel, link), "{fault:?}");
+    }
+    let window = k1 + 10..k1 + 60;
+    let clean = window.clone().map(|k| r.clean_err[k]).fold(0.0, f64::max);
+    let worst = window.clone().map(|k| r.err[k]).fold(0.0, f64::max);
+    println!(
+        "{arr:?} K={K} {channel:?} {fault:?} at {k0}..{k1}: detected at {k_det} ({:?}); \
+         error after +10 ms {worst:.3e} m, fault-free {clean:.3e} m; held {} samples",
+        named,
+        r.status
+            .iter()
+            .filter(|s| matches!(s, SampleStatus::Held(_)))
+            .count()
+    );
+    assert!(
+        worst <= 1.5 * clean + 1e-12,
+        "{arr:?} {fault:?}: {worst:e} vs {clean:e}"
+    );
+    assert!(
+        window
+            .clone()
+            .all(|k| !matches!(r.status[k], SampleStatus::Held(_))),
+        "{arr:?} {fault:?} still held after the fault"
+    );
+}
+
+const FAULT_CASES: [(Arrangement, Reading, usize); 4] = [
+    (Arrangement::PlatformJoint, Reading::Platform, 1),
+    (Arrangement::PlatformAndElbow, Reading::Platform, 2),
+    (Arrangement::PlatformAndElbow, Reading::Elbow, 2),
+    (Arrangement::RootTangentSlope, Reading::TipSlope, 1),
+];
+
+fn each_case(fault: Fault, length: usize) {
+    for (arr, channel, k) in FAULT_CASES {
+        if k == 1 {
+            check_fault::<1>(arr, channel, fault, length);
+        } else {
+            check_fault::<2>(arr, channel, fault, length);
+            check_fault::<1>(arr, channel, fault, length);
+        }
+    }
+}
+
+#[test]
+fn a_stuck_channel_is_detected_and_recovered_from() {
+    each_case(Fault::Stuck, 20);
+}
+
+#[test]
+fn a_count_jump_is_detected_and_recovered_from() {
+    // 2000 counts of a 2^20 encoder = 12 mrad, until the index pulse restores the count.
+    each_case(Fault::CountJump(2000), 20);
+}
+
+#[test]
+fn a_dropped_sample_is_detected_and_recovered_from() {
+    each_case(Fault::Dropped, 1);
+}
+
+#[test]
+fn a_garbage_channel_is_detected_and_recovered_from() {
+    each_case(Fault::Garbage, 5);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Property tests (bounded, ≈ 3 s: 128 consistent states × 4 sensors × 2 starts, 256
+// inconsistent reading sets × 3 arrangements).
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A consistent robot state of the sensor's own model: arrangement C's solution for motor
+    /// angles `q` and tip slopes `theta` (amplitudes up to 30 mrad of slope, ≈ 6 mm of tip
+    /// deflection: the reference's range), with every joint angle the others read.
+    fn state(q: [f64; 3], theta: [f64; 3]) -> Option<(JointReadings, [f64; 3], [f64; 3])> {
+        let mut c = sensor::<1>(Arrangement::RootTangentSlope);
+        let zero = JointReadings::default();
+        let x = JointReadings {
+            motor: q,
+            tip_slope: theta,
+            ..Default::default()
+        };
+        let e = c.estimate(&x, &zero, &zero).ok()?;
+        let r = JointReadings {
+            motor: q,
+            platform: [0, 1, 2].map(|i| e.joints[i][3]),
+            elbow: [0, 1, 2].map(|i| e.joints[i][0]),
+            tip_slope: theta,
+        };
+        Some((r, e.deflection, [e.tcp.x, e.tcp.y, e.tcp.z]))
+    }
+
+    fn recovers<const K: usize>(
+        arr: Arrangement,
+        start: Option<&JointReadings>,
+        r: &JointReadings,
+        defl: &[f64; 3],
+        tcp: &[f64; 3],
+    ) -> Result<(), TestCaseError> {
+        let zero = JointReadings::default();
+        let mut s = sensor::<K>(arr);
+        if let Some(r0) = start {
+            s.estimate(r0, &zero, &zero)
+                .map_err(|e| TestCaseError::fail(format!("{arr:?} warm-up: {e}")))?;
+        }
+        let e = s
+            .estimate(r, &zero, &zero)
+            .map_err(|e| TestCaseError::fail(format!("{arr:?} K={K}: {e}")))?;
+        // Round-off: the solution error is bounded by κ · residual; κ < 1e3 here.
+        prop_assert!(
+            max_err(&e.deflection, defl) < 1e-11,
+            "{arr:?} K={K} {:?}",
+            e.deflection
+        );
+        prop_assert!(max_err(&[e.tcp.x, e.tcp.y, e.tcp.z], tcp) < 1e-11);
+        prop_assert!(
+            e.quality.condition < 1e3,
+            "{arr:?} κ {}",
+            e.quality.condition
+        );
+        if K == 2 {
+            prop_assert!(e.amplitudes.iter().all(|a| a[K - 1].abs() < 1e-11));
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 128, failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn consistent_states_are_recovered_cold_and_warm(
+            q in prop::array::uniform3(-0.5f64..0.6),
+            theta in prop::array::uniform3(-0.03f64..0.03),
+            dq in prop::array::uniform3(-0.011f64..0.011),
+            dtheta in prop::array::uniform3(-0.0016f64..0.0016),
+        ) {
+            let Some((r, defl, tcp)) = state(q, theta) else {
+                return Err(TestCaseError::reject("no rigid pose"));
+            };
+            // Warm start one 1 kHz sample away (motor rates ≤ 11 rad/s, slope rates ≤ 1.6 rad/s).
+            let q0 = [0, 1, 2].map(|i| q[i] - dq[i]);
+            let t0 = [0, 1, 2].map(|i| theta[i] - dtheta[i]);
+            let Some((r0, _, _)) = state(q0, t0) else {
+                return Err(TestCaseError::reject("no rigid pose"));
+            };
+            for start in [None, Some(&r0)] {
+                recovers::<1>(Arrangement::PlatformJoint, start, &r, &defl, &tcp)?;
+                recovers::<1>(Arrangement::PlatformAndElbow, start, &r, &defl, &tcp)?;
+                recovers::<2>(Arrangement::PlatformAndElbow, start, &r, &defl, &tcp)?;
+                recovers::<1>(Arrangement::RootTangentSlope, start, &r, &defl, &tcp)?;
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn inconsistent_readings_give_a_typed_error_or_a_solution_never_a_nan(
+            q in prop::array::uniform3(-0.5f64..0.6),
+            garbage in prop::array::uniform3(-3.2f64..3.2),
+            which in 0usize..3,
+            warm in any::<bool>(),
+        ) {
+            let Some((r, _, _)) = state(q, [0.0; 3]) else {
+                return Err(TestCaseError::reject("no rigid pose"));
+            };
+            let zero = JointReadings::default();
+            let mut bad = r;
+            bad.platform[which] = garbage[0];
+            bad.elbow[which] = garbage[1];
+            bad.tip_slope[which] = 0.3 * garbage[2];
+            for arr in [
+                Arrangement::PlatformJoint,
+                Arrangement::PlatformAndElbow,
+                Arrangement::RootTangentSlope,
+            ] {
+                let mut s = sensor::<1>(arr);
+                if warm {
+                    s.estimate(&r, &zero, &zero).map_err(|e| TestCaseError::fail(format!("{e}")))?;
+                }
+                let started = std::time::Instant::now();
+                let out = s.estimate(&bad, &zero, &zero);
+                // Bounded: two phases of at most 12 iterations each (≈ 0.1 ms); 50 ms is a hang.
+                prop_assert!(started.elapsed().as_secs_f64() < 0.05);
+                let refused = out.is_err();
+                match out {
+                    Ok(e) => {
+                        // A solution of the equations (the garbage may be a valid reading of a
+                        // wildly bent robot): finite, at round-off, within the iteration cap.
+                        prop_assert!(e.deflection.iter().chain(e.tcp.iter()).all(|v| v.is_finite()));
+                        prop_assert!(arr == Arrangement::PlatformAndElbow || e.residual < 1e-9);
+                        prop_assert!(e.iterations <= 24);
+                    }
+                    Err(LoopError::NotConverged { iterations, step }) => {
+                        prop_assert!(iterations <= 24 && !step.is_nan());
+                    }
+                    Err(LoopError::Singular | LoopError::Kinematics(_)) => {}
+                    Err(e) => prop_assert!(false, "unexpected {e}"),
+                }
+                // A refused cycle keeps the state: the consistent reading gives the same answer
+                // again. (An accepted wild solution moves it; then only "typed error or
+                // solution" holds, checked above.)
+                if warm && refused {
+                    let again = s.estimate(&r, &zero, &zero).map_err(|e| TestCaseError::fail(format!("{arr:?} after: {e}")))?;
+                    prop_assert!(again.deflection.iter().all(|d| d.abs() < 1e-11));
+                }
+            }
+        }
+    }
 }
