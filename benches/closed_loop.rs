@@ -3,6 +3,13 @@
 //! platform tilt included) for each sensing arrangement and model, stepping through consecutive
 //! 1 kHz samples so the warm start is what a controller gets.
 //!
+//! Issue 17: every cycle now also predicts its state from the last three, checks the innovation
+//! and the distance from the prediction and estimates the loop Jacobian's condition (one
+//! inverse-iteration step); the refresh (full-Newton phase) runs only when the warm-started
+//! phase hits its cap. The "held" rows run `estimate_or_hold` on the same trajectory with a
+//! garbage platform/tip-slope reading on one link every 100th sample (1 % faults: refused,
+//! held, then the coast and re-acquisition) — the failure path's cost per cycle on average.
+//!
 //! Run: `cargo bench --bench closed_loop`. The inputs are one period (4 s) of the paper's
 //! excitation (eq. 40 as read in DESIGN.md §2) with a 43 Hz tip-slope oscillation of 30 mrad
 //! (the pinned-pinned f1, amplitude of the reference's deflections); the joint readings the other
@@ -79,6 +86,30 @@ fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[
     });
 }
 
+/// `estimate_or_hold` with 1 % garbage samples (module docs).
+fn run_held<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
+    let g = DeltaGeometry::paper();
+    let mut s = LoopSensor::new(
+        g,
+        LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
+        arr,
+    )
+    .expect("sensor");
+    let mut k = 0;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let (x, v, a) = &traj[k];
+            let mut x = *x;
+            if k % 100 == 50 {
+                x.platform[1] += 0.7;
+                x.tip_slope[1] += 0.4;
+            }
+            k = (k + 1) % traj.len();
+            black_box(s.estimate_or_hold(black_box(&x), black_box(v), black_box(a)))
+        })
+    });
+}
+
 fn bench(c: &mut Criterion) {
     let traj = trajectory();
     run::<1>(
@@ -103,6 +134,18 @@ fn bench(c: &mut Criterion) {
         c,
         "closed_loop/C1 root-tangent slope, 1 mode",
         Arrangement::RootTangentSlope,
+        &traj,
+    );
+    run_held::<1>(
+        c,
+        "closed_loop/A1 held, 1 % garbage samples",
+        Arrangement::PlatformJoint,
+        &traj,
+    );
+    run_held::<2>(
+        c,
+        "closed_loop/B2 held, 1 % garbage samples",
+        Arrangement::PlatformAndElbow,
         &traj,
     );
     let g = DeltaGeometry::paper();

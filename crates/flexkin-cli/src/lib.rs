@@ -7,6 +7,7 @@
 
 pub mod closed_loop;
 pub mod metrics;
+pub mod mismatch;
 pub mod plot;
 pub mod reproduce;
 pub mod study;

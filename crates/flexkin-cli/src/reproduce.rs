@@ -320,6 +320,7 @@ pub fn simulated_seconds(opts: &Options) -> f64 {
     2.0 * opts.duration
         + 2.0 * opts.hub_duration
         + opts.sweep_duration * (opts.sweep_amplitudes.len() * opts.sweep_frequencies.len()) as f64
+        + crate::mismatch::simulated_seconds(opts.duration.min(crate::mismatch::DURATION))
 }
 
 /// What a run produced.
@@ -476,6 +477,9 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
             )));
         }
     }
+    // Issue 17: the model-mismatch robots, run last (crate::mismatch).
+    let mismatch_duration = opts.duration.min(crate::mismatch::DURATION);
+    jobs.extend(crate::mismatch::jobs(&paper_cfg, mismatch_duration));
     let sim_started = std::time::Instant::now();
     let mut records = run_all(&jobs, opts.threads, tick).into_iter();
     let sim_wall = sim_started.elapsed().as_secs_f64();
@@ -488,7 +492,8 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         records.next().unwrap_or_else(|| Err("not run".into())),
         records.next().unwrap_or_else(|| Err("not run".into())),
     ];
-    let sweep_recs: Vec<_> = records.collect();
+    let mut sweep_recs: Vec<_> = records.collect();
+    let mismatch_recs = sweep_recs.split_off(sweep_points.len());
 
     // Headline.
     let paper_model = LinkModelChoice::paper();
@@ -596,6 +601,13 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         }
         None => Value::Null,
     };
+
+    let mismatch =
+        crate::mismatch::study(&paper_cfg, mismatch_duration, &mismatch_recs, &mut report)
+            .unwrap_or_else(|e| {
+                failures.push(format!("model-mismatch study: {e}"));
+                Value::Null
+            });
 
     // Boundary conditions and tip mass.
     let tip_mass = paper_cfg.geometry.platform_mass / 3.0;
@@ -868,6 +880,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         "kinematics": floor,
         "gravity_off": nograv,
         "closed_loop": {"gravity_on": closed_loop_on, "gravity_off": closed_loop_off},
+        "mismatch": mismatch,
         "bc_study": {"rows": bc_rows, "best_model": best, "fitted_gain": fitted, "fitted_gain_errors": fitted_errors},
         "hub": hub,
         "encoders": encoder_rows,
