@@ -216,5 +216,35 @@ fn short_reproduce_writes_a_consistent_study() {
         "2^20: centred aligned, centred real time, endpoint real time"
     );
     assert!(!s["closed_loop"]["gravity_off"].is_null());
+    // Issue 17: every closed-loop run counts its samples by status (none stopped the run), and
+    // the model-mismatch study has the nominal robot, six mismatched ones and two encoder
+    // offsets, each with the four variants.
+    let mut totals = Vec::new();
+    for v in variants {
+        let q = &v["quality"];
+        let total: u64 = ["ok", "unchecked", "ill_conditioned"]
+            .iter()
+            .map(|k| q[k].as_u64().unwrap())
+            .sum::<u64>()
+            + ["inconsistent", "branch_jump", "not_converged", "other"]
+                .iter()
+                .map(|k| q["held"][k].as_u64().unwrap())
+                .sum::<u64>();
+        totals.push(total);
+        assert!(q["median_condition"].as_f64().unwrap() >= 1.0);
+    }
+    assert!(
+        totals[0] > 0 && totals.iter().all(|&t| t == totals[0]),
+        "{totals:?}"
+    );
+    let mm = s["mismatch"]["rows"].as_array().expect("mismatch rows");
+    assert_eq!(mm.len(), 9);
+    assert_eq!(mm[0]["case"]["label"], "nominal");
+    assert!(s["mismatch"]["failures"].as_array().unwrap().is_empty());
+    for r in mm {
+        assert_eq!(r["variants"].as_array().unwrap().len(), 4);
+    }
+    assert!(out.report.contains("under model mismatch"));
+    assert!(out.report.contains("A1 self-checks"));
     let _ = std::fs::remove_dir_all(&dir);
 }

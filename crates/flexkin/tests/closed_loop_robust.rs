@@ -302,6 +302,7 @@ struct FaultRun {
     clean_err: Vec<f64>,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn fault_run<const K: usize>(
     arr: Arrangement,
     channel: Reading,
