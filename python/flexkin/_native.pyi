@@ -1041,8 +1041,9 @@ class LoopSensor:
         Args: as for :meth:`estimate`, each array of shape (n, 3) (samples × links), one common
         ``n`` (that of ``motor``); ``on_failure``: ``"raise"`` (stop at the first failed cycle)
         or ``"hold"`` (a controller's contract: a failed cycle gives the last good estimate with
-        ``status`` 3 and its message in ``held``; never a NaN; only a failure before any good
-        cycle raises).
+        ``status`` 3 and its message in ``held``; never a NaN; a NaN or infinite reading is then
+        that sample's failure, not a refusal of the run; only a failure before any good cycle
+        raises).
 
         Returns:
             :class:`LoopRun`.

@@ -456,3 +456,18 @@ def test_hold_marks_failed_samples_and_recovers_without_reset() -> None:
     assert np.all(status[last_held + 1 :] != 3)
     np.testing.assert_allclose(r["deflection"][good], truth[good], atol=1e-10)
     assert np.all(r["condition"] > 1.0) and np.all(r["condition"] < 1e3)
+
+
+def test_hold_takes_a_dropped_sample_as_a_held_one() -> None:
+    # With on_failure="hold" a NaN reading (a sample the driver lost) is that sample's typed
+    # failure, held and marked; with "raise" the run is refused up front, naming the sample.
+    motor, _, phi = _consistent_run(40)
+    bad = phi.copy()
+    bad[20, 0] = math.nan
+    with pytest.raises(flexkin.NonFiniteError, match="'platform'.*sample 20, link 0"):
+        flexkin.LoopSensor("A").estimate_run(motor, platform=bad)
+    r = flexkin.LoopSensor("A").estimate_run(motor, platform=bad, on_failure="hold")
+    assert r["status"][20] == 3 and r["held"][0][0] == 20 and "not finite" in r["held"][0][1]
+    assert np.all(np.isfinite(r["deflection"]))
+    np.testing.assert_array_equal(r["tcp"][20], r["tcp"][19])
+    assert np.all(r["status"][26:] != 3)

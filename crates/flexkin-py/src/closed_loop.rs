@@ -374,6 +374,7 @@ impl LoopSensor {
         &self,
         method: &str,
         series: bool,
+        hold: bool,
         motor: &Bound<'py, PyAny>,
         platform: Option<&Bound<'py, PyAny>>,
         elbow: Option<&Bound<'py, PyAny>>,
@@ -428,7 +429,11 @@ impl LoopSensor {
                     if a.shape() != [n, 3] {
                         return Err(a.shape_err(&format!("(n, 3) = ({n}, 3), n from 'motor'")));
                     }
-                    check_finite_rows(&a.data(), a.name, 3, "sample", "link")?;
+                    // With on_failure="hold" a non-finite reading (a dropped sample) is the core's
+                    // typed error for that sample, held and marked, not a refusal of the run.
+                    if !hold {
+                        check_finite_rows(&a.data(), a.name, 3, "sample", "link")?;
+                    }
                 }
             }
         }
@@ -626,6 +631,7 @@ impl LoopSensor {
         let (args, _) = self.gather(
             "estimate",
             false,
+            false,
             motor,
             platform,
             elbow,
@@ -662,6 +668,7 @@ impl LoopSensor {
         let (args, n) = self.gather(
             "estimate_run",
             true,
+            hold,
             motor,
             platform,
             elbow,
