@@ -8,5 +8,6 @@
 pub mod closed_loop;
 pub mod metrics;
 pub mod plot;
+pub mod quasi_static;
 pub mod reproduce;
 pub mod study;

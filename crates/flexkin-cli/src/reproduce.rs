@@ -559,6 +559,51 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         }
     };
 
+    // The reference's dynamics against its quasi-static bound, both runs at once.
+    let _ = writeln!(
+        report,
+        "\nReference check (d'Alembert quasi-static bound): low-passed dynamic / quasi-static must lie in [{:.2}, {:.2}]",
+        crate::quasi_static::BOUND.0,
+        crate::quasi_static::BOUND.1
+    );
+    let (qs_on, qs_off) = std::thread::scope(|s| {
+        let on = s.spawn(|| {
+            let mut r = String::new();
+            let v = crate::quasi_static::study("gravity on", &paper_rec, &paper_cfg, &mut r);
+            (v, r)
+        });
+        let off = nograv_saved.as_ref().map(|rec| {
+            s.spawn(|| {
+                let mut r = String::new();
+                let v = crate::quasi_static::study("gravity off", rec, &nograv_cfg, &mut r);
+                (v, r)
+            })
+        });
+        (on.join().ok(), off.and_then(|h| h.join().ok()))
+    });
+    let mut qs_part =
+        |name: &str, res: Option<(Result<(Value, bool), StudyError>, String)>| match res {
+            Some((Ok((v, ok)), text)) => {
+                report.push_str(&text);
+                if !ok {
+                    failures.push(format!(
+                        "quasi-static check ({name}): a ratio lies outside the bound (report.txt)"
+                    ));
+                }
+                v
+            }
+            Some((Err(e), _)) => {
+                failures.push(e.to_string());
+                Value::Null
+            }
+            None => Value::Null,
+        };
+    let quasi_static_check = json!({
+        "settings": crate::quasi_static::settings(),
+        "gravity_on": qs_part("gravity on", qs_on),
+        "gravity_off": qs_part("gravity off", qs_off),
+    });
+
     // The closed-loop sensor (issue 9): arrangements A/B/C from real joint readings.
     let _ = writeln!(
         report,
@@ -867,6 +912,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         "headline": headline,
         "kinematics": floor,
         "gravity_off": nograv,
+        "quasi_static_check": quasi_static_check,
         "closed_loop": {"gravity_on": closed_loop_on, "gravity_off": closed_loop_off},
         "bc_study": {"rows": bc_rows, "best_model": best, "fitted_gain": fitted, "fitted_gain_errors": fitted_errors},
         "hub": hub,
