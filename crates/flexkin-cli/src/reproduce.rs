@@ -438,6 +438,9 @@ fn save_run(dir: &Path, stem: &str, rec: &Record) -> Result<(), StudyError> {
         .map_err(|e| StudyError(format!("writing {stem}: {e}")))
 }
 
+/// One quasi-static check's result (summary part, within the bound) and its report text.
+type QuasiStaticRun = (Result<(Value, bool), StudyError>, String);
+
 /// Runs the whole study, writes every output under `opts.out` and returns the summary and report.
 /// The headline failing is an error; a failing side study is recorded in `failures` and the rest
 /// still runs.
@@ -581,23 +584,22 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         });
         (on.join().ok(), off.and_then(|h| h.join().ok()))
     });
-    let mut qs_part =
-        |name: &str, res: Option<(Result<(Value, bool), StudyError>, String)>| match res {
-            Some((Ok((v, ok)), text)) => {
-                report.push_str(&text);
-                if !ok {
-                    failures.push(format!(
-                        "quasi-static check ({name}): a ratio lies outside the bound (report.txt)"
-                    ));
-                }
-                v
+    let mut qs_part = |name: &str, res: Option<QuasiStaticRun>| match res {
+        Some((Ok((v, ok)), text)) => {
+            report.push_str(&text);
+            if !ok {
+                failures.push(format!(
+                    "quasi-static check ({name}): a ratio lies outside the bound (report.txt)"
+                ));
             }
-            Some((Err(e), _)) => {
-                failures.push(e.to_string());
-                Value::Null
-            }
-            None => Value::Null,
-        };
+            v
+        }
+        Some((Err(e), _)) => {
+            failures.push(e.to_string());
+            Value::Null
+        }
+        None => Value::Null,
+    };
     let quasi_static_check = json!({
         "settings": crate::quasi_static::settings(),
         "gravity_on": qs_part("gravity on", qs_on),
