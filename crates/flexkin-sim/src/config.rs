@@ -387,6 +387,13 @@ pub struct DeltaConfig {
     /// `num_internal_pgs_iterations`): 1 leaves ≈ 1e-4 rad axis misalignment at the platform
     /// joints, 8 ≈ 1e-5 rad at no measurable cost (the multibody solve dominates).
     pub pgs_iterations: usize,
+    /// Which model integrates the run: `rapier` (the reference, default) or `reduced` (the
+    /// reduced-order model of `crates/flexkin-sim/src/reduced/`: modal links, exact closure).
+    pub backend: DeltaBackend,
+    /// Reduced backend only: modes per link (1 ≤ m ≤ `segments`).
+    pub reduced_modes: usize,
+    /// Reduced backend only: the RK4 step in s (`1/(reduced_dt · sample_rate)` must be whole).
+    pub reduced_dt: f64,
     /// Start with the rigid-kinematics velocities of the prescribed motion (true) or at rest
     /// (false; the motors then jerk to their initial rate).
     pub consistent_initial_velocity: bool,
@@ -399,6 +406,18 @@ pub struct DeltaConfig {
     pub nodes: usize,
     /// Encoder resolution in counts per revolution for the quantised tip-slope reading.
     pub encoder_counts_per_rev: u64,
+}
+
+/// The model behind a Delta run. Both record the same columns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DeltaBackend {
+    /// rapier multibodies with segmented links (the reference).
+    #[default]
+    Rapier,
+    /// The reduced-order model: each link's chain angles restricted to its lowest clamped
+    /// modes, the loop closed exactly, Lagrange's equations in the modal coordinates, RK4.
+    Reduced,
 }
 
 /// The paper's excitation (DESIGN.md §2, eq. 40 reading): `q_a,k(t) = 0.5 sin(2π f_k t)` rad,
@@ -426,6 +445,9 @@ impl Default for DeltaConfig {
             sample_rate: 1000.0,
             consistent_initial_velocity: true,
             pgs_iterations: 8,
+            backend: DeltaBackend::Rapier,
+            reduced_modes: 3,
+            reduced_dt: 1.0e-4,
             dt: 2.0e-4,
             substeps: 8,
             nodes: 3,
@@ -530,6 +552,27 @@ impl Config {
                 let g = &c.geometry;
                 if c.pgs_iterations == 0 {
                     return Err(SimError::invalid("pgs_iterations", "must be ≥ 1 (got 0)"));
+                }
+                if c.reduced_modes == 0 || c.reduced_modes > c.segments {
+                    return Err(SimError::invalid(
+                        "reduced_modes",
+                        format!(
+                            "must be between 1 and segments = {} (got {})",
+                            c.segments, c.reduced_modes
+                        ),
+                    ));
+                }
+                positive("reduced_dt", c.reduced_dt)?;
+                if c.backend == DeltaBackend::Reduced {
+                    let per = 1.0 / (c.reduced_dt * c.sample_rate);
+                    if (per - per.round()).abs() > 1e-9 * per || per.round() < 1.0 {
+                        return Err(SimError::invalid(
+                            "reduced_dt",
+                            format!(
+                                "1/(reduced_dt · sample_rate) must be a whole number ≥ 1 (got {per})"
+                            ),
+                        ));
+                    }
                 }
                 positive("geometry.base_radius", g.base_radius)?;
                 positive("geometry.upper_arm_length", g.upper_arm_length)?;

@@ -290,7 +290,8 @@ impl DeltaSim {
     }
 }
 
-fn wrap(a: f64) -> f64 {
+/// `a` wrapped into [−π, π].
+pub(crate) fn wrap(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
     let mut x = a % t;
     if x > std::f64::consts::PI {
@@ -301,80 +302,91 @@ fn wrap(a: f64) -> f64 {
     x
 }
 
+/// The Delta's recorded columns (both backends record the same ones, in this order).
+pub(crate) fn delta_columns(cfg: &DeltaConfig) -> Vec<ColumnSpec> {
+    let mut c = Columns::default();
+    let n = cfg.nodes;
+    c.push("t", "s", "simulated time");
+    for a in ["x", "y", "z"] {
+        c.push_with_derivatives(
+            &format!("tcp_{a}"),
+            "m",
+            &format!("platform centre (TCP) {a}, world frame"),
+        );
+    }
+    for a in ["x", "y", "z"] {
+        c.push(
+            format!("platform_rot_{a}"),
+            "rad",
+            format!("platform rotation vector (axis·angle) {a} component, world frame"),
+        );
+    }
+    c.push(
+        "platform_rot_angle",
+        "rad",
+        "platform rotation angle (never suppressed)",
+    );
+    for i in 1..=3 {
+        let l = format!("l{i}_");
+        c.push_link(&l, &format!("link {i} "), "root tangent frame T_0^i4", n);
+        c.push_with_derivatives(&format!("{l}motor_angle"), "rad", &format!("arm {i} motor angle q_a (prescribed), about the arm's y, positive moves the elbow down"));
+        c.push_with_derivatives(&format!("{l}elbow_q_na"), "rad", &format!("arm {i} elbow joint angle q_na (elbow cross relative to the upper arm, about the arm's y)"));
+        c.push_with_derivatives(
+            &format!("{l}elbow_alpha"),
+            "rad",
+            &format!(
+                "arm {i} elbow joint angle α (link root relative to the elbow cross, about its z)"
+            ),
+        );
+        c.push_with_derivatives(&format!("{l}platform_joint_z"), "rad", &format!("arm {i} platform joint angle about the link's tip z (cross relative to the tip segment; rigid value −α)"));
+        c.push_with_derivatives(&format!("{l}platform_joint_y"), "rad", &format!("arm {i} platform joint angle about the arm's y (cross relative to the platform; rigid value q_a + q_na)"));
+        c.push(
+            format!("{l}tip_encoder"),
+            "rad",
+            format!("arm {i} platform-joint encoder reading (= {l}platform_joint_y), exact"),
+        );
+        c.push(
+            format!("{l}tip_encoder_quantised"),
+            "rad",
+            format!(
+                "{l}tip_encoder rounded to {} counts/rev",
+                cfg.encoder_counts_per_rev
+            ),
+        );
+        c.push(
+            format!("{l}loop_error"),
+            "m",
+            format!("arm {i} loop-closure position error at the platform joint"),
+        );
+        c.push(
+            format!("{l}loop_angle_error"),
+            "rad",
+            format!("arm {i} loop-closure axis misalignment at the platform joint"),
+        );
+    }
+    c.push(
+        "loop_error_max",
+        "m",
+        "largest loop-closure position error of the three arms",
+    );
+    c.push("energy_kinetic", "J", "kinetic energy of every moving body");
+    c.push("energy_spring", "J", "elastic energy of the three links");
+    c.push(
+        "energy_gravity",
+        "J",
+        "gravitational potential Σ m g z_com (0 without gravity)",
+    );
+    c.push(
+        "energy",
+        "J",
+        "kinetic + spring + gravity (not conserved: the motors do work)",
+    );
+    c.specs
+}
+
 impl Scenario for DeltaSim {
     fn columns(&self) -> Vec<ColumnSpec> {
-        let mut c = Columns::default();
-        let n = self.cfg.nodes;
-        c.push("t", "s", "simulated time");
-        for a in ["x", "y", "z"] {
-            c.push_with_derivatives(
-                &format!("tcp_{a}"),
-                "m",
-                &format!("platform centre (TCP) {a}, world frame"),
-            );
-        }
-        for a in ["x", "y", "z"] {
-            c.push(
-                format!("platform_rot_{a}"),
-                "rad",
-                format!("platform rotation vector (axis·angle) {a} component, world frame"),
-            );
-        }
-        c.push(
-            "platform_rot_angle",
-            "rad",
-            "platform rotation angle (never suppressed)",
-        );
-        for i in 1..=3 {
-            let l = format!("l{i}_");
-            c.push_link(&l, &format!("link {i} "), "root tangent frame T_0^i4", n);
-            c.push_with_derivatives(&format!("{l}motor_angle"), "rad", &format!("arm {i} motor angle q_a (prescribed), about the arm's y, positive moves the elbow down"));
-            c.push_with_derivatives(&format!("{l}elbow_q_na"), "rad", &format!("arm {i} elbow joint angle q_na (elbow cross relative to the upper arm, about the arm's y)"));
-            c.push_with_derivatives(&format!("{l}elbow_alpha"), "rad", &format!("arm {i} elbow joint angle α (link root relative to the elbow cross, about its z)"));
-            c.push_with_derivatives(&format!("{l}platform_joint_z"), "rad", &format!("arm {i} platform joint angle about the link's tip z (cross relative to the tip segment; rigid value −α)"));
-            c.push_with_derivatives(&format!("{l}platform_joint_y"), "rad", &format!("arm {i} platform joint angle about the arm's y (cross relative to the platform; rigid value q_a + q_na)"));
-            c.push(
-                format!("{l}tip_encoder"),
-                "rad",
-                format!("arm {i} platform-joint encoder reading (= {l}platform_joint_y), exact"),
-            );
-            c.push(
-                format!("{l}tip_encoder_quantised"),
-                "rad",
-                format!(
-                    "{l}tip_encoder rounded to {} counts/rev",
-                    self.cfg.encoder_counts_per_rev
-                ),
-            );
-            c.push(
-                format!("{l}loop_error"),
-                "m",
-                format!("arm {i} loop-closure position error at the platform joint"),
-            );
-            c.push(
-                format!("{l}loop_angle_error"),
-                "rad",
-                format!("arm {i} loop-closure axis misalignment at the platform joint"),
-            );
-        }
-        c.push(
-            "loop_error_max",
-            "m",
-            "largest loop-closure position error of the three arms",
-        );
-        c.push("energy_kinetic", "J", "kinetic energy of every moving body");
-        c.push("energy_spring", "J", "elastic energy of the three links");
-        c.push(
-            "energy_gravity",
-            "J",
-            "gravitational potential Σ m g z_com (0 without gravity)",
-        );
-        c.push(
-            "energy",
-            "J",
-            "kinetic + spring + gravity (not conserved: the motors do work)",
-        );
-        c.specs
+        delta_columns(&self.cfg)
     }
 
     fn before_step(&mut self, world: &mut PhysicsWorld, t: f64, dt: f64) {
@@ -410,7 +422,7 @@ impl Scenario for DeltaSim {
             put(x[k], false);
             put(v[k], true);
         }
-        let rv = p.rotation().to_scaled_axis();
+        let rv = crate::geometry::rotation_vector(*p.rotation());
         put(rv.x, false);
         put(rv.y, false);
         put(rv.z, false);

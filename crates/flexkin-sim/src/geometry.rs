@@ -6,7 +6,7 @@
 //! `T_0^{i4} = Rz(β_i) Ry(q_a,i) Ry(q_na,i) Rz(α_i)` with `Ry(q) = [[c,0,s],[0,1,0],[−s,0,c]]`
 //! (positive `q_a` moves the elbow down). The platform only translates; `p` is its centre (TCP).
 
-use crate::glam::DVec3;
+use crate::glam::{DQuat, DVec3};
 
 use crate::config::DeltaGeometry;
 use crate::error::SimError;
@@ -38,6 +38,19 @@ pub struct RigidPose {
 /// Angle `β_i` of arm `i` (0, 2π/3, 4π/3) in rad.
 pub fn arm_angle(i: usize) -> f64 {
     std::f64::consts::TAU * i as f64 / 3.0
+}
+
+/// Rotation vector (axis · angle, rad) of the unit quaternion `q`, the shorter way round.
+/// `2 atan2(|v|, w) v/|v|` keeps full precision for tiny rotations, where glam's
+/// `to_scaled_axis` (through `acos(w)`) loses it: at 1e-6 rad it is off by ~1e-3 of itself.
+pub fn rotation_vector(q: DQuat) -> DVec3 {
+    let q = if q.w < 0.0 { -q } else { q };
+    let v = DVec3::new(q.x, q.y, q.z);
+    let n = v.length();
+    if n < 1e-300 {
+        return 2.0 * v;
+    }
+    v * (2.0 * n.atan2(q.w) / n)
 }
 
 /// `Rz(β) v`.

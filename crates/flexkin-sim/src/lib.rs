@@ -33,13 +33,14 @@ mod error;
 pub mod geometry;
 pub mod output;
 pub mod record;
+mod reduced;
 mod runner;
 mod single;
 pub mod validation;
 
 pub use config::{
-    CantileverConfig, Config, DeltaConfig, DeltaGeometry, HubConfig, HubDrive, LinkSpec,
-    MotorProfile, Numerics,
+    CantileverConfig, Config, DeltaBackend, DeltaConfig, DeltaGeometry, HubConfig, HubDrive,
+    LinkSpec, MotorProfile, Numerics,
 };
 pub use energy::GRAVITY;
 pub use error::SimError;
@@ -109,6 +110,12 @@ pub fn simulate_with_progress(
             let p = single::SingleParams::hub(c);
             let mut s = single::build(&p, &mut world);
             runner::run(&mut world, &mut s, duration, numerics.dt, every, progress)?
+        }
+        Config::Delta(c) if c.backend == DeltaBackend::Reduced => {
+            let (cols, wall, freqs) = reduced::simulate(c, progress)?;
+            extra.insert("backend".into(), "reduced".into());
+            extra.insert("reduced_mode_frequencies_hz".into(), freqs.into());
+            (cols, wall)
         }
         Config::Delta(c) => {
             let mut s = delta::build(c, &mut world)?;

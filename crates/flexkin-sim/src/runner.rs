@@ -28,6 +28,34 @@ pub(crate) trait Scenario {
     fn measure(&mut self, world: &PhysicsWorld, t: f64, row: &mut [f64]);
 }
 
+/// A time-stepped model the runner can record: the rapier world with its scenario, or the
+/// reduced-order Delta.
+pub(crate) trait Stepper {
+    /// Writes every `Kind::State` column of the current state at time `t` into `row`.
+    fn sample(&mut self, t: f64, row: &mut [f64]) -> Result<(), SimError>;
+    /// Advances the state from `t` to `t + dt`.
+    fn advance(&mut self, t: f64, dt: f64) -> Result<(), SimError>;
+}
+
+/// A rapier world driven by its scenario.
+struct RapierStepper<'a> {
+    world: &'a mut PhysicsWorld,
+    scenario: &'a mut dyn Scenario,
+}
+
+impl Stepper for RapierStepper<'_> {
+    fn sample(&mut self, t: f64, row: &mut [f64]) -> Result<(), SimError> {
+        self.scenario.measure(self.world, t, row);
+        Ok(())
+    }
+
+    fn advance(&mut self, t: f64, dt: f64) -> Result<(), SimError> {
+        self.scenario.before_step(self.world, t, dt);
+        self.world.step();
+        Ok(())
+    }
+}
+
 /// Runs `scenario` for `duration` s with step `dt`, recording every `every` steps.
 pub(crate) fn run(
     world: &mut PhysicsWorld,
@@ -38,6 +66,20 @@ pub(crate) fn run(
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<(Vec<Column>, f64), SimError> {
     let specs = scenario.columns();
+    let mut stepper = RapierStepper { world, scenario };
+    run_stepper(&mut stepper, specs, duration, dt, every, progress)
+}
+
+/// Runs `model` for `duration` s with step `dt`, recording the columns `specs` every `every`
+/// steps (accelerations: the change of the rate over the last step).
+pub(crate) fn run_stepper(
+    model: &mut dyn Stepper,
+    specs: Vec<ColumnSpec>,
+    duration: f64,
+    dt: f64,
+    every: u64,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<(Vec<Column>, f64), SimError> {
     let ncol = specs.len();
     let steps = (duration / dt).round() as u64;
     let mut data: Vec<Vec<f64>> = vec![Vec::with_capacity((steps / every + 1) as usize); ncol];
@@ -51,7 +93,7 @@ pub(crate) fn run(
         let sample = k % every == 0;
         let needed = sample || (k + 1) % every == 0 || k == 1;
         if needed {
-            scenario.measure(world, t, &mut row);
+            model.sample(t, &mut row)?;
             if let Some(bad) = row
                 .iter()
                 .zip(&specs)
@@ -86,8 +128,7 @@ pub(crate) fn run(
         if k == steps {
             break;
         }
-        scenario.before_step(world, t, dt);
-        world.step();
+        model.advance(t, dt)?;
         if k % report_every == 0
             && !progress(Progress {
                 t: t + dt,
@@ -122,7 +163,15 @@ pub(crate) fn run(
     Ok((cols, wall))
 }
 
-fn fill_acc(specs: &[ColumnSpec], out: &mut [f64], before: &[f64], after: &[f64], dt: f64) {
+/// Fills every `Kind::Acc` entry of `out` with the change of its rate from `before` to `after`
+/// over `dt`.
+pub(crate) fn fill_acc(
+    specs: &[ColumnSpec],
+    out: &mut [f64],
+    before: &[f64],
+    after: &[f64],
+    dt: f64,
+) {
     for (i, s) in specs.iter().enumerate() {
         if let Kind::Acc(of) = s.kind {
             out[i] = (after[of] - before[of]) / dt;

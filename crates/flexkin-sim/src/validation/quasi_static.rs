@@ -137,11 +137,7 @@ fn rigid_pose(cfg: &DeltaConfig, t: f64) -> Result<Vec<(RigidBodyHandle, DVec3, 
 
 /// Rotation vector of `a · b⁻¹` (world frame), shortest way round.
 fn rotation_between(a: DQuat, b: DQuat) -> DVec3 {
-    let mut r = a * b.inverse();
-    if r.w < 0.0 {
-        r = -r;
-    }
-    r.to_scaled_axis()
+    crate::geometry::rotation_vector(a * b.inverse())
 }
 
 /// The quasi-static solution of `cfg` at `t` (module docs). Errors: an invalid config, a pose
