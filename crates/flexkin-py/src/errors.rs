@@ -168,7 +168,9 @@ pub fn err(kind: Kind, msg: impl Into<String>) -> PyErr {
 /// The class of a core Delta error.
 pub fn delta_kind(e: &DeltaError) -> Kind {
     match e {
-        DeltaError::InvalidGeometry { .. } | DeltaError::NoSuchArm { .. } => Kind::InvalidParameter,
+        DeltaError::InvalidGeometry { .. }
+        | DeltaError::InvalidOption { .. }
+        | DeltaError::NoSuchArm { .. } => Kind::InvalidParameter,
         DeltaError::NonFinite { .. } => Kind::NonFinite,
         DeltaError::Unreachable { .. } | DeltaError::NoIntersection => Kind::Unreachable,
         DeltaError::Singular { .. } => Kind::Singular,

@@ -55,6 +55,11 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::math::{abs, acos, asin, atan2, round, sin_cos, sqrt};
 
+/// Relative tolerance of [`DeltaGeometry::passive_angles`] on the loop closure: the distance from
+/// an elbow to its platform joint may differ from the chord length by this fraction of it (1e-3,
+/// 0.4 mm on the paper's link) before the pose is refused as unreachable.
+pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-3;
+
 /// Default dimensionless singularity tolerance: a configuration whose singularity measure is
 /// below it is reported as [`DeltaError::Singular`]. At 1e-6 the Jacobian amplifies round-off by
 /// ~1e6, beyond any physical use.
@@ -68,6 +73,13 @@ pub enum DeltaError {
         /// Which parameter.
         parameter: &'static str,
         /// Its value (for β, the offending angle).
+        value: f64,
+    },
+    /// A solver option is out of range (e.g. more than [`MAX_NEWTON_ITERATIONS`] iterations).
+    InvalidOption {
+        /// Which option, with its range.
+        parameter: &'static str,
+        /// Its value.
         value: f64,
     },
     /// An input (angle, deflection, position, rate) is NaN or infinite.
@@ -111,6 +123,9 @@ impl fmt::Display for DeltaError {
         match self {
             DeltaError::InvalidGeometry { parameter, value } => {
                 write!(f, "invalid Delta geometry: {parameter} = {value}")
+            }
+            DeltaError::InvalidOption { parameter, value } => {
+                write!(f, "invalid option {parameter}: got {value}")
             }
             DeltaError::NonFinite { argument } => write!(f, "non-finite input: {argument}"),
             DeltaError::Unreachable { arm } => {
@@ -522,6 +537,16 @@ impl DeltaGeometry {
                 })
             };
         }
+        // The direct singularity itself, `|det[û_1 û_2 û_3]| > tol` (`det = t |n|²`, `t² |n|² =
+        // disc`): the tests above are relative to the centres' triangle, which can be tiny (the
+        // centres nearly coincide and the chords are parallel) while both pass.
+        let rho_prod = rho2[0] * rho2[1] * rho2[2];
+        if !(disc * n2 > tol2 * rho_prod) {
+            return Err(DeltaError::Singular {
+                measure: measure(disc * n2, rho_prod),
+                tolerance: self.singular_tol,
+            });
+        }
         // Height above the plane along n, signed so that the solution is the lower one.
         let t = sqrt(disc * inv_n2);
         let t = if n.z > 0.0 { -t } else { t };
@@ -733,7 +758,10 @@ impl DeltaGeometry {
     ///
     /// `p` must close the loops (the output of forward or input of inverse kinematics); the link
     /// direction is taken from it, so a slightly inconsistent `p` gives the angles of the nearest
-    /// link direction. Errors: [`DeltaError::NonFinite`].
+    /// link direction. Errors: [`DeltaError::NonFinite`]; [`DeltaError::Unreachable`] when the
+    /// distance from an elbow to its platform joint differs from the chord length
+    /// `√(l_T² + δ_i²)` by more than [`LOOP_CLOSURE_TOLERANCE`] of it (no link of that length
+    /// closes the loop).
     pub fn passive_angles(
         &self,
         q: [f64; 3],
@@ -749,6 +777,11 @@ impl DeltaGeometry {
         }; 3];
         for (i, o) in out.iter_mut().enumerate() {
             let u = self.joint_at(i, p) - self.elbow_at(i, q[i]);
+            let rho = sqrt(self.lower_arm_sq + delta[i] * delta[i]);
+            if !(abs(sqrt(u.norm_squared()) - rho) <= LOOP_CLOSURE_TOLERANCE * rho) {
+                check_finite(u.as_slice(), "q/delta/p (overflow)")?;
+                return Err(DeltaError::Unreachable { arm: i });
+            }
             let (cb, sb) = (self.cos_beta[i], self.sin_beta[i]);
             let ux = cb * u.x + sb * u.y;
             let uy = -sb * u.x + cb * u.y;
@@ -859,6 +892,12 @@ impl DeltaGeometry {
         if !(options.step_tolerance.is_finite() && options.step_tolerance > 0.0) {
             return Err(DeltaError::NonFinite {
                 argument: "options.step_tolerance",
+            });
+        }
+        if options.max_iterations == 0 || options.max_iterations > MAX_NEWTON_ITERATIONS {
+            return Err(DeltaError::InvalidOption {
+                parameter: "options.max_iterations (must be 1..=1000)",
+                value: options.max_iterations as f64,
             });
         }
         // x = [q_na0, α0, q_na1, α1, q_na2, α2, px, py, pz]; lengths scaled by l_T in the
@@ -1003,6 +1042,10 @@ pub struct LinkChords {
     /// Unit vectors from elbow to platform joint (the rigid link line / chord).
     pub unit_chords: [Vector3<f64>; 3],
 }
+
+/// Largest [`NewtonOptions::max_iterations`] accepted: 1000 (Newton converges quadratically, in
+/// under 10 iterations from the rigid start; a cap bounds the time a bad option can take).
+pub const MAX_NEWTON_ITERATIONS: usize = 1000;
 
 /// Options of the Newton solve of eq. 41.
 #[derive(Clone, Copy, Debug, PartialEq)]

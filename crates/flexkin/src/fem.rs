@@ -62,6 +62,53 @@ pub enum FemError {
         /// Link length in m.
         length: f64,
     },
+    /// More elements than [`MAX_ELEMENTS`], the finest mesh the modal solvers verify.
+    TooManyElements {
+        /// Elements requested.
+        requested: usize,
+        /// [`MAX_ELEMENTS`].
+        max: usize,
+    },
+    /// A dense matrix (or a dense solve) would allocate more than [`MAX_DENSE_BYTES`].
+    TooLarge {
+        /// What would be allocated (e.g. `"dense mass matrix"`).
+        what: &'static str,
+        /// Bytes the call would allocate (saturating).
+        bytes: u128,
+        /// [`MAX_DENSE_BYTES`].
+        max_bytes: u128,
+    },
+}
+
+/// The finest mesh accepted: 50 000 elements. The modal solvers' round-off grows with the
+/// condition number of `K + σM` (∝ n⁴) and their checks do not catch all of it: measured on the
+/// platen link (the first four modes against a 200-element mesh), the clamped-free f₁ was right
+/// to 1e-8 up to 1.2e5 elements and wrong without an error from 1.5e5 (15.92 Hz for 15.418 Hz;
+/// 119 Hz at 1e6), and the pinned-free link was right up to 8e4 elements and wrong from 9e4 (its
+/// rigid mode at 1.7 Hz). Below the cap every named boundary condition gave its modes right or
+/// (free-free from 1.5e4 elements, intermittently) a typed error; the margin to the first wrong
+/// result is 1.8⁴ ≈ 10 in conditioning. (A link of this size holds ~5 MB.)
+pub const MAX_ELEMENTS: usize = 50_000;
+
+/// The largest dense allocation a call may make: 1 GiB (a dense `n × n` matrix of `f64` up to
+/// `n = 11 585`).
+pub const MAX_DENSE_BYTES: u128 = 1 << 30;
+
+/// Checks that `copies` dense `n × n` matrices of `f64` fit in [`MAX_DENSE_BYTES`], before they
+/// are allocated; `what` names them in the error.
+pub fn check_dense(what: &'static str, n: usize, copies: usize) -> Result<(), FemError> {
+    let bytes = (n as u128)
+        .saturating_mul(n as u128)
+        .saturating_mul(8 * copies as u128);
+    if bytes > MAX_DENSE_BYTES {
+        Err(FemError::TooLarge {
+            what,
+            bytes,
+            max_bytes: MAX_DENSE_BYTES,
+        })
+    } else {
+        Ok(())
+    }
 }
 
 impl fmt::Display for FemError {
@@ -88,11 +135,40 @@ impl fmt::Display for FemError {
             FemError::OutsideLink { x, length } => {
                 write!(f, "position {x} m outside the link [0, {length}] m")
             }
+            FemError::TooManyElements { requested, max } => write!(
+                f,
+                "n_elements = {requested} exceeds the maximum {max}: finer meshes are refused \
+                 because the modal solvers' round-off (condition number ~ n^4) would exceed what \
+                 their checks verify"
+            ),
+            FemError::TooLarge {
+                what,
+                bytes,
+                max_bytes,
+            } => write!(
+                f,
+                "{what} would allocate {bytes} bytes ({:.3} GB), more than the limit of \
+                 {max_bytes} bytes ({:.3} GB)",
+                *bytes as f64 / 1e9,
+                *max_bytes as f64 / 1e9
+            ),
         }
     }
 }
 
 impl core::error::Error for FemError {}
+
+/// `n ≤` [`MAX_ELEMENTS`].
+fn check_element_count(n: usize) -> Result<(), FemError> {
+    if n > MAX_ELEMENTS {
+        Err(FemError::TooManyElements {
+            requested: n,
+            max: MAX_ELEMENTS,
+        })
+    } else {
+        Ok(())
+    }
+}
 
 fn positive(what: &'static str, value: f64) -> Result<f64, FemError> {
     if value.is_finite() && value > 0.0 {
@@ -307,7 +383,13 @@ impl SymBand {
         }
     }
 
-    /// Dense copy, row-major `dim × dim`.
+    /// Dense copy, row-major `dim × dim`, after [`check_dense`] (`what` names it in the error).
+    pub fn try_to_dense(&self, what: &'static str) -> Result<Vec<f64>, FemError> {
+        check_dense(what, self.dim(), 1)?;
+        Ok(self.to_dense())
+    }
+
+    /// Dense copy, row-major `dim × dim` (unchecked size: see [`Self::try_to_dense`]).
     pub fn to_dense(&self) -> Vec<f64> {
         let n = self.dim();
         let mut a = std::vec![0.0; n * n];
@@ -454,6 +536,7 @@ impl Link {
         if n_elements == 0 {
             return Err(FemError::NoElements);
         }
+        check_element_count(n_elements)?;
         let l = length / n_elements as f64;
         Self::from_elements(
             (0..n_elements)
@@ -468,6 +551,7 @@ impl Link {
         if elements.is_empty() {
             return Err(FemError::NoElements);
         }
+        check_element_count(elements.len())?;
         let mut node_x = Vec::with_capacity(elements.len() + 1);
         node_x.push(0.0);
         let mut x = 0.0;

@@ -597,6 +597,8 @@ fn sym_eig(a: &[f64], n: usize) -> Result<(Vec<f64>, Vec<f64>), ModalError> {
 /// at its top), so the lowest modes are exact at any mesh size, while the highest modes of a
 /// very fine mesh — discretisation artefacts anyway — carry round-off.
 pub fn solve_dense(link: &Link, n_modes: Option<usize>) -> Result<ModalModel, ModalError> {
+    // Two dense n × n work matrices and the eigenvectors (plus faer's workspace, ~one more).
+    crate::fem::check_dense("dense modal solve", link.free_dofs().len(), 4)?;
     let p = prepare(link)?;
     let n = p.free.len();
     let k = check_count(n_modes.unwrap_or(n), n)?;
