@@ -429,6 +429,10 @@ pub struct JointReadings {
     pub tip_slope: [f64; 3],
 }
 
+/// Largest [`LoopOptions::max_iterations`] accepted: 1000 (the warm-started Newton iteration
+/// converges in 1–3, a cold start in under 10; more only burns time on an inconsistent reading).
+pub const MAX_LOOP_ITERATIONS: usize = 1000;
+
 /// Newton options of [`LoopSensor`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopOptions {
@@ -716,7 +720,7 @@ impl<const K: usize> LoopSensor<K> {
     }
 
     /// Replaces the Newton options. Errors: a tolerance that is not a positive finite number, or
-    /// zero iterations.
+    /// `max_iterations` outside `1..=`[`MAX_LOOP_ITERATIONS`].
     pub fn with_options(mut self, options: LoopOptions) -> Result<Self, LoopError> {
         if !(options.step_tolerance > 0.0 && options.step_tolerance.is_finite()) {
             return Err(LoopError::InvalidParameter {
@@ -724,10 +728,10 @@ impl<const K: usize> LoopSensor<K> {
                 value: options.step_tolerance,
             });
         }
-        if options.max_iterations == 0 {
+        if options.max_iterations == 0 || options.max_iterations > MAX_LOOP_ITERATIONS {
             return Err(LoopError::InvalidParameter {
-                parameter: "max_iterations",
-                value: 0.0,
+                parameter: "max_iterations (1..=1000)",
+                value: options.max_iterations as f64,
             });
         }
         self.options = options;
@@ -1199,10 +1203,12 @@ impl<const K: usize> LoopSensor<K> {
             iterations,
             residual,
         };
+        let mut all_finite = true;
         for i in 0..3 {
             let a = Self::amplitudes(&z, i);
             let (ad, add) = (Self::amplitudes(&zdot, i), Self::amplitudes(&zddot, i));
             let k = self.shape.tip_deflection_kinematics(&a, &ad, &add);
+            all_finite &= k.iter().all(|v| v.is_finite());
             est.amplitude_rates[i] = ad;
             est.amplitude_accs[i] = add;
             est.deflection[i] = k[0];
@@ -1213,6 +1219,13 @@ impl<const K: usize> LoopSensor<K> {
             for m in 0..4 {
                 est.joints[i][m] = z[leg_slot(i, m)];
             }
+        }
+        // The tip kinematics multiply rates and accelerations: inputs near the f64 range (e.g.
+        // motor accelerations of 1e308 rad/s²) overflow there although the state stayed finite.
+        if !(all_finite && est.tip_slope.iter().all(|v| v.is_finite())) {
+            return Err(LoopError::NonFinite {
+                argument: "tip deflection kinematics (overflow: rates or accelerations too large)",
+            });
         }
         Ok(est)
     }

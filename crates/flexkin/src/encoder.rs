@@ -124,6 +124,12 @@ pub enum EncoderError {
     EmptySpec,
     /// The requirement needs more than 62 bits per revolution.
     Unreachable,
+    /// The parameters are finite but their combination overflows `f64` (e.g. a differentiator
+    /// whose coefficients or delay would be infinite, or a tolerance so loose its quantum is);
+    /// the text says which.
+    OutOfRange(&'static str),
+    /// The observer design's Riccati iteration did not converge for these parameters.
+    DesignNotConverged,
 }
 
 impl fmt::Display for EncoderError {
@@ -143,6 +149,13 @@ impl fmt::Display for EncoderError {
             }
             Self::EmptySpec => write!(f, "no accuracy requirement given"),
             Self::Unreachable => write!(f, "requirement needs more than 62 bits per revolution"),
+            Self::OutOfRange(what) => write!(f, "out of range: {what}"),
+            Self::DesignNotConverged => write!(
+                f,
+                "observer design: the Riccati iteration did not converge for these accel_noise, \
+                 noise_counts, quantum and sample_rate (process to measurement noise ratio out \
+                 of range)"
+            ),
         }
     }
 }
@@ -185,6 +198,11 @@ impl SplitMix64 {
     }
 }
 
+/// Largest noise standard deviation [`Encoder::with_noise`] accepts: 2^40 counts. The Gaussian
+/// draw is bounded by ~8.6 σ, so a reading (|angle / q| < 2^52) plus noise stays below 2^53 and is
+/// counted exactly, never saturated at the ends of `i64`.
+pub const MAX_NOISE_COUNTS: f64 = (1u64 << 40) as f64;
+
 /// An incremental encoder read at a fixed sample rate: angle → integer counts.
 ///
 /// `counts = round(angle / q + n)`, `q = 2π / counts_per_rev` rad, `n` optional Gaussian noise in
@@ -217,10 +235,11 @@ impl Encoder {
         })
     }
 
-    /// Adds Gaussian noise of standard deviation `noise_counts` (in counts, finite, ≥ 0) before
+    /// Adds Gaussian noise of standard deviation `noise_counts` (in counts, 0 ..=
+    /// [`MAX_NOISE_COUNTS`]) before
     /// quantisation, drawn from a [`SplitMix64`] seeded with `seed`.
     pub fn with_noise(mut self, noise_counts: f64, seed: u64) -> Result<Self, EncoderError> {
-        if !(noise_counts.is_finite() && noise_counts >= 0.0) {
+        if !(noise_counts.is_finite() && (0.0..=MAX_NOISE_COUNTS).contains(&noise_counts)) {
             return Err(EncoderError::InvalidNoise);
         }
         self.noise_counts = noise_counts;
@@ -269,6 +288,20 @@ impl Encoder {
     pub fn angle(&self, counts: i64) -> f64 {
         counts as f64 * self.quantum()
     }
+}
+
+/// `|re + i·im|` without overflowing the squares; `None` if the modulus itself is not finite.
+fn modulus(re: f64, im: f64) -> Option<f64> {
+    let big = math::abs(re).max(math::abs(im));
+    let e = if big > 0.0 {
+        let (a, b) = (re / big, im / big);
+        big * math::sqrt(a * a + b * b)
+    } else if big == 0.0 {
+        0.0
+    } else {
+        f64::NAN
+    };
+    e.is_finite().then_some(e)
 }
 
 /// Output of the differentiator: angle, rate and acceleration at the time stamp
@@ -416,10 +449,28 @@ impl<const N: usize> SavitzkyGolay<N> {
         let mut coef = [[0.0; N]; 3];
         // d-th derivative at s = 0 is d!·a_d, per (m·h)ᵈ seconds.
         let scale = [quantum, quantum / (m * h), 2.0 * quantum / (m * h * m * h)];
+        // Every product the differentiator forms must stay finite: `coef · Δcounts` for count
+        // differences up to 2^64 summed over the window, `coef / quantum`
+        // ([`Self::coefficients`]), the delay `lag / sample_rate`, and `h` itself.
+        let span = N as f64 * (u64::MAX as f64);
         for d in 0..3 {
             for i in 0..N {
                 coef[d][i] = z[d][i] * scale[d];
+                let c = coef[d][i];
+                if !((c * span).is_finite() && (c / quantum).is_finite()) {
+                    return Err(EncoderError::OutOfRange(
+                        "differentiator coefficients overflow for this quantum and sample rate",
+                    ));
+                }
             }
+        }
+        if !(h.is_finite()
+            && (lag as f64 / sample_rate).is_finite()
+            && (quantum * span).is_finite())
+        {
+            return Err(EncoderError::OutOfRange(
+                "sample period or delay overflows for this sample rate",
+            ));
         }
         Ok(Self {
             coef,
@@ -520,7 +571,8 @@ impl<const N: usize> SavitzkyGolay<N> {
     /// Bias of derivative `d` (0, 1, 2) for a unit-amplitude sinusoid of circular frequency
     /// `omega` (rad/s): `|Σ cᵢ e^{iω uᵢ h} − (iω)ᵈ|` with `uᵢ h` the sample times relative to the
     /// output time stamp. A sinusoid of amplitude `A` is differentiated with an error of at most
-    /// `A` times this (rad/sᵈ), independent of resolution. `None` for `d > 2` or bad `omega`.
+    /// `A` times this (rad/sᵈ), independent of resolution. `None` for `d > 2`, bad `omega`, or an
+    /// `omega` so large that the error overflows `f64` (`ω² > 1.8e308` for `d = 2`).
     pub fn response_error(&self, d: usize, omega: f64) -> Option<f64> {
         if d > 2 || !omega.is_finite() || omega < 0.0 {
             return None;
@@ -540,7 +592,7 @@ impl<const N: usize> SavitzkyGolay<N> {
             1 => im -= omega,
             _ => re += omega * omega,
         }
-        Some(math::sqrt(re * re + im * im))
+        modulus(re, im)
     }
 
     /// Lowest frequency in Hz (below Nyquist) at which the relative error of derivative `d`,
@@ -664,6 +716,11 @@ pub fn required_resolution(
         }
     }
     let (q, limited_by) = best.ok_or(EncoderError::EmptySpec)?;
+    if !q.is_finite() {
+        return Err(EncoderError::OutOfRange(
+            "tolerance / (|gain| · noise gain · κ): the largest admissible quantum overflows",
+        ));
+    }
     let min_cpr = 2.0 * core::f64::consts::PI / q;
     if min_cpr.is_nan() || min_cpr >= (1u64 << 62) as f64 {
         return Err(EncoderError::Unreachable);
@@ -806,9 +863,7 @@ impl<const S: usize> ModalKalman<S> {
             qn[2 * k + 1] = [sa2 * h * h / 2.0, sa2 * h];
         }
         let r = quantum * quantum * (1.0 / 12.0 + noise_counts * noise_counts);
-        let gain = Self::riccati(&phi, &qn, r).ok_or(EncoderError::InvalidParameter(
-            "observer design (Riccati iteration did not converge)",
-        ))?;
+        let gain = Self::riccati(&phi, &qn, r).ok_or(EncoderError::DesignNotConverged)?;
         Ok(Self {
             phi,
             acc,
@@ -1050,7 +1105,8 @@ impl<const S: usize> ModalKalman<S> {
     }
 
     /// Bias of total derivative `d` for a unit sinusoid of circular frequency `omega`:
-    /// `|H_d(ω) − (iω)ᵈ|` (rad/sᵈ per rad), as [`SavitzkyGolay::response_error`].
+    /// `|H_d(ω) − (iω)ᵈ|` (rad/sᵈ per rad), as [`SavitzkyGolay::response_error`] (`None` also
+    /// when it overflows).
     pub fn response_error(&self, d: usize, omega: f64) -> Option<f64> {
         let (mut re, mut im) = self.frequency_response(KalmanOutput::Total(d), omega)?;
         match d {
@@ -1058,7 +1114,7 @@ impl<const S: usize> ModalKalman<S> {
             1 => im -= omega,
             _ => re += omega * omega,
         }
-        Some(math::sqrt(re * re + im * im))
+        modulus(re, im)
     }
 
     /// Output noise of `out` per unit input noise: 2-norm (RMS) or 1-norm (worst case) of the
