@@ -44,12 +44,20 @@ pub struct ReproduceArgs {
     pub quiet: bool,
 }
 
+/// Shortest duration accepted for any run of the study, in s: the metrics relate the largest
+/// error to the largest true value over the run, which needs the motion (and the link's first
+/// mode, f1 ≈ 15.4 Hz, period 0.065 s) to develop and the 7-sample differentiator to fill; at
+/// 1e-9 s every per-link error was null and at 1e-6 s the metric failed on a non-finite sample.
+/// 0.2 s is the shortest the test suite runs the whole study with (`reproduce_short`).
+pub const MIN_DURATION: f64 = 0.2;
+
 fn positive(name: &str, v: f64) -> Result<(), String> {
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v >= MIN_DURATION {
         Ok(())
     } else {
         Err(format!(
-            "--{name} must be a positive number of seconds (got {v})"
+            "--{name} must be a number of seconds >= {MIN_DURATION} (shorter runs are too short \
+             for the error metrics), got {v}"
         ))
     }
 }

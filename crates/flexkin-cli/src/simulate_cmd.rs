@@ -35,6 +35,8 @@ pub struct SimulateArgs {
 
 /// Runs the command; returns a message for the user on success.
 pub fn run(args: &SimulateArgs) -> Result<String, SimError> {
+    // Before the run: a stem that would escape `--out` (or is empty) fails now, not after it.
+    flexkin_sim::output::check_stem(&args.stem)?;
     let mut config = match (&args.config, args.paper) {
         (Some(path), _) => Config::from_path(path)?,
         (None, _) => Config::paper(),

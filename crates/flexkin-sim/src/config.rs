@@ -453,7 +453,7 @@ impl Config {
 
     /// Reads a config file: `.json` is parsed as JSON, anything else as TOML.
     pub fn from_path(path: &std::path::Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path)?;
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
         if path.extension().and_then(|e| e.to_str()) == Some("json") {
             Self::from_json_str(&text)
         } else {
@@ -585,6 +585,61 @@ fn common(
     }
     if duration / n.dt > 1.0e9 {
         return Err(SimError::invalid("dt", "more than 1e9 steps requested"));
+    }
+    work_caps(duration, sample_rate, n)
+}
+
+/// Most solver iterations per step a config may ask for.
+pub const MAX_SUBSTEPS: usize = 1000;
+/// Most recording nodes per link a config may ask for.
+pub const MAX_NODES: usize = 1000;
+/// Most integration sub-steps (`duration / dt · substeps`) a run may ask for: 1e8, 500 times the
+/// paper preset's 2e5 (minutes of wall time at most; a run reports progress, and checks for
+/// Ctrl-C from Python, about 200 times).
+pub const MAX_SUBSTEP_WORK: f64 = 1.0e8;
+/// Most recorded values (`samples · columns`) a run may ask for: 5e7, 400 MB as `f64` (about
+/// 1.2 GB of CSV).
+pub const MAX_RECORDED_VALUES: f64 = 5.0e7;
+
+/// The caps on the work and memory a config asks for (issue 15).
+fn work_caps(duration: f64, sample_rate: f64, n: &Numerics) -> Result<(), SimError> {
+    if n.substeps > MAX_SUBSTEPS {
+        return Err(SimError::invalid(
+            "substeps",
+            format!("must be ≤ {MAX_SUBSTEPS} (got {})", n.substeps),
+        ));
+    }
+    if n.nodes > MAX_NODES {
+        return Err(SimError::invalid(
+            "nodes",
+            format!("must be ≤ {MAX_NODES} (got {})", n.nodes),
+        ));
+    }
+    let work = duration / n.dt * n.substeps as f64;
+    if work > MAX_SUBSTEP_WORK {
+        return Err(SimError::invalid(
+            "substeps",
+            format!(
+                "duration / dt · substeps = {work:.3e} integration sub-steps requested, at most \
+                 {MAX_SUBSTEP_WORK:.0e} allowed (shorten duration, raise dt or lower substeps)"
+            ),
+        ));
+    }
+    // Per node and link: 4 quantities with rate and acceleration; 3 links at most (the Delta);
+    // ~40 further columns (time, TCP, motors, tips).
+    let samples = duration * sample_rate + 1.0;
+    let columns = 3.0 * (12.0 * (n.nodes as f64 + 1.0) + 24.0) + 40.0;
+    let values = samples * columns;
+    if values > MAX_RECORDED_VALUES {
+        return Err(SimError::invalid(
+            "nodes",
+            format!(
+                "the record would hold ~{values:.3e} values ({:.2} GB as f64; {samples:.0} samples \
+                 of ~{columns:.0} columns), at most {MAX_RECORDED_VALUES:.0e} allowed (fewer nodes, \
+                 a lower sample_rate or a shorter duration)",
+                values * 8.0 / 1e9
+            ),
+        ));
     }
     Ok(())
 }

@@ -26,6 +26,13 @@ pub enum SimError {
     },
     /// Reading or writing a file failed.
     Io(std::io::Error),
+    /// Reading or writing the file `path` failed.
+    File {
+        /// The file (or directory) concerned.
+        path: std::path::PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
     /// The progress callback asked to stop.
     Cancelled,
 }
@@ -35,6 +42,16 @@ impl SimError {
         SimError::InvalidConfig {
             field: field.into(),
             reason: reason.into(),
+        }
+    }
+}
+
+impl SimError {
+    /// An i/o error on `path`.
+    pub fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        SimError::File {
+            path: path.to_path_buf(),
+            source,
         }
     }
 }
@@ -51,6 +68,7 @@ impl fmt::Display for SimError {
                 write!(f, "simulation diverged at t = {t} s: {what} is not finite")
             }
             SimError::Io(e) => write!(f, "i/o error: {e}"),
+            SimError::File { path, source } => write!(f, "{}: {source}", path.display()),
             SimError::Cancelled => write!(f, "simulation cancelled by the progress callback"),
         }
     }
@@ -59,7 +77,7 @@ impl fmt::Display for SimError {
 impl std::error::Error for SimError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
-            SimError::Io(e) => Some(e),
+            SimError::Io(e) | SimError::File { source: e, .. } => Some(e),
             _ => None,
         }
     }

@@ -1,27 +1,95 @@
 //! Writing a record: one CSV file with a header row (column names) plus a JSON metadata file
 //! holding every setting and each column's unit and description. Both are written atomically
 //! (temporary file in the same directory, then rename), so an interrupted run leaves no file
-//! that looks complete.
+//! that looks complete. The two are one unit: the metadata records the CSV's length and CRC-32
+//! (`csv_bytes`, `csv_crc32`), which [`check_pair`] (and Python's `flexkin.load_run`) verify, so a
+//! CSV beside the metadata of another run (a run killed between the two renames into a directory
+//! holding an earlier one) is refused. Temporary names are unique per process, call and time, so
+//! concurrent runs into one directory do not share them.
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{SystemTime, UNIX_EPOCH};
 
 use crate::error::SimError;
 use crate::record::Record;
 
-/// Writes `bytes` to `path` via `path.tmp` + rename.
+/// Writes `bytes` to `path` via a uniquely named temporary file in the same directory
+/// (`<name>.<pid>.<counter>.<nanos>.tmp`) + rename. Errors name the path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
     let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
+    tmp.push(format!(
+        ".{}.{}.{nanos}.tmp",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
     let tmp = PathBuf::from(tmp);
-    {
-        let mut f = fs::File::create(&tmp)?;
+    let write = || -> std::io::Result<()> {
+        let mut f = fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
+        fs::rename(&tmp, path)
+    };
+    write().map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        SimError::io(path, e)
+    })
+}
+
+/// CRC-32 (IEEE 802.3, the one of zlib and Python's `zlib.crc32`) of `bytes`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    const TABLE: [u32; 256] = {
+        let mut t = [0u32; 256];
+        let mut i = 0;
+        while i < 256 {
+            let mut c = i as u32;
+            let mut k = 0;
+            while k < 8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+                k += 1;
+            }
+            t[i] = c;
+            i += 1;
+        }
+        t
+    };
+    let mut c = !0u32;
+    for &b in bytes {
+        c = TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
     }
-    fs::rename(&tmp, path)?;
-    Ok(())
+    !c
+}
+
+/// Checks that `stem` is a plain file name (non-empty, no path separator, not `.` or `..`, no
+/// NUL), so that `dir/<stem>.csv` stays inside `dir`.
+pub fn check_stem(stem: &str) -> Result<(), SimError> {
+    let bad = stem.is_empty()
+        || stem == "."
+        || stem == ".."
+        || stem.contains(['/', '\\', '\0'])
+        || Path::new(stem).components().count() != 1;
+    if bad {
+        Err(SimError::invalid(
+            "stem",
+            format!("must be a plain file name without path separators, got {stem:?}"),
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 /// The CSV text of a record: header of column names, then one row per sample; values printed
@@ -45,7 +113,11 @@ pub fn to_csv(record: &Record) -> String {
 /// The metadata JSON: the record's metadata object plus a `columns` array of
 /// `{name, unit, description}`.
 pub fn metadata_json(record: &Record) -> String {
-    let mut meta = record.metadata.clone();
+    metadata_text(record, record.metadata.clone())
+}
+
+/// [`metadata_json`] with `meta` in place of the record's metadata.
+fn metadata_text(record: &Record, mut meta: serde_json::Value) -> String {
     let cols: Vec<serde_json::Value> = record
         .columns
         .iter()
@@ -58,23 +130,54 @@ pub fn metadata_json(record: &Record) -> String {
 }
 
 /// Writes `dir/<stem>.csv` and `dir/<stem>.json` (creating `dir`), data first, metadata last, each
-/// atomically. Returns the two paths.
+/// atomically; the metadata holds `csv_bytes` and `csv_crc32` of the CSV (module docs). Returns
+/// the two paths. Errors: [`SimError::InvalidConfig`] for a `stem` that is no plain file name
+/// ([`check_stem`]), [`SimError::Io`] naming the path.
 pub fn write_record(
     record: &Record,
     dir: &Path,
     stem: &str,
 ) -> Result<(PathBuf, PathBuf), SimError> {
-    fs::create_dir_all(dir)?;
+    check_stem(stem)?;
+    fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
     let csv = dir.join(format!("{stem}.csv"));
     let json = dir.join(format!("{stem}.json"));
-    write_atomic(&csv, to_csv(record).as_bytes())?;
-    write_atomic(&json, metadata_json(record).as_bytes())?;
+    let text = to_csv(record);
+    let mut meta = record.metadata.clone();
+    if let Some(obj) = meta.as_object_mut() {
+        obj.insert("csv_bytes".into(), text.len().into());
+        obj.insert("csv_crc32".into(), crc32(text.as_bytes()).into());
+    }
+    write_atomic(&csv, text.as_bytes())?;
+    write_atomic(&json, metadata_text(record, meta).as_bytes())?;
     Ok((csv, json))
+}
+
+/// Checks that the metadata file `json` belongs to the CSV `csv` (its `csv_bytes` and
+/// `csv_crc32` match the CSV's bytes; metadata without them, from versions before the check, is
+/// accepted). Errors: [`SimError::Parse`] naming both files on a mismatch, [`SimError::Io`].
+pub fn check_pair(csv: &Path, json: &Path) -> Result<(), SimError> {
+    let bytes = fs::read(csv).map_err(|e| SimError::io(csv, e))?;
+    let text = fs::read_to_string(json).map_err(|e| SimError::io(json, e))?;
+    let meta: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| SimError::Parse(format!("{}: {e}", json.display())))?;
+    let len = meta.get("csv_bytes").and_then(|v| v.as_u64());
+    let crc = meta.get("csv_crc32").and_then(|v| v.as_u64());
+    match (len, crc) {
+        (None, None) => Ok(()),
+        (Some(l), Some(c)) if l == bytes.len() as u64 && c == u64::from(crc32(&bytes)) => Ok(()),
+        _ => Err(SimError::Parse(format!(
+            "{} does not belong to {}: its csv_bytes/csv_crc32 do not match the CSV (files of \
+             two different runs?)",
+            json.display(),
+            csv.display()
+        ))),
+    }
 }
 
 /// Reads a CSV written by [`write_record`] back into `(names, columns)`.
 pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), SimError> {
-    let text = fs::read_to_string(path)?;
+    let text = fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
     let mut lines = text.lines();
     let names: Vec<String> = lines
         .next()
