@@ -6,9 +6,10 @@ use flexkin_sim::output::{check_pair, check_stem, crc32, write_atomic, write_rec
 use flexkin_sim::{Config, SimError};
 
 fn hub() -> flexkin_sim::config::HubConfig {
-    let mut c = flexkin_sim::config::HubConfig::default();
-    c.duration = 0.001;
-    c
+    flexkin_sim::config::HubConfig {
+        duration: 0.001,
+        ..Default::default()
+    }
 }
 
 fn field(r: Result<(), SimError>) -> String {
