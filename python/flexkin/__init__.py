@@ -30,8 +30,11 @@ from flexkin._native import (
     __version__,
     required_resolution,
 )
+from flexkin._errors import _install_argument_names
 from flexkin._record import Record, load_run
 from flexkin._sim import preset, simulate, validate_config
+
+_install_argument_names()
 
 __all__ = [
     "ConvergenceError",

@@ -235,7 +235,9 @@ class Delta:
     def singularity(self, q: ArrayLike, delta: ArrayLike | None = None) -> FloatArray:
         """Dimensionless singularity measures ``[direct, inverse_0, inverse_1, inverse_2]`` in
         [0, 1] at the pose of (q, delta): ``direct = |det[û_1 û_2 û_3]|`` of the unit chords,
-        ``inverse_i = |û_i · b̂_i|`` with ``b̂_i`` the unit elbow velocity. Shape (4,) or (N, 4)."""
+        ``inverse_i = |û_i · b̂_i|`` with ``b̂_i`` the unit elbow velocity. Shape (4,) or (N, 4).
+        Measured below the tolerance too (where :meth:`forward` raises :class:`SingularError`);
+        raises it only where the pose itself is undetermined (direct measure 0 to round-off)."""
 
 class LinkModel:
     """Euler–Bernoulli finite-element model of one flexible link (paper §2.2, DESIGN.md §2).

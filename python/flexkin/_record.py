@@ -13,12 +13,16 @@ from __future__ import annotations
 import json
 import os
 import re
+import tempfile
+import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+
+from flexkin import _native
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -45,11 +49,11 @@ class Record(Mapping[str, FloatArray]):
         """Builds a record from column ``names`` and ``data`` of shape (samples, columns)."""
         data = np.asarray(data, dtype=np.float64)
         if data.ndim != 2 or data.shape[1] != len(names):
-            raise ValueError(
+            raise _native.InvalidParameterError(
                 f"record data must have shape (samples, {len(names)}), got {data.shape}"
             )
         if len(set(names)) != len(names):
-            raise ValueError("record column names are not unique")
+            raise _native.InvalidParameterError("record column names are not unique")
         meta = dict(metadata or {})
         cols = meta.pop("columns", [])
         self.metadata: dict[str, Any] = meta
@@ -115,7 +119,10 @@ class Record(Mapping[str, FloatArray]):
     def save(self, directory: str | Path, stem: str = "simulation") -> tuple[Path, Path]:
         """Writes ``directory/<stem>.csv`` and ``<stem>.json`` in the layout of
         ``flexkin simulate`` (header of column names, shortest round-trip floats; metadata with a
-        ``columns`` list), each atomically (temporary file, then rename), data first."""
+        ``columns`` list), each atomically (uniquely named temporary file, then rename), data
+        first; the metadata records the CSV's length and CRC-32 (``csv_bytes``, ``csv_crc32``),
+        which :func:`load_run` checks. ``stem`` must be a plain file name."""
+        _check_stem(stem)
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         cols = [self.column(n) for n in self.columns]
@@ -128,8 +135,11 @@ class Record(Mapping[str, FloatArray]):
             for n in self.columns
         ]
         csv_path, json_path = out / f"{stem}.csv", out / f"{stem}.json"
-        _write_atomic(csv_path, "\n".join(lines) + "\n")
-        _write_atomic(json_path, json.dumps(meta, indent=2) + "\n")
+        data = ("\n".join(lines) + "\n").encode("utf-8")
+        meta["csv_bytes"] = len(data)
+        meta["csv_crc32"] = zlib.crc32(data)
+        _write_atomic(csv_path, data)
+        _write_atomic(json_path, (json.dumps(meta, indent=2) + "\n").encode("utf-8"))
         return csv_path, json_path
 
     def column(self, name: str) -> FloatArray:
@@ -142,13 +152,33 @@ class Record(Mapping[str, FloatArray]):
         return self._data[name]
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+def _check_stem(stem: str) -> None:
+    """A stem must be a plain file name, so that ``<directory>/<stem>.csv`` stays inside it."""
+    if (
+        not isinstance(stem, str)
+        or stem in ("", ".", "..")
+        or any(c in stem for c in "/\\\0")
+    ):
+        raise _native.InvalidParameterError(
+            f"argument 'stem' must be a plain file name without path separators, got {stem!r}"
+        )
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """Writes `data` to `path` through a uniquely named temporary file in the same directory."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
 
 
 def _find_stem(directory: Path, stem: str | None) -> str:
@@ -172,14 +202,14 @@ def read_csv(path: Path) -> tuple[list[str], FloatArray]:
     with open(path, encoding="utf-8") as f:
         header = f.readline().strip()
         if not header:
-            raise ValueError(f"{path}: empty file")
+            raise _native.InvalidParameterError(f"{path}: empty file")
         names = header.split(",")
         # Values are Rust's shortest round-trip representation: float() parses them exactly.
         data = np.loadtxt(f, delimiter=",", dtype=np.float64, ndmin=2)
     if data.size == 0:
         data = np.zeros((0, len(names)))
     if data.shape[1] != len(names):
-        raise ValueError(f"{path}: {data.shape[1]} values per row but {len(names)} names")
+        raise _native.InvalidParameterError(f"{path}: {data.shape[1]} values per row but {len(names)} names")
     return names, data
 
 
@@ -188,10 +218,34 @@ def load_run(directory: str | Path, stem: str | None = None) -> Record:
     ``DIR/<stem>.json`` (stem ``simulation`` by default, or the only pair in the directory)."""
     directory = Path(directory)
     stem = _find_stem(directory, stem)
-    names, data = read_csv(directory / f"{stem}.csv")
-    with open(directory / f"{stem}.json", encoding="utf-8") as f:
+    _check_stem(stem)
+    csv_path, json_path = directory / f"{stem}.csv", directory / f"{stem}.json"
+    raw = csv_path.read_bytes()
+    with open(json_path, encoding="utf-8") as f:
         metadata = json.load(f)
+    _check_pair(csv_path, raw, json_path, metadata)
+    # They describe the file, not the run: a loaded record's metadata is the run's.
+    metadata.pop("csv_bytes", None)
+    metadata.pop("csv_crc32", None)
+    names, data = read_csv(csv_path)
     return Record(names, data, metadata)
+
+
+def _check_pair(csv_path: Path, raw: bytes, json_path: Path, metadata: Any) -> None:
+    """The metadata must belong to the CSV: its ``csv_bytes`` and ``csv_crc32`` (written by
+    ``flexkin simulate`` and :meth:`Record.save`) must match the CSV's bytes. Metadata without
+    them (written before the check existed) is accepted."""
+    if not isinstance(metadata, dict):
+        raise _native.InvalidParameterError(f"{json_path}: the metadata is not a JSON object")
+    size, crc = metadata.get("csv_bytes"), metadata.get("csv_crc32")
+    if size is None and crc is None:
+        return
+    if size != len(raw) or crc != zlib.crc32(raw):
+        raise _native.InvalidParameterError(
+            f"{json_path} does not belong to {csv_path}: its csv_bytes/csv_crc32 "
+            f"({size}, {crc}) do not match the CSV ({len(raw)}, {zlib.crc32(raw)}); the two "
+            "files are from different runs (one interrupted between its two writes?)"
+        )
 
 
 def record_from_columns(

@@ -266,3 +266,170 @@ pub fn check_param(name: &str, value: f64, positive: bool) -> PyResult<f64> {
     }
     Ok(value)
 }
+
+// Scalar arguments, for `#[pyo3(from_py_with = ...)]`: a wrong type raises `DtypeError` and an
+// integer out of range (negative, too large) `InvalidParameterError`, where pyo3's own
+// extraction raises the builtin `TypeError` / `OverflowError`. pyo3 then adds the note "while
+// processing '<argument>'", which `FlexkinError.add_note` (python/flexkin/__init__.py) folds
+// into the message, so the message names the argument.
+
+fn type_name(o: &Bound<'_, PyAny>) -> String {
+    o.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// An unsigned integer argument of at most `max`.
+fn uint_upto(o: &Bound<'_, PyAny>, max: u128) -> PyResult<u128> {
+    if let Ok(v) = o.extract::<u128>()
+        && v <= max
+    {
+        return Ok(v);
+    }
+    if let Ok(v) = o.extract::<i128>() {
+        return Err(err(
+            Kind::InvalidParameter,
+            if v < 0 {
+                format!("must be a non-negative integer, got {v}")
+            } else {
+                format!("must be an integer <= {max}, got {v}")
+            },
+        ));
+    }
+    if o.is_instance_of::<pyo3::types::PyInt>() {
+        return Err(err(
+            Kind::InvalidParameter,
+            format!("must be an integer <= {max}, got {o}"),
+        ));
+    }
+    Err(err(
+        Kind::Dtype,
+        format!("must be an integer, got {} {o}", type_name(o)),
+    ))
+}
+
+/// A `usize` argument.
+pub fn uint(o: &Bound<'_, PyAny>) -> PyResult<usize> {
+    uint_upto(o, usize::MAX as u128).map(|v| v as usize)
+}
+
+/// A `u64` argument.
+pub fn uint64(o: &Bound<'_, PyAny>) -> PyResult<u64> {
+    uint_upto(o, u64::MAX as u128).map(|v| v as u64)
+}
+
+/// An optional `usize` argument (`None` allowed).
+pub fn opt_uint(o: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if o.is_none() {
+        Ok(None)
+    } else {
+        uint(o).map(Some)
+    }
+}
+
+/// An `i64` argument.
+pub fn int64(o: &Bound<'_, PyAny>) -> PyResult<i64> {
+    o.extract::<i64>().map_err(|_| {
+        if o.is_instance_of::<pyo3::types::PyInt>() {
+            err(
+                Kind::InvalidParameter,
+                format!("must be an integer in the range of int64, got {o}"),
+            )
+        } else {
+            err(
+                Kind::Dtype,
+                format!("must be an integer, got {} {o}", type_name(o)),
+            )
+        }
+    })
+}
+
+/// An optional `i64` argument (`None` allowed).
+pub fn opt_int64(o: &Bound<'_, PyAny>) -> PyResult<Option<i64>> {
+    if o.is_none() {
+        Ok(None)
+    } else {
+        int64(o).map(Some)
+    }
+}
+
+/// A float argument (any real number Python converts with `float()`; not a str).
+pub fn float(o: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if o.is_instance_of::<pyo3::types::PyString>() {
+        return Err(err(Kind::Dtype, format!("must be a number, got str {o}")));
+    }
+    o.extract::<f64>().map_err(|e| {
+        if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(o.py()) {
+            err(
+                Kind::InvalidParameter,
+                format!("must be a number in the range of float64, got {o}"),
+            )
+        } else {
+            err(
+                Kind::Dtype,
+                format!("must be a number, got {} {o}", type_name(o)),
+            )
+        }
+    })
+}
+
+/// An optional float argument (`None` allowed).
+pub fn opt_float(o: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if o.is_none() {
+        Ok(None)
+    } else {
+        float(o).map(Some)
+    }
+}
+
+/// A bool argument.
+pub fn boolean(o: &Bound<'_, PyAny>) -> PyResult<bool> {
+    o.extract::<bool>().map_err(|_| {
+        err(
+            Kind::Dtype,
+            format!("must be a bool, got {} {o}", type_name(o)),
+        )
+    })
+}
+
+/// A str argument.
+pub fn string(o: &Bound<'_, PyAny>) -> PyResult<String> {
+    o.extract::<String>().map_err(|_| {
+        err(
+            Kind::Dtype,
+            format!("must be a str, got {} {o}", type_name(o)),
+        )
+    })
+}
+
+/// An optional sequence of three floats (`None` allowed): the Delta's `beta`.
+pub fn opt_float3(o: &Bound<'_, PyAny>) -> PyResult<Option<[f64; 3]>> {
+    if o.is_none() {
+        return Ok(None);
+    }
+    let arg = F64Arg::new(o, "beta")?;
+    if arg.shape() != [3] {
+        return Err(err(
+            Kind::Shape,
+            format!("must have shape (3,), got {}", shape_str(arg.shape())),
+        ));
+    }
+    let d = arg.data();
+    Ok(Some([d[0], d[1], d[2]]))
+}
+
+/// A sequence of floats.
+pub fn float_vec(o: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let arg = F64Arg::new(o, "frequencies_hz")?;
+    if arg.shape().len() != 1 {
+        return Err(err(
+            Kind::Shape,
+            format!(
+                "must be a sequence of floats (shape (n,)), got shape {}",
+                shape_str(arg.shape())
+            ),
+        ));
+    }
+    Ok(arg.data().into_owned())
+}

@@ -110,9 +110,17 @@ enum Inner {
 }
 
 /// The closed-loop virtual sensor (see the stub for the full documentation).
-#[pyclass(module = "flexkin", name = "LoopSensor")]
+///
+/// The warm-started core sensor sits behind a mutex, so that one sensor used from several threads
+/// serialises their calls (each waits for the lock with the GIL released) instead of failing
+/// with pyo3's "Already borrowed".
+#[pyclass(module = "flexkin", name = "LoopSensor", frozen)]
 pub struct LoopSensor {
-    inner: Inner,
+    inner: std::sync::Mutex<Inner>,
+    /// Of `inner`, fixed at construction (read without the lock).
+    k: usize,
+    arrangement: Arrangement,
+    unknowns: usize,
     geometry: DeltaGeometry,
     options: LoopOptions,
 }
@@ -304,18 +312,27 @@ fn run<const K: usize>(
 }
 
 impl LoopSensor {
-    fn arrangement_enum(&self) -> Arrangement {
-        match &self.inner {
-            Inner::One(s) => s.arrangement(),
-            Inner::Two(s) => s.arrangement(),
+    /// The core sensor, waiting with the GIL released while another thread uses it (a thread
+    /// blocked on the mutex while holding the GIL would deadlock with one that needs the GIL back
+    /// to finish its call).
+    fn lock(&self, py: Python<'_>) -> std::sync::MutexGuard<'_, Inner> {
+        loop {
+            match self.inner.try_lock() {
+                Ok(g) => return g,
+                Err(std::sync::TryLockError::Poisoned(p)) => return p.into_inner(),
+                Err(std::sync::TryLockError::WouldBlock) => {
+                    py.detach(|| std::thread::sleep(std::time::Duration::from_micros(50)))
+                }
+            }
         }
     }
 
+    fn arrangement_enum(&self) -> Arrangement {
+        self.arrangement
+    }
+
     fn k(&self) -> usize {
-        match self.inner {
-            Inner::One(_) => 1,
-            Inner::Two(_) => 2,
-        }
+        self.k
     }
 
     /// Validates every argument: dtype, presence of the readings the arrangement needs, shape
@@ -395,14 +412,14 @@ impl LoopSensor {
     #[pyo3(signature = (arrangement, modes = 1, delta = None, *, link = None, max_iterations = None, step_tolerance = None))]
     fn new(
         py: Python<'_>,
-        arrangement: &str,
-        modes: i64,
+        #[pyo3(from_py_with = crate::arrays::string)] arrangement: String,
+        #[pyo3(from_py_with = crate::arrays::int64)] modes: i64,
         delta: Option<PyRef<'_, Delta>>,
         link: Option<PyRef<'_, LinkModel>>,
-        max_iterations: Option<i64>,
-        step_tolerance: Option<f64>,
+        #[pyo3(from_py_with = crate::arrays::opt_int64)] max_iterations: Option<i64>,
+        #[pyo3(from_py_with = crate::arrays::opt_float)] step_tolerance: Option<f64>,
     ) -> PyResult<Self> {
-        let arr = parse_arrangement(arrangement)?;
+        let arr = parse_arrangement(&arrangement)?;
         let geometry = delta.map_or_else(DeltaGeometry::paper, |d| d.geometry());
         let mut options = LoopOptions::default();
         if let Some(m) = max_iterations {
@@ -462,8 +479,15 @@ impl LoopSensor {
                     .map_err(e)?,
             )
         };
+        let (k, arrangement, unknowns) = match &inner {
+            Inner::One(s) => (1, s.arrangement(), s.unknowns()),
+            Inner::Two(s) => (2, s.arrangement(), s.unknowns()),
+        };
         Ok(Self {
-            inner,
+            inner: std::sync::Mutex::new(inner),
+            k,
+            arrangement,
+            unknowns,
             geometry,
             options,
         })
@@ -484,10 +508,7 @@ impl LoopSensor {
     /// Unknowns of the loop-closure system (18 equations).
     #[getter]
     fn unknowns(&self) -> usize {
-        match &self.inner {
-            Inner::One(s) => s.unknowns(),
-            Inner::Two(s) => s.unknowns(),
-        }
+        self.unknowns
     }
 
     /// The robot geometry, as a `Delta`.
@@ -517,8 +538,8 @@ impl LoopSensor {
     }
 
     /// Forgets the warm start.
-    fn reset(&mut self) {
-        match &mut self.inner {
+    fn reset(&self, py: Python<'_>) {
+        match &mut *self.lock(py) {
             Inner::One(s) => s.reset(),
             Inner::Two(s) => s.reset(),
         }
@@ -528,7 +549,7 @@ impl LoopSensor {
     #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None))]
     #[allow(clippy::too_many_arguments)]
     fn estimate<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         motor: &Bound<'py, PyAny>,
         platform: Option<&Bound<'py, PyAny>>,
@@ -550,7 +571,7 @@ impl LoopSensor {
         let data: Data<'_> =
             std::array::from_fn(|l| std::array::from_fn(|f| args[l][f].as_ref().map(|a| a.data())));
         let mut out = Outputs::new(1, self.k());
-        match &mut self.inner {
+        match &mut *self.lock(py) {
             Inner::One(s) => run(s, &data, 1, &mut out),
             Inner::Two(s) => run(s, &data, 1, &mut out),
         }
@@ -562,7 +583,7 @@ impl LoopSensor {
     #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None))]
     #[allow(clippy::too_many_arguments)]
     fn estimate_run<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         motor: &Bound<'py, PyAny>,
         platform: Option<&Bound<'py, PyAny>>,
@@ -585,7 +606,8 @@ impl LoopSensor {
         let data: Data<'_> =
             std::array::from_fn(|l| std::array::from_fn(|f| args[l][f].as_ref().map(|a| a.data())));
         let k = self.k();
-        let inner = &mut self.inner;
+        let mut guard = self.lock(py);
+        let inner = &mut *guard;
         let out = py
             .detach(|| {
                 let mut out = Outputs::new(count, k);

@@ -104,12 +104,12 @@ impl Delta {
     #[new]
     #[pyo3(signature = (base_radius, upper_arm, lower_arm, platform_radius, beta = None, singular_tolerance = flexkin::delta::DEFAULT_SINGULAR_TOLERANCE))]
     fn new(
-        base_radius: f64,
-        upper_arm: f64,
-        lower_arm: f64,
-        platform_radius: f64,
-        beta: Option<[f64; 3]>,
-        singular_tolerance: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] base_radius: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] upper_arm: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] lower_arm: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] platform_radius: f64,
+        #[pyo3(from_py_with = crate::arrays::opt_float3)] beta: Option<[f64; 3]>,
+        #[pyo3(from_py_with = crate::arrays::float)] singular_tolerance: f64,
     ) -> PyResult<Self> {
         let beta = beta.unwrap_or([0.0, 2.0 * PI / 3.0, 4.0 * PI / 3.0]);
         let g = DeltaGeometry::new(base_radius, upper_arm, lower_arm, platform_radius, beta)
@@ -121,7 +121,9 @@ impl Delta {
     /// The paper's robot (Table 1).
     #[staticmethod]
     #[pyo3(signature = (singular_tolerance = flexkin::delta::DEFAULT_SINGULAR_TOLERANCE))]
-    fn paper(singular_tolerance: f64) -> PyResult<Self> {
+    fn paper(
+        #[pyo3(from_py_with = crate::arrays::float)] singular_tolerance: f64,
+    ) -> PyResult<Self> {
         let g = DeltaGeometry::paper()
             .with_singular_tolerance(singular_tolerance)
             .map_err(|e| delta_err("Delta.paper", &e))?;
@@ -210,8 +212,8 @@ impl Delta {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         delta: &Bound<'py, PyAny>,
-        max_iterations: usize,
-        step_tolerance: f64,
+        #[pyo3(from_py_with = crate::arrays::uint)] max_iterations: usize,
+        #[pyo3(from_py_with = crate::arrays::float)] step_tolerance: f64,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         check_param("step_tolerance", step_tolerance, true)?;
         if max_iterations == 0 {
@@ -240,15 +242,15 @@ impl Delta {
     }
 
     /// Inverse kinematics: motor angles (rad) placing the TCP at `p` (m).
-    #[pyo3(signature = (p, delta = None, branch = "elbow-out"))]
+    #[pyo3(signature = (p, delta = None, branch = "elbow-out".to_string()))]
     fn inverse<'py>(
         &self,
         py: Python<'py>,
         p: &Bound<'py, PyAny>,
         delta: Option<&Bound<'py, PyAny>>,
-        branch: &str,
+        #[pyo3(from_py_with = crate::arrays::string)] branch: String,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let branch = branch_from(branch)?;
+        let branch = branch_from(&branch)?;
         let p = Rows::new(p, "p", 3)?;
         let d = optional_rows(delta, "delta")?;
         let n = match &d {
@@ -424,8 +426,16 @@ impl Delta {
         let n = common_batch(&all)?;
         let qv = q.data();
         let dv = data_or_zero(&d);
+        // The measures are wanted near singular poses too, which `forward` refuses: the pose with
+        // the smallest tolerance, refused only where it is undetermined (measure 0 to round-off).
+        let probe = self
+            .g
+            .with_singular_tolerance(f64::MIN_POSITIVE)
+            .unwrap_or(self.g);
         let out = per_row(py, n, 4, |i, o| {
-            let s = self.pose_at(&qv, &dv, i)?.singularity(&self.g);
+            let s = probe
+                .forward_flex(row3(&qv, i), row3(&dv, i))?
+                .singularity(&self.g);
             o[0] = s.direct;
             o[1..].copy_from_slice(&s.inverse);
             Ok(())

@@ -17,6 +17,7 @@ use crate::errors::{Kind, err};
 fn enc_err(context: &str, e: &EncoderError) -> PyErr {
     let kind = match e {
         EncoderError::NonFiniteAngle => Kind::NonFinite,
+        EncoderError::DesignNotConverged => Kind::Convergence,
         _ => Kind::InvalidParameter,
     };
     err(kind, format!("{context}: {e}"))
@@ -48,7 +49,12 @@ fn series_shape(shape: &[usize], what: &str, name: &str) -> PyResult<(usize, usi
 impl Encoder {
     #[new]
     #[pyo3(signature = (counts_per_rev, sample_rate, noise_counts = 0.0, seed = 0))]
-    fn new(counts_per_rev: u64, sample_rate: f64, noise_counts: f64, seed: u64) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = crate::arrays::uint64)] counts_per_rev: u64,
+        #[pyo3(from_py_with = crate::arrays::float)] sample_rate: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] noise_counts: f64,
+        #[pyo3(from_py_with = crate::arrays::uint64)] seed: u64,
+    ) -> PyResult<Self> {
         let enc = CoreEncoder::new(counts_per_rev, sample_rate)
             .and_then(|e| e.with_noise(noise_counts, seed))
             .map_err(|e| enc_err("Encoder", &e))?;
@@ -289,11 +295,11 @@ impl Differentiator {
     #[new]
     #[pyo3(signature = (quantum, sample_rate, window = 9, order = 4, lag = None))]
     fn new(
-        quantum: f64,
-        sample_rate: f64,
-        window: usize,
-        order: usize,
-        lag: Option<usize>,
+        #[pyo3(from_py_with = crate::arrays::float)] quantum: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] sample_rate: f64,
+        #[pyo3(from_py_with = crate::arrays::uint)] window: usize,
+        #[pyo3(from_py_with = crate::arrays::uint)] order: usize,
+        #[pyo3(from_py_with = crate::arrays::opt_uint)] lag: Option<usize>,
     ) -> PyResult<Self> {
         build_sg(window, quantum, sample_rate, order, lag)
     }
@@ -303,9 +309,9 @@ impl Differentiator {
     #[pyo3(signature = (encoder, window = 9, order = 4, lag = None))]
     fn for_encoder(
         encoder: &Encoder,
-        window: usize,
-        order: usize,
-        lag: Option<usize>,
+        #[pyo3(from_py_with = crate::arrays::uint)] window: usize,
+        #[pyo3(from_py_with = crate::arrays::uint)] order: usize,
+        #[pyo3(from_py_with = crate::arrays::opt_uint)] lag: Option<usize>,
     ) -> PyResult<Self> {
         build_sg(
             window,
@@ -356,7 +362,7 @@ impl Differentiator {
     fn coefficients<'py>(
         &self,
         py: Python<'py>,
-        d: usize,
+        #[pyo3(from_py_with = crate::arrays::uint)] d: usize,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let c = self.sg.coefficients(d).ok_or_else(|| {
             err(
@@ -368,14 +374,22 @@ impl Differentiator {
     }
 
     /// Bias of derivative `d` for a unit sinusoid of circular frequency `omega` (rad/s).
-    fn response_error(&self, d: usize, omega: f64) -> PyResult<f64> {
+    fn response_error(
+        &self,
+        #[pyo3(from_py_with = crate::arrays::uint)] d: usize,
+        #[pyo3(from_py_with = crate::arrays::float)] omega: f64,
+    ) -> PyResult<f64> {
         self.sg
             .response_error(d, omega)
             .ok_or_else(|| bad_response_args(d, omega))
     }
 
     /// Frequency (Hz) up to which the relative error of derivative `d` stays below `tolerance`.
-    fn bandwidth(&self, d: usize, tolerance: f64) -> PyResult<f64> {
+    fn bandwidth(
+        &self,
+        #[pyo3(from_py_with = crate::arrays::uint)] d: usize,
+        #[pyo3(from_py_with = crate::arrays::float)] tolerance: f64,
+    ) -> PyResult<f64> {
         self.sg.bandwidth(d, tolerance).ok_or_else(|| {
             err(
                 Kind::InvalidParameter,
@@ -386,9 +400,13 @@ impl Differentiator {
 
     /// Angle, rate and acceleration from a series of counts; see the stub.
     /// Output noise per unit input noise (angle, rate, acceleration); see the stub.
-    #[pyo3(signature = (criterion = "rms"))]
-    fn noise_gains<'py>(&self, py: Python<'py>, criterion: &str) -> PyResult<Bound<'py, PyDict>> {
-        gains_dict(py, self.sg.noise_gains(parse_criterion(criterion)?))
+    #[pyo3(signature = (criterion = "rms".to_string()))]
+    fn noise_gains<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::arrays::string)] criterion: String,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        gains_dict(py, self.sg.noise_gains(parse_criterion(&criterion)?))
     }
 
     fn differentiate<'py>(
@@ -413,7 +431,7 @@ fn bad_response_args(d: usize, omega: f64) -> PyErr {
     err(
         Kind::InvalidParameter,
         format!(
-            "arguments 'd' (0..=2) and 'omega' (finite, >= 0) invalid: d = {d}, omega = {omega}"
+            "arguments 'd' (0..=2) and 'omega' (finite, >= 0, small enough that the error is finite) invalid: d = {d}, omega = {omega}"
         ),
     )
 }
@@ -591,12 +609,12 @@ impl ModalObserver {
     #[pyo3(signature = (frequencies_hz, quantum, sample_rate, *, accel_noise, damping = None, noise_counts = 0.0))]
     fn new(
         py: Python<'_>,
-        frequencies_hz: Vec<f64>,
-        quantum: f64,
-        sample_rate: f64,
+        #[pyo3(from_py_with = crate::arrays::float_vec)] frequencies_hz: Vec<f64>,
+        #[pyo3(from_py_with = crate::arrays::float)] quantum: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] sample_rate: f64,
         accel_noise: &Bound<'_, PyAny>,
         damping: Option<&Bound<'_, PyAny>>,
-        noise_counts: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] noise_counts: f64,
     ) -> PyResult<Self> {
         let zero = 0.0f64.into_pyobject(py)?.into_any();
         build_observer(
@@ -615,7 +633,7 @@ impl ModalObserver {
     fn for_encoder(
         py: Python<'_>,
         encoder: &Encoder,
-        frequencies_hz: Vec<f64>,
+        #[pyo3(from_py_with = crate::arrays::float_vec)] frequencies_hz: Vec<f64>,
         accel_noise: &Bound<'_, PyAny>,
         damping: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
@@ -665,7 +683,10 @@ impl ModalObserver {
     }
 
     /// Samples until the state impulse response decays to `tolerance` of its peak.
-    fn settling_samples(&self, tolerance: f64) -> PyResult<usize> {
+    fn settling_samples(
+        &self,
+        #[pyo3(from_py_with = crate::arrays::float)] tolerance: f64,
+    ) -> PyResult<usize> {
         kf_each!(&self.kf, k => k.settling_samples(tolerance)).ok_or_else(|| {
             err(
                 Kind::InvalidParameter,
@@ -675,15 +696,23 @@ impl ModalObserver {
     }
 
     /// Bias of output `d` for a unit sinusoid of circular frequency `omega` (rad/s).
-    fn response_error(&self, d: usize, omega: f64) -> PyResult<f64> {
+    fn response_error(
+        &self,
+        #[pyo3(from_py_with = crate::arrays::uint)] d: usize,
+        #[pyo3(from_py_with = crate::arrays::float)] omega: f64,
+    ) -> PyResult<f64> {
         kf_each!(&self.kf, k => k.response_error(d, omega))
             .ok_or_else(|| bad_response_args(d, omega))
     }
 
     /// Output noise per unit input noise of the total angle, rate, acceleration; see the stub.
-    #[pyo3(signature = (criterion = "rms"))]
-    fn noise_gains<'py>(&self, py: Python<'py>, criterion: &str) -> PyResult<Bound<'py, PyDict>> {
-        let c = parse_criterion(criterion)?;
+    #[pyo3(signature = (criterion = "rms".to_string()))]
+    fn noise_gains<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::arrays::string)] criterion: String,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let c = parse_criterion(&criterion)?;
         gains_dict(py, kf_each!(&self.kf, k => k.noise_gains(c)))
     }
 
@@ -730,17 +759,17 @@ fn gains_dict(py: Python<'_>, g: NoiseGains) -> PyResult<Bound<'_, PyDict>> {
 
 /// Encoder resolution for a tip-deflection / rate / acceleration accuracy (see the stub).
 #[pyfunction]
-#[pyo3(signature = (gain, differentiator, *, deflection = None, rate = None, acceleration = None, criterion = "rms"))]
+#[pyo3(signature = (gain, differentiator, *, deflection = None, rate = None, acceleration = None, criterion = "rms".to_string()))]
 pub fn required_resolution<'py>(
     py: Python<'py>,
-    gain: f64,
+    #[pyo3(from_py_with = crate::arrays::float)] gain: f64,
     differentiator: &Bound<'py, PyAny>,
-    deflection: Option<f64>,
-    rate: Option<f64>,
-    acceleration: Option<f64>,
-    criterion: &str,
+    #[pyo3(from_py_with = crate::arrays::opt_float)] deflection: Option<f64>,
+    #[pyo3(from_py_with = crate::arrays::opt_float)] rate: Option<f64>,
+    #[pyo3(from_py_with = crate::arrays::opt_float)] acceleration: Option<f64>,
+    #[pyo3(from_py_with = crate::arrays::string)] criterion: String,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let c = parse_criterion(criterion)?;
+    let c = parse_criterion(&criterion)?;
     let noise = if let Ok(d) = differentiator.cast::<Differentiator>() {
         d.get().sg.noise_gains(c)
     } else if let Ok(o) = differentiator.cast::<ModalObserver>() {

@@ -126,6 +126,10 @@ impl LinkModel {
         reduced: bool,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = full.dim();
+        // The dense copy, and for `reduced` the reduced copy beside it, checked before either is
+        // allocated (a 10^5-element link's dense matrix is 320 GB).
+        flexkin::fem::check_dense("dense matrix", n, if reduced { 2 } else { 1 })
+            .map_err(|e| fem_err("LinkModel", &e))?;
         let dense = full.to_dense();
         if !reduced {
             return array(py, &[n, n], dense);
@@ -150,15 +154,15 @@ impl LinkModel {
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        length: f64,
-        youngs_modulus: f64,
-        density: f64,
-        width: f64,
-        thickness: f64,
-        n_elements: usize,
+        #[pyo3(from_py_with = crate::arrays::float)] length: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] youngs_modulus: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] density: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] width: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] thickness: f64,
+        #[pyo3(from_py_with = crate::arrays::uint)] n_elements: usize,
         bc: Option<&Bound<'_, PyAny>>,
-        tip_mass: f64,
-        tip_inertia: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] tip_mass: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] tip_inertia: f64,
     ) -> PyResult<Self> {
         for (name, v) in [
             ("youngs_modulus", youngs_modulus),
@@ -190,13 +194,13 @@ impl LinkModel {
     fn from_section(
         _cls: &Bound<'_, pyo3::types::PyType>,
         py: Python<'_>,
-        length: f64,
-        ei: f64,
-        rho_a: f64,
-        n_elements: usize,
+        #[pyo3(from_py_with = crate::arrays::float)] length: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] ei: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] rho_a: f64,
+        #[pyo3(from_py_with = crate::arrays::uint)] n_elements: usize,
         bc: Option<&Bound<'_, PyAny>>,
-        tip_mass: f64,
-        tip_inertia: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] tip_mass: f64,
+        #[pyo3(from_py_with = crate::arrays::float)] tip_inertia: f64,
     ) -> PyResult<Self> {
         check_param("ei", ei, true)?;
         check_param("rho_a", rho_a, true)?;
@@ -276,28 +280,32 @@ impl LinkModel {
     fn frequencies_hz<'py>(
         &self,
         py: Python<'py>,
-        k: usize,
+        #[pyo3(from_py_with = crate::arrays::uint)] k: usize,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let m = self.modes(py, k, "frequencies_hz")?;
         array(py, &[k], m.frequencies_hz())
     }
 
     /// First `k` circular natural frequencies in rad/s, ascending.
-    fn omega<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn omega<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::arrays::uint)] k: usize,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let m = self.modes(py, k, "omega")?;
         array(py, &[k], m.omega)
     }
 
     /// First `k` mode shapes, (k, nodes, 2) of [deflection, slope]; mass-normalised when
     /// `reference` is "undeformed" (the default).
-    #[pyo3(signature = (k, reference = "undeformed"))]
+    #[pyo3(signature = (k, reference = "undeformed".to_string()))]
     fn mode_shapes<'py>(
         &self,
         py: Python<'py>,
-        k: usize,
-        reference: &str,
+        #[pyo3(from_py_with = crate::arrays::uint)] k: usize,
+        #[pyo3(from_py_with = crate::arrays::string)] reference: String,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let line = reference_line(reference)?;
+        let line = reference_line(&reference)?;
         let m = self.modes(py, k, "mode_shapes")?.relative_to(line);
         let nodes = m.n_nodes();
         let data: Vec<f64> = m.shapes.into_iter().flatten().collect();
@@ -309,7 +317,7 @@ impl LinkModel {
     fn mass_matrix<'py>(
         &self,
         py: Python<'py>,
-        reduced: bool,
+        #[pyo3(from_py_with = crate::arrays::boolean)] reduced: bool,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         self.matrix(py, self.link.mass(), reduced)
     }
@@ -319,7 +327,7 @@ impl LinkModel {
     fn stiffness_matrix<'py>(
         &self,
         py: Python<'py>,
-        reduced: bool,
+        #[pyo3(from_py_with = crate::arrays::boolean)] reduced: bool,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         self.matrix(py, self.link.stiffness(), reduced)
     }

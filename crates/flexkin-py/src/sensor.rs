@@ -327,15 +327,15 @@ fn unravel(mut i: usize, lead: &[usize]) -> String {
 impl VirtualSensor {
     /// Designs the gains; see the stub.
     #[new]
-    #[pyo3(signature = (model, modes = None, sensors = None, reference = "root-tangent"))]
+    #[pyo3(signature = (model, modes = None, sensors = None, reference = "root-tangent".to_string()))]
     fn new(
         py: Python<'_>,
         model: &Bound<'_, LinkModel>,
         modes: Option<&Bound<'_, PyAny>>,
         sensors: Option<&Bound<'_, PyAny>>,
-        reference: &str,
+        #[pyo3(from_py_with = crate::arrays::string)] reference: String,
     ) -> PyResult<Self> {
-        let line = reference_line(reference)?;
+        let line = reference_line(&reference)?;
         let lm = model.get();
         let n_nodes = lm.link.n_nodes();
         let modes: Vec<usize> = match modes {
@@ -347,6 +347,17 @@ impl VirtualSensor {
                             Kind::InvalidParameter,
                             "argument 'modes' must be >= 1 (the number of retained modes) or a \
                              sequence of mode indices",
+                        ));
+                    }
+                    // Checked before `0..r` is collected (2^31 took 20 s, 2^62 would abort).
+                    let free = lm.link.free_dofs().len();
+                    if r > free {
+                        return Err(err(
+                            Kind::InvalidParameter,
+                            format!(
+                                "argument 'modes' = {r} exceeds the modes the link has ({free} \
+                                 free DOFs)"
+                            ),
                         ));
                     }
                     (0..r).collect()
@@ -521,7 +532,7 @@ impl VirtualSensor {
         slope: &Bound<'py, PyAny>,
         slope_rate: Option<&Bound<'py, PyAny>>,
         slope_acc: Option<&Bound<'py, PyAny>>,
-        nodal: bool,
+        #[pyo3(from_py_with = crate::arrays::boolean)] nodal: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let k = self.k();
         let first = F64Arg::new(slope, "slope")?;
