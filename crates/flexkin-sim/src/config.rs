@@ -593,10 +593,11 @@ fn common(
 pub const MAX_SUBSTEPS: usize = 1000;
 /// Most recording nodes per link a config may ask for.
 pub const MAX_NODES: usize = 1000;
-/// Most integration sub-steps (`duration / dt · substeps`) a run may ask for: 1e8, 500 times the
-/// paper preset's 2e5 (minutes of wall time at most; a run reports progress, and checks for
-/// Ctrl-C from Python, about 200 times).
-pub const MAX_SUBSTEP_WORK: f64 = 1.0e8;
+/// Most integration sub-steps (`duration / dt · substeps`) a run may ask for: 1e7, 50 times the
+/// paper preset's 2e5 and 30 times the 32-substep, 2 s convergence run (3.2e5, 89 s of wall
+/// time): about half an hour at most. A run reports progress, and Python checks for Ctrl-C, about
+/// 200 times, so at worst every ~10 s.
+pub const MAX_SUBSTEP_WORK: f64 = 1.0e7;
 /// Most recorded values (`samples · columns`) a run may ask for: 5e7, 400 MB as `f64` (about
 /// 1.2 GB of CSV).
 pub const MAX_RECORDED_VALUES: f64 = 5.0e7;
