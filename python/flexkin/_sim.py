@@ -214,7 +214,7 @@ def simulate(
             ``"delta"``, ``"hub"``, ``"cantilever"``), a path to a TOML or JSON config file, or a
             preset name (see :func:`preset`).
         progress: ``True`` for a text progress bar on stderr, ``False`` for none, or a callable
-            ``progress(t, duration)`` called about 200 times (a ``False`` return cancels the run
+            ``progress(t, duration)`` called about 200 times and at least every 0.1 s (a ``False`` return cancels the run
             with :class:`flexkin.SimulationError`).
         **overrides: top-level or dotted keys replacing config values, e.g.
             ``simulate("paper", duration=0.2, segments=6)`` or ``**{"link.platens": 2}``.

@@ -64,7 +64,7 @@ pub fn sim_validate(kind: &str, text: &str) -> PyResult<String> {
 }
 
 /// Runs a config (JSON or TOML text). `progress`, if given, is called as `progress(t, duration)`
-/// about 200 times; a false return value cancels. Returns `(names, data (samples, columns),
+/// about 200 times and at least every 0.1 s (Ctrl-C is checked there too); a false return value cancels. Returns `(names, data (samples, columns),
 /// metadata_json)`.
 #[pyfunction]
 #[pyo3(signature = (kind, text, progress = None))]

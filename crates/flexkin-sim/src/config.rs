@@ -563,6 +563,18 @@ impl Config {
                     ));
                 }
                 positive("reduced_dt", c.reduced_dt)?;
+                // The reduced backend's work: RK4 steps times its modal coordinates.
+                let work = c.duration / c.reduced_dt * (3 * c.reduced_modes) as f64;
+                if c.backend == DeltaBackend::Reduced && work > MAX_REDUCED_WORK {
+                    return Err(SimError::invalid(
+                        "reduced_dt",
+                        format!(
+                            "duration / reduced_dt · 3 · reduced_modes = {work:.3e}, at most \
+                             {MAX_REDUCED_WORK:.0e} allowed (shorten duration, raise reduced_dt or \
+                             lower reduced_modes)"
+                        ),
+                    ));
+                }
                 if c.backend == DeltaBackend::Reduced {
                     let per = 1.0 / (c.reduced_dt * c.sample_rate);
                     if (per - per.round()).abs() > 1e-9 * per || per.round() < 1.0 {
@@ -655,6 +667,9 @@ fn common(
 pub const MAX_SUBSTEPS: usize = 1000;
 /// Most recording nodes per link a config may ask for.
 pub const MAX_NODES: usize = 1000;
+/// Most reduced-backend work (`duration / reduced_dt · 3 · reduced_modes`, RK4 steps times modal
+/// coordinates) a run may ask for: 1e7, 20 times the 5 s paper preset with the defaults.
+pub const MAX_REDUCED_WORK: f64 = 1.0e7;
 /// Most integration sub-steps (`duration / dt · substeps`) a run may ask for: 1e7, 50 times the
 /// paper preset's 2e5 and 30 times the 32-substep, 2 s convergence run (3.2e5, 89 s of wall
 /// time): about half an hour at most. A run reports progress, and Python checks for Ctrl-C, about
@@ -664,7 +679,7 @@ pub const MAX_SUBSTEP_WORK: f64 = 1.0e7;
 /// 1.2 GB of CSV).
 pub const MAX_RECORDED_VALUES: f64 = 5.0e7;
 
-/// The caps on the work and memory a config asks for (issue 15).
+/// The caps on the work and memory a config asks for.
 fn work_caps(duration: f64, sample_rate: f64, n: &Numerics) -> Result<(), SimError> {
     if n.substeps > MAX_SUBSTEPS {
         return Err(SimError::invalid(

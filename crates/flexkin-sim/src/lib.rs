@@ -56,7 +56,8 @@ pub fn simulate(config: &Config) -> Result<Record, SimError> {
     simulate_with_progress(config, &mut |_| true)
 }
 
-/// Validates `config`, builds the rapier world and runs it, calling `progress` about 200 times
+/// Validates `config`, builds the world and runs it, calling `progress` about 200 times (and at
+/// least every 0.1 s of wall time)
 /// during the run; returning `false` from it cancels the run ([`SimError::Cancelled`]).
 /// The same config always gives bit-identical records (single-threaded, deterministic).
 pub fn simulate_with_progress(

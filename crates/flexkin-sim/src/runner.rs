@@ -88,6 +88,9 @@ pub(crate) fn run_stepper(
     let mut first_row: Option<Vec<f64>> = None;
     let start = Instant::now();
     let report_every = (steps / 200).max(1);
+    // Also at least every 0.1 s of wall time, so that a caller checking for Ctrl-C in the
+    // callback (the Python binding does) stops a long run within about that.
+    let mut last_report = Instant::now();
     for k in 0..=steps {
         let t = k as f64 * dt;
         let sample = k % every == 0;
@@ -129,13 +132,14 @@ pub(crate) fn run_stepper(
             break;
         }
         model.advance(t, dt)?;
-        if k % report_every == 0
-            && !progress(Progress {
+        if k % report_every == 0 || last_report.elapsed().as_secs_f64() >= 0.1 {
+            last_report = Instant::now();
+            if !progress(Progress {
                 t: t + dt,
                 duration,
-            })
-        {
-            return Err(SimError::Cancelled);
+            }) {
+                return Err(SimError::Cancelled);
+            }
         }
     }
     if let Some(mut r0) = first_row.take() {

@@ -133,3 +133,45 @@ fn reduced_converges_with_modes_and_follows_the_time_converged_reference() {
         assert!(worst < 5e-6, "{c}: {worst:e} m");
     }
 }
+
+#[test]
+fn reduced_settings_out_of_range_are_refused_naming_the_field() {
+    let field = |cfg: DeltaConfig| match Config::Delta(cfg).validate() {
+        Err(flexkin_sim::SimError::InvalidConfig { field, .. }) => field,
+        other => panic!("expected an invalid-config error, got {other:?}"),
+    };
+    let base = DeltaConfig {
+        backend: DeltaBackend::Reduced,
+        ..Default::default()
+    };
+    assert_eq!(
+        field(DeltaConfig {
+            reduced_modes: 0,
+            ..base.clone()
+        }),
+        "reduced_modes"
+    );
+    assert_eq!(
+        field(DeltaConfig {
+            reduced_modes: 13,
+            ..base.clone()
+        }),
+        "reduced_modes"
+    );
+    // 5 s at 1e-9 s would be 5e9 RK4 steps: refused before it runs.
+    assert_eq!(
+        field(DeltaConfig {
+            reduced_dt: 1e-9,
+            ..base.clone()
+        }),
+        "reduced_dt"
+    );
+    // The step must divide the sample period.
+    assert_eq!(
+        field(DeltaConfig {
+            reduced_dt: 3e-4,
+            ..base
+        }),
+        "reduced_dt"
+    );
+}
