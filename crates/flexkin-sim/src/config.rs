@@ -387,6 +387,13 @@ pub struct DeltaConfig {
     /// `num_internal_pgs_iterations`): 1 leaves ≈ 1e-4 rad axis misalignment at the platform
     /// joints, 8 ≈ 1e-5 rad at no measurable cost (the multibody solve dominates).
     pub pgs_iterations: usize,
+    /// Which model integrates the run: `rapier` (the reference, default) or `reduced` (the
+    /// reduced-order model of `crates/flexkin-sim/src/reduced/`: modal links, exact closure).
+    pub backend: DeltaBackend,
+    /// Reduced backend only: modes per link (1 ≤ m ≤ `segments`).
+    pub reduced_modes: usize,
+    /// Reduced backend only: the RK4 step in s (`1/(reduced_dt · sample_rate)` must be whole).
+    pub reduced_dt: f64,
     /// Start with the rigid-kinematics velocities of the prescribed motion (true) or at rest
     /// (false; the motors then jerk to their initial rate).
     pub consistent_initial_velocity: bool,
@@ -399,6 +406,18 @@ pub struct DeltaConfig {
     pub nodes: usize,
     /// Encoder resolution in counts per revolution for the quantised tip-slope reading.
     pub encoder_counts_per_rev: u64,
+}
+
+/// The model behind a Delta run. Both record the same columns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DeltaBackend {
+    /// rapier multibodies with segmented links (the reference).
+    #[default]
+    Rapier,
+    /// The reduced-order model: each link's chain angles restricted to its lowest clamped
+    /// modes, the loop closed exactly, Lagrange's equations in the modal coordinates, RK4.
+    Reduced,
 }
 
 /// The paper's excitation (DESIGN.md §2, eq. 40 reading): `q_a,k(t) = 0.5 sin(2π f_k t)` rad,
@@ -426,6 +445,9 @@ impl Default for DeltaConfig {
             sample_rate: 1000.0,
             consistent_initial_velocity: true,
             pgs_iterations: 8,
+            backend: DeltaBackend::Rapier,
+            reduced_modes: 3,
+            reduced_dt: 1.0e-4,
             dt: 2.0e-4,
             substeps: 8,
             nodes: 3,
@@ -472,7 +494,7 @@ impl Config {
 
     /// Reads a config file: `.json` is parsed as JSON, anything else as TOML.
     pub fn from_path(path: &std::path::Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path)?;
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
         if path.extension().and_then(|e| e.to_str()) == Some("json") {
             Self::from_json_str(&text)
         } else {
@@ -530,6 +552,39 @@ impl Config {
                 let g = &c.geometry;
                 if c.pgs_iterations == 0 {
                     return Err(SimError::invalid("pgs_iterations", "must be ≥ 1 (got 0)"));
+                }
+                if c.reduced_modes == 0 || c.reduced_modes > c.segments {
+                    return Err(SimError::invalid(
+                        "reduced_modes",
+                        format!(
+                            "must be between 1 and segments = {} (got {})",
+                            c.segments, c.reduced_modes
+                        ),
+                    ));
+                }
+                positive("reduced_dt", c.reduced_dt)?;
+                // The reduced backend's work: RK4 steps times its modal coordinates.
+                let work = c.duration / c.reduced_dt * (3 * c.reduced_modes) as f64;
+                if c.backend == DeltaBackend::Reduced && work > MAX_REDUCED_WORK {
+                    return Err(SimError::invalid(
+                        "reduced_dt",
+                        format!(
+                            "duration / reduced_dt · 3 · reduced_modes = {work:.3e}, at most \
+                             {MAX_REDUCED_WORK:.0e} allowed (shorten duration, raise reduced_dt or \
+                             lower reduced_modes)"
+                        ),
+                    ));
+                }
+                if c.backend == DeltaBackend::Reduced {
+                    let per = 1.0 / (c.reduced_dt * c.sample_rate);
+                    if (per - per.round()).abs() > 1e-9 * per || per.round() < 1.0 {
+                        return Err(SimError::invalid(
+                            "reduced_dt",
+                            format!(
+                                "1/(reduced_dt · sample_rate) must be a whole number ≥ 1 (got {per})"
+                            ),
+                        ));
+                    }
                 }
                 positive("geometry.base_radius", g.base_radius)?;
                 positive("geometry.upper_arm_length", g.upper_arm_length)?;
@@ -604,6 +659,65 @@ fn common(
     }
     if duration / n.dt > 1.0e9 {
         return Err(SimError::invalid("dt", "more than 1e9 steps requested"));
+    }
+    work_caps(duration, sample_rate, n)
+}
+
+/// Most solver iterations per step a config may ask for.
+pub const MAX_SUBSTEPS: usize = 1000;
+/// Most recording nodes per link a config may ask for.
+pub const MAX_NODES: usize = 1000;
+/// Most reduced-backend work (`duration / reduced_dt · 3 · reduced_modes`, RK4 steps times modal
+/// coordinates) a run may ask for: 1e7, 20 times the 5 s paper preset with the defaults.
+pub const MAX_REDUCED_WORK: f64 = 1.0e7;
+/// Most integration sub-steps (`duration / dt · substeps`) a run may ask for: 1e7, 50 times the
+/// paper preset's 2e5 and 30 times the 32-substep, 2 s convergence run (3.2e5, 89 s of wall
+/// time): about half an hour at most. A run reports progress, and Python checks for Ctrl-C, about
+/// 200 times, so at worst every ~10 s.
+pub const MAX_SUBSTEP_WORK: f64 = 1.0e7;
+/// Most recorded values (`samples · columns`) a run may ask for: 5e7, 400 MB as `f64` (about
+/// 1.2 GB of CSV).
+pub const MAX_RECORDED_VALUES: f64 = 5.0e7;
+
+/// The caps on the work and memory a config asks for.
+fn work_caps(duration: f64, sample_rate: f64, n: &Numerics) -> Result<(), SimError> {
+    if n.substeps > MAX_SUBSTEPS {
+        return Err(SimError::invalid(
+            "substeps",
+            format!("must be ≤ {MAX_SUBSTEPS} (got {})", n.substeps),
+        ));
+    }
+    if n.nodes > MAX_NODES {
+        return Err(SimError::invalid(
+            "nodes",
+            format!("must be ≤ {MAX_NODES} (got {})", n.nodes),
+        ));
+    }
+    let work = duration / n.dt * n.substeps as f64;
+    if work > MAX_SUBSTEP_WORK {
+        return Err(SimError::invalid(
+            "substeps",
+            format!(
+                "duration / dt · substeps = {work:.3e} integration sub-steps requested, at most \
+                 {MAX_SUBSTEP_WORK:.0e} allowed (shorten duration, raise dt or lower substeps)"
+            ),
+        ));
+    }
+    // Per node and link: 4 quantities with rate and acceleration; 3 links at most (the Delta);
+    // ~40 further columns (time, TCP, motors, tips).
+    let samples = duration * sample_rate + 1.0;
+    let columns = 3.0 * (12.0 * (n.nodes as f64 + 1.0) + 24.0) + 40.0;
+    let values = samples * columns;
+    if values > MAX_RECORDED_VALUES {
+        return Err(SimError::invalid(
+            "nodes",
+            format!(
+                "the record would hold ~{values:.3e} values ({:.2} GB as f64; {samples:.0} samples \
+                 of ~{columns:.0} columns), at most {MAX_RECORDED_VALUES:.0e} allowed (fewer nodes, \
+                 a lower sample_rate or a shorter duration)",
+                values * 8.0 / 1e9
+            ),
+        ));
     }
     Ok(())
 }

@@ -522,6 +522,10 @@ pub const RESIDUAL_FLOOR: f64 = 512.0 * f64::EPSILON;
 /// one ([`SampleStatus::Unchecked`]).
 pub const COAST_SAMPLES: usize = 4;
 
+/// Largest [`LoopOptions::max_iterations`] accepted: 1000 (the warm-started Newton iteration
+/// converges in 1–3 per phase, a cold start in under 10; more only burns time on an inconsistent reading).
+pub const MAX_LOOP_ITERATIONS: usize = 1000;
+
 /// Newton options and the thresholds of the self-checks of [`LoopSensor`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
@@ -905,7 +909,7 @@ impl<const K: usize> LoopSensor<K> {
 
     /// Replaces the Newton options. Errors: a tolerance or the condition limit not a positive
     /// finite number, an innovation or jump tolerance not positive (infinity allowed: check
-    /// off), or zero iterations.
+    /// off), or `max_iterations` outside `1..=`[`MAX_LOOP_ITERATIONS`].
     pub fn with_options(mut self, options: LoopOptions) -> Result<Self, LoopError> {
         for (parameter, value) in [
             ("position_tolerance", options.position_tolerance),
@@ -924,10 +928,10 @@ impl<const K: usize> LoopSensor<K> {
                 return Err(LoopError::InvalidParameter { parameter, value });
             }
         }
-        if options.max_iterations == 0 {
+        if options.max_iterations == 0 || options.max_iterations > MAX_LOOP_ITERATIONS {
             return Err(LoopError::InvalidParameter {
-                parameter: "max_iterations",
-                value: 0.0,
+                parameter: "max_iterations (1..=1000)",
+                value: options.max_iterations as f64,
             });
         }
         self.options = options;
@@ -1656,10 +1660,6 @@ impl<const K: usize> LoopSensor<K> {
                 argument: "loop closure (overflow)",
             });
         }
-        self.z = z;
-        self.factor = Some(factor);
-        self.cond_v = cond_v;
-        self.last_r = r;
         let mut est = LoopEstimate {
             deflection: [0.0; 3],
             deflection_rate: [0.0; 3],
@@ -1677,10 +1677,12 @@ impl<const K: usize> LoopSensor<K> {
             residual,
             quality,
         };
+        let mut all_finite = true;
         for i in 0..3 {
             let a = Self::amplitudes(&z, i);
             let (ad, add) = (Self::amplitudes(&zdot, i), Self::amplitudes(&zddot, i));
             let k = self.shape.tip_deflection_kinematics(&a, &ad, &add);
+            all_finite &= k.iter().all(|v| v.is_finite());
             est.amplitude_rates[i] = ad;
             est.amplitude_accs[i] = add;
             est.deflection[i] = k[0];
@@ -1692,6 +1694,18 @@ impl<const K: usize> LoopSensor<K> {
                 est.joints[i][m] = z[leg_slot(i, m)];
             }
         }
+        // The tip kinematics multiply rates and accelerations: inputs near the f64 range (e.g.
+        // motor accelerations of 1e308 rad/s²) overflow there although the state stayed finite.
+        if !(all_finite && est.tip_slope.iter().all(|v| v.is_finite())) {
+            return Err(LoopError::NonFinite {
+                argument: "tip deflection kinematics (overflow: rates or accelerations too large)",
+            });
+        }
+        // Only a cycle that succeeded moves the state.
+        self.z = z;
+        self.factor = Some(factor);
+        self.cond_v = cond_v;
+        self.last_r = r;
         Ok(est)
     }
 }

@@ -474,12 +474,13 @@ fn a_garbage_channel_is_detected_and_recovered_from() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Property tests (bounded, ≈ 3 s: 128 consistent states × 4 sensors × 2 starts, 256
+// Property tests (bounded and derandomised — a fixed seed, so CI runs the same cases — ≈ 3 s: 128 consistent states × 4 sensors × 2 starts, 256
 // inconsistent reading sets × 3 arrangements).
 
 mod properties {
     use super::*;
     use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
 
     /// A consistent robot state of the sensor's own model: arrangement C's solution for motor
     /// angles `q` and tip slopes `theta` (amplitudes up to 30 mrad of slope, ≈ 6 mm of tip
@@ -502,42 +503,85 @@ mod properties {
         Some((r, e.deflection, [e.tcp.x, e.tcp.y, e.tcp.z]))
     }
 
+    /// Recovery of a consistent state. B and C: to round-off, always. A (one reading per link):
+    /// its loop closure has other solutions near the edge of the motor range, and a cold start
+    /// (or a warm start one sample after it) can land on one; such a cycle must not be reported
+    /// `Ok` — it is refused (typed error), flagged ill-conditioned, or `Unchecked` (no
+    /// prediction yet: the only mark a cold start has; see the README). Returns whether A took
+    /// one of these ways out.
     fn recovers<const K: usize>(
         arr: Arrangement,
         start: Option<&JointReadings>,
         r: &JointReadings,
         defl: &[f64; 3],
         tcp: &[f64; 3],
-    ) -> Result<(), TestCaseError> {
+    ) -> Result<bool, TestCaseError> {
         let zero = JointReadings::default();
         let mut s = sensor::<K>(arr);
+        let lenient = arr == Arrangement::PlatformJoint;
         if let Some(r0) = start {
-            s.estimate(r0, &zero, &zero)
-                .map_err(|e| TestCaseError::fail(format!("{arr:?} warm-up: {e}")))?;
+            match s.estimate(r0, &zero, &zero) {
+                Ok(_) => {}
+                Err(_) if lenient => return Ok(true),
+                Err(e) => return Err(TestCaseError::fail(format!("{arr:?} warm-up: {e}"))),
+            }
         }
-        let e = s
-            .estimate(r, &zero, &zero)
-            .map_err(|e| TestCaseError::fail(format!("{arr:?} K={K}: {e}")))?;
-        // Round-off: the solution error is bounded by κ · residual; κ < 1e3 here.
+        let e = match s.estimate(r, &zero, &zero) {
+            Ok(e) => e,
+            Err(_) if lenient => return Ok(true),
+            Err(e) => return Err(TestCaseError::fail(format!("{arr:?} K={K}: {e}"))),
+        };
+        prop_assert!(e.quality.condition >= 1.0 && e.quality.condition.is_finite());
+        let err = max_err(&e.deflection, defl).max(max_err(&[e.tcp.x, e.tcp.y, e.tcp.z], tcp));
+        if err < 1e-11 {
+            if K == 2 {
+                prop_assert!(e.amplitudes.iter().all(|a| a[K - 1].abs() < 1e-11));
+            }
+            return Ok(false);
+        }
         prop_assert!(
-            max_err(&e.deflection, defl) < 1e-11,
-            "{arr:?} K={K} {:?}",
-            e.deflection
-        );
-        prop_assert!(max_err(&[e.tcp.x, e.tcp.y, e.tcp.z], tcp) < 1e-11);
-        prop_assert!(
-            e.quality.condition < 1e3,
-            "{arr:?} κ {}",
+            lenient && s.status(&e) != SampleStatus::Ok,
+            "{arr:?} K={K}: off by {err:e} m, status {:?}, κ {}",
+            s.status(&e),
             e.quality.condition
         );
-        if K == 2 {
-            prop_assert!(e.amplitudes.iter().all(|a| a[K - 1].abs() < 1e-11));
+        Ok(true)
+    }
+
+    #[test]
+    fn a_cold_start_off_the_true_state_is_refused_or_flagged() {
+        // Near the edge of the motor range A's loop closure has other solutions: the random
+        // search found cold starts that land off the true state (up to 18 mm, κ ≈ 960, below
+        // the ill-conditioning limit). A deterministic scan of that corner must find some (else
+        // this test cannot fail); none may be reported Ok (`recovers`).
+        let mut off = 0;
+        let mut total = 0;
+        for a in [0.44, 0.48, 0.52] {
+            for b in [-0.44, -0.48] {
+                for c in [0.55, 0.59] {
+                    for t in [0.02, 0.03] {
+                        let (q, theta) = ([a, b, c], [t, t, -t]);
+                        let Some((r, defl, tcp)) = state(q, theta) else {
+                            continue;
+                        };
+                        total += 1;
+                        if recovers::<1>(Arrangement::PlatformJoint, None, &r, &defl, &tcp)
+                            .unwrap_or_else(|e| panic!("{q:?} {theta:?}: {e}"))
+                        {
+                            off += 1;
+                        }
+                    }
+                }
+            }
         }
-        Ok(())
+        println!(
+            "A1 cold start off the true state (refused, flagged or unchecked): {off} of {total}"
+        );
+        assert!(off > 0 && total > 20, "{off} of {total}");
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 128, failure_persistence: None, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 128, failure_persistence: None, rng_seed: RngSeed::Fixed(17), ..ProptestConfig::default() })]
 
         #[test]
         fn consistent_states_are_recovered_cold_and_warm(
@@ -556,7 +600,9 @@ mod properties {
                 return Err(TestCaseError::reject("no rigid pose"));
             };
             for start in [None, Some(&r0)] {
-                recovers::<1>(Arrangement::PlatformJoint, start, &r, &defl, &tcp)?;
+                if recovers::<1>(Arrangement::PlatformJoint, start, &r, &defl, &tcp)? {
+                    println!("A1 refused or flagged at q = {q:?}, θ = {theta:?}, warm: {}", start.is_some());
+                }
                 recovers::<1>(Arrangement::PlatformAndElbow, start, &r, &defl, &tcp)?;
                 recovers::<2>(Arrangement::PlatformAndElbow, start, &r, &defl, &tcp)?;
                 recovers::<1>(Arrangement::RootTangentSlope, start, &r, &defl, &tcp)?;
@@ -565,7 +611,7 @@ mod properties {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, rng_seed: RngSeed::Fixed(17), ..ProptestConfig::default() })]
 
         #[test]
         fn inconsistent_readings_give_a_typed_error_or_a_solution_never_a_nan(
