@@ -303,7 +303,7 @@ def test_loop_sensor(
     arrangement: str, modes: Any, iters: Any, tol: Any, q: Any, r: Any, scale: Any
 ) -> None:
     s = call(
-        fk.LoopSensor, arrangement, modes, max_iterations=iters, step_tolerance=tol
+        fk.LoopSensor, arrangement, modes, max_iterations=iters, position_tolerance=tol
     )
     if s is None:
         return
