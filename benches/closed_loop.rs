@@ -1,4 +1,4 @@
-//! Per-control-cycle cost of the closed-loop sensor (`flexkin::closed_loop`, issue 9): one call
+//! Per-control-cycle cost of the closed-loop sensor (`flexkin::closed_loop`): one call
 //! of `LoopSensor::estimate` (positions, rates and accelerations of every link and of the TCP,
 //! platform tilt included) for each sensing arrangement and model, stepping through consecutive
 //! 1 kHz samples so the warm start is what a controller gets.
@@ -11,7 +11,7 @@
 //! held, then the coast and re-acquisition) — the failure path's cost per cycle on average.
 //!
 //! Run: `cargo bench --bench closed_loop`. The inputs are one period (4 s) of the paper's
-//! excitation (eq. 40 as read in DESIGN.md §2) with a 43 Hz tip-slope oscillation of 30 mrad
+//! excitation (eq. 40 as read in docs/design.md §2) with a 43 Hz tip-slope oscillation of 30 mrad
 //! (the pinned-pinned f1, amplitude of the reference's deflections); the joint readings the other
 //! arrangements need are those arrangement C's solution implies, so every variant sees a
 //! consistent robot. Baseline in the same run: the paper-style cycle (constant gain + eq. 42 +

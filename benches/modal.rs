@@ -1,4 +1,4 @@
-//! Modal analysis of one link (issue 8 e): first 5 modes of the paper platen, clamped-free,
+//! Modal analysis of one link: first 5 modes of the paper platen, clamped-free,
 //! n = 3, 10, 100, 1000 elements by the dense and banded paths (and every mode by the dense
 //! path, `dense_all_modes`), the banded path also at
 //! n = 10 000, against a plain nalgebra reduction (Cholesky of M, `L⁻¹ K L⁻ᵀ`, SymmetricEigen —

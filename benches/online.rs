@@ -1,4 +1,4 @@
-//! Per-control-cycle cost of the online path (issue 8 a–d): estimator step, the full Delta cycle
+//! Per-control-cycle cost of the online path: estimator step, the full Delta cycle
 //! against the Newton solve of eq. 41, the differentiators, and rigid IK/FK/Jacobian.
 //!
 //! Run: `cargo bench --bench online`. Inputs vary from call to call (a table of 64 poses along
@@ -15,13 +15,13 @@ use std::f64::consts::PI;
 use std::hint::black_box;
 use std::time::Duration;
 
-/// Paper platen (DESIGN.md §3): AW5083, 0.400 × 0.015 × 0.003 m, clamped-free, 3 elements.
+/// Paper platen (docs/design.md §3): AW5083, 0.400 × 0.015 × 0.003 m, clamped-free, 3 elements.
 fn platen_link() -> Link {
     let sec = Section::rectangular(71e9, 2740.0, 0.015, 0.003).expect("valid section");
     Link::uniform(0.400, sec, 3, Boundary::ClampedFree).expect("valid link")
 }
 
-/// 64 samples of the paper excitation (DESIGN.md §2, eq. 40 reading): motor angles, their rates,
+/// 64 samples of the paper excitation (docs/design.md §2, eq. 40 reading): motor angles, their rates,
 /// and a tip-slope signal of a few mrad at the first mode.
 struct Inputs {
     q: Vec<[f64; 3]>,

@@ -1,4 +1,4 @@
-//! Reference simulator cost per simulated second (issue 8 f): the paper preset
+//! Reference simulator cost per simulated second: the paper preset
 //! (`Config::paper()`, a flexible Delta, three links) and a single hub-driven link, versus the
 //! number of segments N per link and the time step dt.
 //!

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Side-by-side baselines for BENCHMARKS.md (issue 8), every ratio measured in this one run.
+"""Side-by-side baselines for BENCHMARKS.md, every ratio measured in this one run.
 
-1. Modal analysis of the paper platen (DESIGN.md §3: AW5083, 0.400 x 0.015 x 0.003 m,
+1. Modal analysis of the paper platen (docs/design.md §3: AW5083, 0.400 x 0.015 x 0.003 m,
    clamped-free), n = 3, 10, 100, 1000 Hermite elements, first 5 modes:
    ``scipy.linalg.eigh(K, M)`` (dense, all modes, and ``subset_by_index`` for 5),
    ``scipy.sparse.linalg.eigsh`` (shift-invert about 0, 5 modes), and flexkin's Python API on

@@ -58,7 +58,7 @@ class SimulationError(FlexkinError, RuntimeError):
 class Delta:
     """Delta robot geometry and kinematics, rigid and flexible (paper §3, eq. 33–34, 41–42).
 
-    Frames (DESIGN.md §3): world z up, base centre at the origin. Arm ``i`` (0, 1, 2) lies in the
+    Frames (docs/design.md §3): world z up, base centre at the origin. Arm ``i`` (0, 1, 2) lies in the
     vertical plane at angle ``beta[i]`` about z. The shoulder is at ``Rz(β_i)[a, 0, 0]``, the
     elbow at ``Rz(β_i)[a + L cos q_a, 0, −L sin q_a]``: a **positive motor angle moves the elbow
     down**, ``q_a = 0`` is the upper arm horizontal. The lower link base frame is
@@ -138,7 +138,7 @@ class Delta:
 
         Each lower link's end is at ``elbow_i + T_0^{i4} [l_T, 0, δ_i]``; since ``q_na`` and
         ``α`` are free this is the rigid three-sphere problem with lower-arm length
-        ``√(l_T² + δ_i²)`` (DESIGN.md §3): the TCP moves at second order in δ.
+        ``√(l_T² + δ_i²)`` (docs/design.md §3): the TCP moves at second order in δ.
 
         Args:
             q: motor angles, rad, shape (3,) or (N, 3).
@@ -240,7 +240,7 @@ class Delta:
         raises it only where the pose itself is undetermined (direct measure 0 to round-off)."""
 
 class LinkModel:
-    """Euler–Bernoulli finite-element model of one flexible link (paper §2.2, DESIGN.md §2).
+    """Euler–Bernoulli finite-element model of one flexible link (paper §2.2, docs/design.md §2).
 
     ``n_elements`` equal Hermite beam elements, nodes ``j = 0..n`` at ``x_j = j L / n`` from the
     root. Nodal DOF ``2j`` is the deflection ``w_j`` (m, along the link frame's +z), DOF
@@ -361,7 +361,7 @@ class LinkModel:
         ``Xᵀ M X = I`` with the full :meth:`mass_matrix` (units m·kg^-½ and rad·kg^-½), the
         sign fixed so the largest deflection entry is positive. ``"root-tangent"`` or
         ``"chord"`` describe the same modes relative to the deformed link's root tangent or
-        root→tip chord (DESIGN.md §4, §6); those are no longer mass-normalised.
+        root→tip chord (docs/design.md §4, §6); those are no longer mass-normalised.
         """
 
     def mass_matrix(self, reduced: bool = False) -> FloatArray:
@@ -413,7 +413,7 @@ class VirtualSensor:
     (``G = X_1 / X_1[tip slope]``; for the platen, clamped-free, 3 elements, the tip gain is
     0.29059 m/rad ≈ 0.7265 L).
 
-    Inputs are the measured quantities relative to the link's base frame (DESIGN.md §4): the tip
+    Inputs are the measured quantities relative to the link's base frame (docs/design.md §4): the tip
     slope ``θ_n`` in rad is the slope of the tip tangent relative to the root tangent.
     """
 
@@ -435,7 +435,7 @@ class VirtualSensor:
                 ``("strain", x_m[, half_thickness_m])`` (surface strain ``−c w''(x)`` on the +z
                 face; ``c`` defaults to thickness / 2 of a rectangular model).
             reference: the line the modes are described from before designing the gains:
-                ``"root-tangent"`` (default; the base frame of DESIGN.md §4 — identity for
+                ``"root-tangent"`` (default; the base frame of docs/design.md §4 — identity for
                 clamped-free), ``"chord"`` or ``"undeformed"``.
 
         Raises:
@@ -771,7 +771,7 @@ class LoopEstimate(TypedDict):
     Per link ``i`` (rows 0, 1, 2 follow the arms of :class:`Delta`):
 
     - ``deflection`` (3,), m: tip deflection ``δ_i`` along the link's root-tangent frame ``+z``
-      (``T_0^{i4}`` built from the *actual* passive angles, DESIGN.md §4), i.e. what the
+      (``T_0^{i4}`` built from the *actual* passive angles, docs/design.md §4), i.e. what the
       reference simulator records as ``l{i}_tip_deflection``; ``deflection_rate`` (3,), m/s and
       ``deflection_acc`` (3,), m/s² its time derivatives.
     - ``tip_slope`` (3,), rad: tip tangent's angle from the root tangent toward ``+z``
@@ -797,7 +797,7 @@ class LoopEstimate(TypedDict):
     the scaled loop-closure residual at the solution: round-off for the square systems, the
     model's misfit for arrangement B with one mode).
 
-    Self-checks (``flexkin::closed_loop::LoopQuality``, issue 17): ``status`` (int: 0 ok,
+    Self-checks (``flexkin::closed_loop::LoopQuality``): ``status`` (int: 0 ok,
     1 unchecked — no prediction yet, the first cycles or a re-acquisition, 2 ill-conditioned —
     ``condition`` above :attr:`LoopSensor.condition_limit`, 3 held — the cycle failed and this is
     the last good estimate, only from ``estimate_run(on_failure="hold")``); ``condition``
@@ -854,7 +854,7 @@ class LoopRun(TypedDict):
     held: list[tuple[int, str]]
 
 class LoopSensor:
-    """The closed-loop virtual sensor (``flexkin::closed_loop``, DESIGN.md §4 "What an encoder
+    """The closed-loop virtual sensor (``flexkin::closed_loop``, docs/design.md §4 "What an encoder
     can actually read", §6).
 
     In the Delta the elbow turns freely about the bending axis and the platform holds the link's
@@ -883,7 +883,7 @@ class LoopSensor:
     ============================  ======================================  ========  =========
 
     Signs and frames: angles follow the right-hand rule of the frames of :class:`Delta`
-    (DESIGN.md §3–4); ``φ`` and ``q_na`` are what the reference simulator records as the
+    (docs/design.md §3–4); ``φ`` and ``q_na`` are what the reference simulator records as the
     platform-joint and elbow angles about the arm's ``y``, ``θ`` as ``l{i}_tip_slope``.
 
     The sensor is stateful: each cycle starts Newton's method from the state the last three

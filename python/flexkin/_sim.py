@@ -24,7 +24,7 @@ ProgressCallback = Callable[[float, float], object]
 
 def preset(name: str) -> dict[str, Any]:
     """The full config of a preset as a dict (every default filled in): ``"paper"`` (the Delta
-    under the eq. 40 reading of DESIGN.md §2, 0–5 s; ``"delta"`` is the same), ``"hub"``,
+    under the eq. 40 reading of docs/design.md §2, 0–5 s; ``"delta"`` is the same), ``"hub"``,
     ``"cantilever"``. Edit it and pass it to :func:`simulate`."""
     result: dict[str, Any] = json.loads(_native.sim_preset_json(name))
     return result

@@ -4,7 +4,7 @@
   :class:`flexkin.Delta` (a different algorithm: three-sphere intersection, analytic Jacobians)
   for the TCP, its velocity and acceleration and the passive angles, with no platform tilt.
 * Pinned-pinned mode 1, from the root tangent: tip slope ``θ = −2π a / L`` exactly and tip
-  deflection / tip slope ``= L/2`` to first order in the slope (DESIGN.md §6).
+  deflection / tip slope ``= L/2`` to first order in the slope (docs/design.md §6).
 * Round trip between arrangements: the platform-joint and elbow angles that C's solution implies,
   fed to A and B, must give back C's tip slopes and TCP.
 * A run is the loop of single cycles, bit for bit; errors are typed and name the argument.
@@ -432,7 +432,7 @@ def _consistent_run(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def test_hold_marks_failed_samples_and_recovers_without_reset() -> None:
-    # The controller's contract (issue 17): a garbage platform reading on link 2 for three
+    # The controller's contract: a garbage platform reading on link 2 for three
     # samples is refused (status 3, the last good estimate held, never a NaN); the run goes on
     # and later samples are good again without reset().
     motor, slope, phi = _consistent_run(80)

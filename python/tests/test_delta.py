@@ -13,7 +13,7 @@ BETA = np.array([0.0, 2 * math.pi / 3, 4 * math.pi / 3])
 
 
 def elbows(q: np.ndarray) -> np.ndarray:
-    """Elbow positions (3, 3) from DESIGN.md §3, independently of the library."""
+    """Elbow positions (3, 3) from docs/design.md §3, independently of the library."""
     h = A + L * np.cos(q)
     return np.stack([h * np.cos(BETA), h * np.sin(BETA), -L * np.sin(q)], axis=1)
 

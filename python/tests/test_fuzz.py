@@ -1,4 +1,4 @@
-"""A bounded fuzz suite (issue 15) over every public entry point of the package and the config
+"""A bounded fuzz suite over every public entry point of the package and the config
 parser: adversarial scalars (NaN, infinities, 1e308, 5e-324, negative and 2^64-sized integers,
 strings, None), arrays of wrong dtypes and shapes, and plausible values mixed in. For every call
 it asserts: no panic (pyo3's PanicException is no FlexkinError), no abort (the process would

@@ -1,4 +1,4 @@
-"""Regressions of issue 15 (a bad-input probe): each test is one defect it found, failing before
+"""Regressions found by a bad-input probe: each test is one defect it found, failing before
 the fix. Bad input gets the package's error naming the argument, never a panic, an abort, a hang,
 a non-finite value or a wrong answer."""
 

@@ -1,5 +1,5 @@
 """flexkin.LinkModel against independent truth: scipy's generalised eigensolver on the same
-matrices, analytic Euler–Bernoulli frequencies, the paper's platen (DESIGN.md §2)."""
+matrices, analytic Euler–Bernoulli frequencies, the paper's platen (docs/design.md §2)."""
 
 import math
 
@@ -20,7 +20,7 @@ def platen(n: int = 3, bc: str = "clamped-free", **kw: float) -> flexkin.LinkMod
 def test_paper_platen_frequencies() -> None:
     f = platen().frequencies_hz(2)
     assert f.shape == (2,) and f.dtype == np.float64
-    # DESIGN.md §2: f1 ≈ 15.42 Hz; 3-element f2 ≈ 96.94 Hz (paper Table 2 prints these).
+    # docs/design.md §2: f1 ≈ 15.42 Hz; 3-element f2 ≈ 96.94 Hz (paper Table 2 prints these).
     np.testing.assert_allclose(f, [15.42, 96.94], atol=0.01)
 
 
@@ -61,7 +61,7 @@ def test_frequencies_and_shapes_match_scipy_eigh(bc: str, n: int) -> None:
 
 
 def test_matrices_are_assembled_from_element_matrices() -> None:
-    # One element: the textbook Hermite matrices (DESIGN.md §2, corrected eq. 16, 21–23).
+    # One element: the textbook Hermite matrices (docs/design.md §2, corrected eq. 16, 21–23).
     ei, rho_a, length = 2.0, 0.5, 0.8
     m = flexkin.LinkModel.from_section(length, ei, rho_a, 1, "free-free")
     l = length
@@ -84,7 +84,7 @@ def test_converges_to_analytic_cantilever() -> None:
     for n in (3, 6, 12):
         f = flexkin.LinkModel.from_section(length, ei, rho_a, n).frequencies_hz(3)
         errors.append(np.abs(f / exact - 1))
-    # 3 elements: f1 +0.010%, f2 +0.33%, f3 +1.25% (DESIGN.md §2's "first three within 0.3%"
+    # 3 elements: f1 +0.010%, f2 +0.33%, f3 +1.25% (docs/design.md §2's "first three within 0.3%"
     # holds for f1 only; f2 = 96.94 vs 96.6 Hz is the paper's own 0.35%).
     assert np.all(errors[0] < [2e-4, 4e-3, 1.5e-2])
     assert np.all(errors[1] < errors[0]) and np.all(errors[2] < errors[1])
@@ -113,7 +113,7 @@ def test_global_assembly_matches_numpy_assembly() -> None:
 
 
 def test_tip_mass_lowers_f1() -> None:
-    # A third of the platform on the tip (DESIGN.md §6) roughly halves f1.
+    # A third of the platform on the tip (docs/design.md §6) roughly halves f1.
     f0 = platen(10).frequencies_hz(1)[0]
     f1 = platen(10, tip_mass=0.0426).frequencies_hz(1)[0]
     # Rayleigh estimate with the tip mass: f ≈ f0 / sqrt(1 + m_tip / (0.2427 m_link)).
@@ -123,7 +123,7 @@ def test_tip_mass_lowers_f1() -> None:
 
 def test_mode_shape_reference_lines() -> None:
     # Pinned-pinned first mode seen from the root tangent: tip deflection / tip slope = L/2
-    # (DESIGN.md §6), vs the clamped-free 0.7265 L.
+    # (docs/design.md §6), vs the clamped-free 0.7265 L.
     pp = platen(20, "pinned-pinned").mode_shapes(1, reference="root-tangent")[0]
     assert pp[-1, 0] / pp[-1, 1] == pytest.approx(0.2, rel=1e-3)
     np.testing.assert_allclose(pp[0], 0.0, atol=1e-15)

@@ -35,7 +35,7 @@ def test_paper_gains_are_mode1_over_its_tip_slope(sensor: flexkin.VirtualSensor)
     g = sensor.gains
     assert g.shape == (8, 1)
     np.testing.assert_allclose(g[:, 0], x / x[-1], rtol=1e-9, atol=1e-15)
-    # DESIGN.md §2: mode-1 tip deflection / tip slope ≈ 0.7265 L.
+    # docs/design.md §2: mode-1 tip deflection / tip slope ≈ 0.7265 L.
     assert sensor.tip_gains[0] == pytest.approx(0.7265 * 0.4, rel=2e-4)
     assert g[-1, 0] == pytest.approx(1.0, abs=1e-15)  # the tip slope maps onto itself
     assert sensor.sensors == ("tip_slope",) and sensor.modes == [0]

@@ -104,7 +104,7 @@ def test_delta_run_matches_core_kinematics(delta_run: flexkin.Record) -> None:
     delta = flexkin.Delta(g["base_radius"], g["upper_arm_length"], r.metadata["config"]["link"]["length"], g["platform_radius"])
     rigid = delta.forward(r["motor_angle"])
     err = np.max(np.abs(rigid - r["tcp"]))
-    # Within the flexible effect (deflections of a few mm, DESIGN.md §3, §6), not more.
+    # Within the flexible effect (deflections of a few mm, docs/design.md §3, §6), not more.
     assert err < 2e-3, err
 
 

@@ -1,4 +1,4 @@
-//! The closed-loop sensor study (issue 9): every sensing arrangement and link model of
+//! The closed-loop sensor study: every sensing arrangement and link model of
 //! [`flexkin::closed_loop`] evaluated on a reference Delta record, from the joint angles the
 //! simulator records (`l{i}_motor_angle`, `l{i}_platform_joint_y`, `l{i}_elbow_q_na`,
 //! `l{i}_tip_slope`, each with `_rate` and `_acc`), exact or through quantised encoders and the
@@ -23,7 +23,7 @@ use crate::study::{LinkErrors, StudyError, kinematics_for, link_errors};
 pub struct Variant {
     /// Short label (A1, B1, B2, C1).
     pub label: &'static str,
-    /// Arrangement A, B or C (DESIGN.md §4).
+    /// Arrangement A, B or C (docs/design.md §4).
     #[serde(skip)]
     pub arrangement: Arrangement,
     /// What is measured, in words.
@@ -112,7 +112,7 @@ pub struct VariantErrors {
     /// encoder cannot separate it from mode 1; then the same share of the tip-deflection rate
     /// and acceleration, `max |2π ȧ₂| / max |δ̇|`, `max |2π ä₂| / max |δ̈|`.
     pub second_mode_share: Option<Vec<[f64; 4]>>,
-    /// What the sensor's self-checks reported over the run (issue 17).
+    /// What the sensor's self-checks reported over the run.
     pub quality: RunQuality,
 }
 
@@ -566,7 +566,7 @@ pub fn report_rows(out: &mut String, rows: &[VariantErrors]) {
     );
 }
 
-/// One line per variant of what the sensor's self-checks reported (issue 17).
+/// One line per variant of what the sensor's self-checks reported.
 pub fn quality_rows(out: &mut String, rows: &[VariantErrors]) {
     use std::fmt::Write;
     for r in rows {

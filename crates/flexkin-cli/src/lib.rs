@@ -1,4 +1,4 @@
-//! The study layer behind the `flexkin` command: error metrics (DESIGN.md §5), the virtual
+//! The study layer behind the `flexkin` command: error metrics (docs/design.md §5), the virtual
 //! sensor evaluated on reference-simulator records, and the paper reproduction (`reproduce`).
 //!
 //! It joins the core crate (estimator, kinematics) and the simulator, which know nothing of each

@@ -16,7 +16,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Modal analysis of a flexible link (default: the paper's platen link, DESIGN.md §3).
+    /// Modal analysis of a flexible link (default: the paper's platen link, docs/design.md §3).
     Modal(modal_cmd::ModalArgs),
     /// Run the reference simulator (config file or --paper) and write CSV + JSON.
     Simulate(simulate_cmd::SimulateArgs),

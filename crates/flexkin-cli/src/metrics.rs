@@ -1,15 +1,15 @@
-//! The error metrics of the paper's §4, as fixed by DESIGN.md §5.
+//! The error metrics of the paper's §4, as fixed by docs/design.md §5.
 //!
 //! * link quantities (tip deflection, its rate, its acceleration):
 //!   `max |ŵ − w| / max |w|` over the run;
 //! * TCP axes: `max |p̂ − p| / (max p − min p)`, per axis.
 //!
-//! Both keep the absolute numbers beside the ratio, as DESIGN.md §5 asks.
+//! Both keep the absolute numbers beside the ratio, as docs/design.md §5 asks.
 
 use serde::Serialize;
 
 /// Error of an estimated series against its truth: `relative_error = max_abs_error /
-/// max_abs_truth` (the DESIGN.md §5 metric for link quantities). Units are those of the series.
+/// max_abs_truth` (the docs/design.md §5 metric for link quantities). Units are those of the series.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SeriesError {
     /// `max |estimate − truth|` over the samples.
@@ -21,7 +21,7 @@ pub struct SeriesError {
 }
 
 /// Error of an estimated TCP coordinate against its truth: `relative_error = max_abs_error /
-/// range`, `range = max truth − min truth` (DESIGN.md §5). Units: m.
+/// range`, `range = max truth − min truth` (docs/design.md §5). Units: m.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct AxisError {
     /// `max |p̂ − p|` over the samples, m.
@@ -94,7 +94,7 @@ fn max_abs_diff(estimate: &[f64], truth: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The DESIGN.md §5 link metric of `estimate` against `truth` (same sampling).
+/// The docs/design.md §5 link metric of `estimate` against `truth` (same sampling).
 pub fn series_error(estimate: &[f64], truth: &[f64]) -> Result<SeriesError, MetricError> {
     check(estimate, truth)?;
     let max_abs_error = max_abs_diff(estimate, truth);
@@ -106,7 +106,7 @@ pub fn series_error(estimate: &[f64], truth: &[f64]) -> Result<SeriesError, Metr
     })
 }
 
-/// The DESIGN.md §5 TCP metric of one axis.
+/// The docs/design.md §5 TCP metric of one axis.
 pub fn axis_error(estimate: &[f64], truth: &[f64]) -> Result<AxisError, MetricError> {
     check(estimate, truth)?;
     let max_abs_error = max_abs_diff(estimate, truth);

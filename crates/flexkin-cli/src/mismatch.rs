@@ -1,4 +1,4 @@
-//! Accuracy of the closed-loop sensor under model mismatch (issue 17): every arrangement
+//! Accuracy of the closed-loop sensor under model mismatch: every arrangement
 //! ([`crate::closed_loop::VARIANTS`]) keeps the nominal model of the paper preset while the
 //! reference robot differs — link bending stiffness `EI` ±10 %, lower-arm length ±0.5 mm,
 //! platform mass (and inertia) ±20 %, or every encoder's zero offset by ±1 mrad (applied to the
@@ -185,7 +185,7 @@ pub fn study(
     });
     let _ = writeln!(
         out,
-        "\nClosed-loop sensor under model mismatch (issue 17): the sensor keeps the nominal model, the reference robot differs; \
+        "\nClosed-loop sensor under model mismatch: the sensor keeps the nominal model, the reference robot differs; \
          exact joint readings, first {duration} s of the paper excitation, gravity on. Per variant: worst link deflection / velocity / \
          acceleration % of max |truth|, worst TCP axis % of range, samples held / flagged ill-conditioned:"
     );

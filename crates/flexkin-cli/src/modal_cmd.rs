@@ -1,6 +1,6 @@
 //! `flexkin modal`: natural frequencies, mode shapes and the virtual-sensor gain of one link.
 //!
-//! Defaults are the paper's platen link (DESIGN.md §3: AW5083 aluminium, 0.400 × 0.015 ×
+//! Defaults are the paper's platen link (docs/design.md §3: AW5083 aluminium, 0.400 × 0.015 ×
 //! 0.003 m, E = 71 GPa, ρ = 2740 kg/m³, 3 elements, clamped-free). The gain is the mode-1 ratio
 //! `X_1[j] / X_1[sensor]` for every nodal DOF j (paper eq. 39): multiplied by the measured
 //! sensor value (default the tip slope θ_n, rad) it gives each nodal deflection (m) and slope

@@ -1,7 +1,7 @@
 //! `flexkin reproduce`: the paper's validation (§4) run end to end against the reference
-//! simulator, and the study the paper does not make (DESIGN.md §6).
+//! simulator, and the study the paper does not make (docs/design.md §6).
 //!
-//! The headline follows the paper: the Delta under the eq. 40 excitation (DESIGN.md §2 reading:
+//! The headline follows the paper: the Delta under the eq. 40 excitation (docs/design.md §2 reading:
 //! `q_a,k = 0.5 sin(2π f_k t)`, f = 3, 2.25, 3.6 Hz, 0–5 s), each link's root-tangent tip slope
 //! fed to the virtual sensor of a 3-element clamped-free model (mode 1, paper eq. 39), the TCP from
 //! the flexible DKP (eq. 42). Around it: gravity off, the boundary-condition / tip-mass study, the
@@ -68,7 +68,7 @@ impl Default for Options {
     }
 }
 
-/// The paper's reported errors (§4, DESIGN.md §5): relative and absolute.
+/// The paper's reported errors (§4, docs/design.md §5): relative and absolute.
 pub fn paper_values() -> Value {
     json!({
         "tip_deflection": {"relative_error": 0.02, "max_abs_error": 1e-4},
@@ -176,7 +176,7 @@ pub fn evaluate_delta(
 
 /// TCP errors of the kinematics alone: rigid (δ = 0) and with the simulator's *true* tip
 /// deflections — the floor any deflection estimate can reach with eq. 42 (platform tilt is not
-/// in eq. 42, DESIGN.md §6).
+/// in eq. 42, docs/design.md §6).
 fn kinematic_floor(rec: &Record, cfg: &DeltaConfig) -> Result<Value, StudyError> {
     let kin = kinematics_for(&cfg.geometry, &cfg.link)?;
     let motors = motor_angles(rec)?;
@@ -521,7 +521,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
     let _ = writeln!(report, "{}", describe_reference(&paper_cfg));
     let _ = writeln!(
         report,
-        "excitation: eq. 40 read as prescribed motor angles q_a,k = 0.5 sin(2π f_k t), f = 3, 2.25, 3.6 Hz (DESIGN.md §2)"
+        "excitation: eq. 40 read as prescribed motor angles q_a,k = 0.5 sin(2π f_k t), f = 3, 2.25, 3.6 Hz (docs/design.md §2)"
     );
     let _ = writeln!(
         report,
@@ -611,7 +611,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         "gravity_off": qs_part("gravity off", qs_off),
     });
 
-    // The closed-loop sensor (issue 9): arrangements A/B/C from real joint readings.
+    // The closed-loop sensor: arrangements A/B/C from real joint readings.
     let _ = writeln!(
         report,
         "\nClosed-loop sensor (flexkin::closed_loop): loop closure eq. 41 with pinned-pinned link modes, \
@@ -919,7 +919,7 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
         "settings": {
             "options": opts,
             "reference": paper_rec.metadata,
-            "excitation": "eq. 40 read as q_a,k = 0.5 sin(2π f_k t), f = 3, 2.25, 3.6 Hz (DESIGN.md §2)",
+            "excitation": "eq. 40 read as q_a,k = 0.5 sin(2π f_k t), f = 3, 2.25, 3.6 Hz (docs/design.md §2)",
             "estimator": {"model": paper_model, "gain_m_per_rad": headline.gain, "f1_hz": headline.f1_hz,
                            "input": "root-tangent tip slope recorded by the simulator (l{i}_tip_slope and its rate/acc)"},
         },

@@ -31,7 +31,7 @@ fn err(context: &str, e: impl core::fmt::Display) -> StudyError {
 }
 
 /// The link model an estimator is built from: FEM mesh, boundary conditions, lumped tip mass and
-/// the line the deformation is described from (DESIGN.md §4, §6).
+/// the line the deformation is described from (docs/design.md §4, §6).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LinkModelChoice {
     /// Short label used in tables, e.g. `clamped-free` or `pinned-pinned + tip mass`.
@@ -112,7 +112,7 @@ pub fn design(link: &LinkSpec, choice: &LinkModelChoice) -> Result<DesignedGain,
     })
 }
 
-/// One link's sensor input and truth, as recorded (root-tangent base frame, DESIGN.md §4).
+/// One link's sensor input and truth, as recorded (root-tangent base frame, docs/design.md §4).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinkSeries {
     /// Tip slope θ (rad), its rate (rad/s) and acceleration (rad/s²): the sensor input.
@@ -145,7 +145,7 @@ pub fn link_series(rec: &Record, prefix: &str) -> Result<LinkSeries, StudyError>
     })
 }
 
-/// Errors of one link's tip deflection, rate and acceleration estimates (DESIGN.md §5).
+/// Errors of one link's tip deflection, rate and acceleration estimates (docs/design.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct LinkErrors {
     /// Tip deflection, m.
@@ -186,7 +186,7 @@ pub fn fitted_gain(series: &LinkSeries) -> f64 {
 }
 
 /// TCP coordinates (x, y, z series, m, world frame) from the motor angles and per-link tip
-/// deflections through the closed-form flexible DKP (paper eq. 42, DESIGN.md §3).
+/// deflections through the closed-form flexible DKP (paper eq. 42, docs/design.md §3).
 pub fn tcp_from_deflections(
     kin: &Kinematics,
     motors: &[Vec<f64>; 3],

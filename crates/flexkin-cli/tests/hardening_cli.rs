@@ -1,4 +1,4 @@
-//! Regressions of issue 15 at the command line: element counts that panicked (exit 101),
+//! Regressions found by a bad-input probe at the command line: element counts that panicked (exit 101),
 //! aborted (exit 134) or gave a wrong frequency; `reproduce` durations too short for its
 //! metrics; `--stem` escaping `--out`; an i/o error without its path. Every bad input must exit
 //! with status 1 and a message, before any work.

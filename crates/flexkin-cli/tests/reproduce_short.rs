@@ -1,4 +1,4 @@
-//! A short-horizon `reproduce` checks the pipeline end to end (issue 7, point 4): every section
+//! A short-horizon `reproduce` checks the pipeline end to end: every section
 //! of the summary is present and consistent with the files written beside it — not fixed numbers.
 //!
 //! Independent checks on what the numbers must satisfy whatever the reference does:

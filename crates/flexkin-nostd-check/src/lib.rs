@@ -1,7 +1,7 @@
-//! `#![no_std]` build check for flexkin's online path (issue 3 point 6): a C-callable control-loop
+//! `#![no_std]` build check for flexkin's online path: a C-callable control-loop
 //! step that reads an encoder count, differentiates it and runs the virtual sensor, with no heap
 //! and no `std`; and the Delta robot's flexible direct kinematics from three tip-slope readings
-//! (issue 4 point 6); and the closed-loop sensor of arrangement B (issue 9) from platform and
+//!; and the closed-loop sensor of arrangement B from platform and
 //! elbow encoder readings. Gains are stored numbers, as on a motion controller without the FEM
 //! code.
 #![no_std]
@@ -11,7 +11,7 @@ use flexkin::delta::DeltaGeometry;
 use flexkin::encoder::{ModalKalman, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, TipSensor};
 
-/// Tip-deflection gain of the platen (DESIGN.md §3, 3 elements, clamped-free), m/rad.
+/// Tip-deflection gain of the platen (docs/design.md §3, 3 elements, clamped-free), m/rad.
 const TIP_GAIN: f64 = 0.290_59;
 
 /// Per-link state of the controller: differentiator and full nodal estimator (3 elements).
@@ -23,7 +23,7 @@ pub struct LinkState {
     tip: TipSensor,
 }
 
-/// Platen f1, f2 (DESIGN.md §3, 3-element FEM), rad/s.
+/// Platen f1, f2 (docs/design.md §3, 3-element FEM), rad/s.
 const OMEGA: [f64; 2] = [96.885, 609.10];
 
 /// Output of one step: tip deflection (m), its rate (m/s) and acceleration (m/s²); `ok = 0` when

@@ -35,7 +35,7 @@ pub(crate) fn modal_err(context: &str, e: &ModalError) -> PyErr {
     err(kind, format!("{context}: {e}"))
 }
 
-/// The reference line a mode shape is described from (DESIGN.md §4, §6).
+/// The reference line a mode shape is described from (docs/design.md §4, §6).
 pub(crate) fn reference_line(name: &str) -> PyResult<ReferenceLine> {
     match name.replace('_', "-").as_str() {
         "undeformed" => Ok(ReferenceLine::Undeformed),

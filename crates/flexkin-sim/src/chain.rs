@@ -1,9 +1,9 @@
 //! The segmented compliant link: rigid segments joined by revolute joints about the bending axis
-//! (local y) carrying rapier's implicit passive joint springs, with DESIGN.md §7's mid-point
+//! (local y) carrying rapier's implicit passive joint springs, with docs/design.md §7's mid-point
 //! lumping — `N` springs at `x = (j − ½) l`, `l = l_T / N`, stiffness `k = EI / l`; the first half
 //! segment is rigid with the root, the last segment is half length.
 //!
-//! Link frame ("base frame", DESIGN.md §4): origin at the link root, x along the root tangent,
+//! Link frame ("base frame", docs/design.md §4): origin at the link root, x along the root tangent,
 //! z in the deformation plane, y the bending axis. Measured quantities follow the core crate's
 //! convention: the deflection `w` is the displacement along +z and the slope `θ` is the angle of
 //! the tangent from +x toward +z (`θ ≈ dw/dx`; as a rotation it is right-handed about −y). A
@@ -168,7 +168,7 @@ pub(crate) fn build_chain(
 }
 
 /// Zeroes every damping entry of the multibody holding `any_joint` (rapier's default 0.1 N m s
-/// per angular DOF, DESIGN.md §7).
+/// per angular DOF, docs/design.md §7).
 pub(crate) fn zero_multibody_damping(world: &mut PhysicsWorld, any_joint: MultibodyJointHandle) {
     if let Some((mb, _)) = world.multibody_joints.get_mut(any_joint) {
         mb.damping_mut().fill(0.0);
@@ -211,7 +211,7 @@ pub(crate) fn chain_state(world: &PhysicsWorld, chain: &ChainHandles) -> (Vec<f6
         .unzip()
 }
 
-/// Link quantities at the FEM nodes `x_j = j l_T / n`, j = 0..=n (DESIGN.md §4), with their
+/// Link quantities at the FEM nodes `x_j = j l_T / n`, j = 0..=n (docs/design.md §4), with their
 /// exact time derivatives from the joint rates.
 #[derive(Clone, Debug, Default)]
 pub struct NodeQuantities {

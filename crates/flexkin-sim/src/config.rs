@@ -19,7 +19,7 @@ pub enum Config {
     Cantilever(CantileverConfig),
     /// A link clamped radially to a hub turning with a prescribed angle (paper Fig. 2 setting).
     Hub(HubConfig),
-    /// The flexible Delta robot of DESIGN.md §3 with prescribed motor angles.
+    /// The flexible Delta robot of docs/design.md §3 with prescribed motor angles.
     Delta(DeltaConfig),
 }
 
@@ -123,7 +123,7 @@ pub struct Numerics {
 pub struct CantileverConfig {
     /// The link.
     pub link: LinkSpec,
-    /// Number `N` of springs (mid-point lumping, DESIGN.md §7).
+    /// Number `N` of springs (mid-point lumping, docs/design.md §7).
     pub segments: usize,
     /// Simulated time in s.
     pub duration: f64,
@@ -243,7 +243,7 @@ impl Default for HubConfig {
     }
 }
 
-/// A prescribed motor angle `q_a(t)` in rad (DESIGN.md §3: right-hand about the arm's y axis,
+/// A prescribed motor angle `q_a(t)` in rad (docs/design.md §3: right-hand about the arm's y axis,
 /// positive moves the elbow down; 0 = upper arm horizontal).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
@@ -314,7 +314,7 @@ impl MotorProfile {
     }
 }
 
-/// Geometry and rigid-body inertia of the Delta (DESIGN.md §3, paper Table 1).
+/// Geometry and rigid-body inertia of the Delta (docs/design.md §3, paper Table 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DeltaGeometry {
@@ -358,7 +358,7 @@ impl Default for DeltaGeometry {
     }
 }
 
-/// The flexible Delta robot (DESIGN.md §3): three arms at β = 0, 2π/3, 4π/3, motor angles
+/// The flexible Delta robot (docs/design.md §3): three arms at β = 0, 2π/3, 4π/3, motor angles
 /// prescribed exactly, each lower link a segmented compliant chain, the platform a free rigid
 /// body joined to each link tip by a universal joint (revolute about the link's z in the arm's
 /// multibody, then an impulse revolute about the arm's y axis), so that a rigid robot's platform
@@ -420,7 +420,7 @@ pub enum DeltaBackend {
     Reduced,
 }
 
-/// The paper's excitation (DESIGN.md §2, eq. 40 reading): `q_a,k(t) = 0.5 sin(2π f_k t)` rad,
+/// The paper's excitation (docs/design.md §2, eq. 40 reading): `q_a,k(t) = 0.5 sin(2π f_k t)` rad,
 /// f = 3, 2.25, 3.6 Hz.
 pub fn paper_motors() -> [MotorProfile; 3] {
     let m = |f: f64| MotorProfile::Sine {
@@ -476,7 +476,7 @@ numerics_view!(HubConfig);
 numerics_view!(DeltaConfig);
 
 impl Config {
-    /// The paper preset: the Delta of DESIGN.md §3 under the eq. 40 excitation, 0–5 s, default
+    /// The paper preset: the Delta of docs/design.md §3 under the eq. 40 excitation, 0–5 s, default
     /// numerics.
     pub fn paper() -> Self {
         Config::Delta(DeltaConfig::default())

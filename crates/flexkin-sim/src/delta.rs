@@ -1,10 +1,10 @@
-//! The flexible Delta robot (DESIGN.md §3) in rapier: one multibody per arm — fixed base →
+//! The flexible Delta robot (docs/design.md §3) in rapier: one multibody per arm — fixed base →
 //! upper arm (kinematic revolute about the arm's y: the prescribed motor angle `q_a`) → elbow
 //! cross (revolute about y: `q_na`) → link root half segment (revolute about z: `α`) → the
 //! segmented compliant link → platform-joint cross (revolute about the link's z) — and the
 //! platform, a free rigid body, joined to each platform-joint cross by an impulse revolute
 //! joint about the arm's y axis. A rigid robot's platform then only translates; with bending
-//! links it may tilt, and its rotation is recorded, never suppressed (DESIGN.md §6).
+//! links it may tilt, and its rotation is recorded, never suppressed (docs/design.md §6).
 //!
 //! The motors are driven by [`crate::drive::PrescribedJoint`]: the motor angle is exact to
 //! round-off and its acceleration loads every body of the arm (the upper arm, the crosses and

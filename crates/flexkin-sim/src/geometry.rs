@@ -1,6 +1,6 @@
 //! Rigid Delta kinematics computed independently of the core crate (used for the initial pose,
 //! for consistent initial velocities and as the rigid reference in tests): elbow positions, the
-//! three-sphere intersection and the passive angles of DESIGN.md §3.
+//! three-sphere intersection and the passive angles of docs/design.md §3.
 //!
 //! Frames: world z up, base centre at the origin; arm i at `β_i = 2π i / 3`;
 //! `T_0^{i4} = Rz(β_i) Ry(q_a,i) Ry(q_na,i) Rz(α_i)` with `Ry(q) = [[c,0,s],[0,1,0],[−s,0,c]]`

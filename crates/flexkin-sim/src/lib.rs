@@ -10,7 +10,7 @@
 //! | [`output`] | CSV + JSON writing, atomic |
 //! | [`validation`] | the d'Alembert quasi-static check of the Delta's dynamics, zero-phase low-pass |
 //!
-//! Modelling (DESIGN.md §7): each link is `N` rigid segments joined by revolute joints about the
+//! Modelling (docs/design.md §7): each link is `N` rigid segments joined by revolute joints about the
 //! bending axis carrying rapier's implicit joint springs `k = EI / l`; rapier's default joint
 //! damping is zeroed and replaced by stiffness-proportional damping `c = β k` with
 //! `β = 2 ζ_1 / ω_1,cf`, so every mode of the chain gets `ζ = β ω / 2` (mode 1 of the clamped-free

@@ -2,7 +2,7 @@
 //!
 //! World frame: link root at `(r, 0, 0)` (r = 0 for the cantilever, `hub_radius` for the hub),
 //! link along +x, bending in the x–z plane (spring axes along y), gravity along −z. The base
-//! frame of DESIGN.md §4 is the clamp (cantilever: world; hub: the hub frame, i.e. world rotated
+//! frame of docs/design.md §4 is the clamp (cantilever: world; hub: the hub frame, i.e. world rotated
 //! by the hub angle about y). The tip-slope encoder reads the tip slope relative to the clamp.
 //!
 //! The hub-driven link has two formulations of the same dynamics ([`HubDrive`]):

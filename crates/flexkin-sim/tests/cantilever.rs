@@ -1,4 +1,4 @@
-//! Acceptance 1 and 2 of issue 5: the clamped cantilever against Euler–Bernoulli theory.
+//! the clamped cantilever against Euler–Bernoulli theory.
 mod common;
 
 use flexkin_sim::{CantileverConfig, Config, simulate};

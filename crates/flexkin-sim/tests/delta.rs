@@ -29,7 +29,7 @@ fn paper_preset_short_horizon_closes_loops_and_follows_the_motors() {
     let p0 = kin.forward([0.0; 3]).unwrap();
     assert!((r.get("tcp_z").unwrap()[0] - p0.z).abs() < 1e-12);
     // TCP vs rigid kinematics from the recorded motor angles: the difference is the flexible
-    // effect (second order in δ) plus the platform tilt (DESIGN.md §6) times the platform radius
+    // effect (second order in δ) plus the platform tilt (docs/design.md §6) times the platform radius
     let mut worst: f64 = 0.0;
     for k in 0..r.len() {
         let q = [1, 2, 3].map(|i| r.get(&format!("l{i}_motor_angle")).unwrap()[k]);

@@ -1,4 +1,4 @@
-//! Regressions of issue 15 in the simulator crate: the work and memory a config may ask for are
+//! Regressions found by a bad-input probe in the simulator crate: the work and memory a config may ask for are
 //! capped (nodes = 1e6 was accepted and aborted on allocation; substeps = 1e9 ran for minutes
 //! without a progress call), the CSV/JSON pair is verifiable, temporary names are unique, stems
 //! are plain file names and i/o errors name their path.

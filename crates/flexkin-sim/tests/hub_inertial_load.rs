@@ -9,7 +9,7 @@
 //! `w_tip(t) = ρA α(t) (R L⁴/8 + 11 L⁵/120) / EI`. For a slow hub, f = 0.25 Hz = f1/60, the
 //! dynamic amplification is 1 + (f/f1)² ≈ 1.0003 and the free vibration left by the start is
 //! ~f/f1 ≈ 1.6 % of the quasi-static amplitude; the chain's discretisation error at N = 12 is
-//! ≈ 0.4 % (DESIGN.md §7). Centrifugal stiffening is (ω/ω1)² < 1e-4. Tolerance: 4 % of the peak.
+//! ≈ 0.4 % (docs/design.md §7). Centrifugal stiffening is (ω/ω1)² < 1e-4. Tolerance: 4 % of the peak.
 
 use flexkin_sim::{Config, HubConfig, HubDrive, simulate};
 

@@ -1,12 +1,12 @@
 //! The closed-loop virtual sensor: the Delta's loop-closure equations (eq. 41) with each flexible
 //! link described by pinned-pinned modes, solved online for everything a real robot does not
 //! measure — passive joint angles, mode amplitudes and the platform's full pose, tilt included —
-//! from the joint angles it does measure (DESIGN.md §4 "What an encoder can actually read", §6).
+//! from the joint angles it does measure (docs/design.md §4 "What an encoder can actually read", §6).
 //!
 //! # Why not the paper's constant gain alone
 //!
 //! In the closed loop the link root is pinned (the elbow turns about the bending axis) and the
-//! platform holds the tip (DESIGN.md §6), so the link's deformation is a pinned-pinned shape seen
+//! platform holds the tip (docs/design.md §6), so the link's deformation is a pinned-pinned shape seen
 //! from wherever the sensor sits; and an encoder reads a *joint* angle, which also moves with the
 //! link's rigid rotation and with the platform's tilt. This module therefore keeps the paper's
 //! idea — a few constant mode shapes, amplitudes fixed by the encoder readings — but instead of a
@@ -46,7 +46,7 @@
 //! # Frames, units and signs
 //!
 //! World frame as in [`crate::delta`]. Tip deflection `δ_i = Z` (m) along the link's root-tangent
-//! frame `+z` (`T_0^{i4}` from the *actual* passive angles, DESIGN.md §4), tip slope `θ_i` (rad)
+//! frame `+z` (`T_0^{i4}` from the *actual* passive angles, docs/design.md §4), tip slope `θ_i` (rad)
 //! the tip tangent's angle from the root tangent toward `+z`, exactly the simulator's
 //! `l{i}_tip_deflection` and `l{i}_tip_slope`. TCP `p` (m) is the platform centre; `ρ` (rad) the
 //! platform's rotation vector in the world frame (zero for a rigid robot).
@@ -211,7 +211,7 @@ impl From<DeltaError> for LoopError {
 /// The deformation model of one lower link: `K` shapes of the tangent angle relative to the root
 /// tangent, `θ(x) = Σ_k a_k ψ_k(x)`, with amplitudes `a_k` (m).
 ///
-/// [`LinkShape::pinned_pinned`] gives the exact pinned-pinned modes (DESIGN.md §6: the elbow turns
+/// [`LinkShape::pinned_pinned`] gives the exact pinned-pinned modes (docs/design.md §6: the elbow turns
 /// about the bending axis and the platform holds the tip; a tip mass on a pinned tip does not
 /// change them): in the chord frame `w_c = Σ a_k sin(kπx/L)`, so `a_k` is the chord-frame
 /// amplitude of mode `k` and, seen from the root tangent,
@@ -436,7 +436,7 @@ impl<const K: usize> LinkShape<K> {
     }
 }
 
-/// Which joint angles the robot measures (DESIGN.md §4).
+/// Which joint angles the robot measures (docs/design.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Arrangement {
     /// (A) one encoder per link at the platform joint, reading `φ_i` about the arm's `y`

@@ -1,9 +1,9 @@
-//! Delta robot kinematics, rigid and flexible (paper §3, eq. 33–34, 41–42; DESIGN.md §3).
+//! Delta robot kinematics, rigid and flexible (paper §3, eq. 33–34, 41–42; docs/design.md §3).
 //!
 //! `no_std` and allocation-free: every function works on fixed-size nalgebra types and returns a
 //! typed [`DeltaError`] instead of a NaN.
 //!
-//! # Frames and conventions (DESIGN.md §3)
+//! # Frames and conventions (docs/design.md §3)
 //!
 //! - World frame: base centre at the origin, `z` up. Arm `i` (0, 1, 2) lies in the vertical plane
 //!   at angle `β_i` about `z`; its *arm frame* is `Rz(β_i)` (`x` radially outward, `y` along the
@@ -12,7 +12,7 @@
 //! - Upper arm: `Rz(β_i) Ry(q_a,i) [L, 0, 0]`, with `Ry(q) = [[c,0,s],[0,1,0],[−s,0,c]]`, so the
 //!   elbow is at `Rz(β_i) [a + L cos q_a, 0, −L sin q_a]`: a **positive motor angle moves the elbow
 //!   down**; `q_a = 0` is the upper arm horizontal.
-//! - Lower link frame (the link's *base frame*, DESIGN.md §4):
+//! - Lower link frame (the link's *base frame*, docs/design.md §4):
 //!   `T_0^{i4} = Rz(β_i) Ry(q_a,i) Ry(q_na,i) Rz(α_i)`; `q_na` is the passive elbow angle about the
 //!   same axis as the motor, `α` the passive angle about the link frame's `z`.
 //! - Flexible link end (eq. 42): `elbow_i + T_0^{i4} [l_T, 0, δ_i]ᵀ`, where **`δ_i` is the tip
@@ -22,7 +22,7 @@
 //!   translates and the TCP is its centre `p` (m, world frame).
 //!
 //! Because `q_na` and `α` are free, the flexible loop closure is the rigid three-sphere problem
-//! with effective lower-arm length `√(l_T² + δ_i²)` (DESIGN.md §3); [`DeltaGeometry::forward_flex`]
+//! with effective lower-arm length `√(l_T² + δ_i²)` (docs/design.md §3); [`DeltaGeometry::forward_flex`]
 //! uses that closed form and [`DeltaGeometry::forward_flex_newton`] solves the nine loop-closure
 //! equations (eq. 41) directly.
 //!
@@ -800,7 +800,7 @@ impl DeltaGeometry {
 
     /// Elbow positions, platform joint positions and unit chord vectors (elbow → platform joint)
     /// for motor angles `q` (rad) and TCP `p` (m), world frame. The simulator and the sensing
-    /// arrangements of DESIGN.md §4 use them (the chord is the rigid link line).
+    /// arrangements of docs/design.md §4 use them (the chord is the rigid link line).
     pub fn link_chords(&self, q: [f64; 3], p: &Vector3<f64>) -> Result<LinkChords, DeltaError> {
         check_finite(&q, "q")?;
         check_finite(p.as_slice(), "p")?;

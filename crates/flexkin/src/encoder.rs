@@ -1,5 +1,5 @@
 //! Encoder quantisation model, an online differentiator from counts, and encoder-resolution
-//! requirements — the "real sensing" questions the paper leaves open (paper §4, DESIGN.md §6).
+//! requirements — the "real sensing" questions the paper leaves open (paper §4, docs/design.md §6).
 //!
 //! Everything here is `no_std` and allocation-free.
 //!
@@ -29,7 +29,7 @@
 //!
 //! # Differentiator accuracy
 //! Measured by the test `tests/encoder_accuracy.rs` on the tip slope
-//! `θ(t) = 1e-2 sin(2π·15.4 t) + 1e-3 sin(2π·96.6 t + 0.7)` rad (the platen's f1, f2; DESIGN.md
+//! `θ(t) = 1e-2 sin(2π·15.4 t) + 1e-3 sin(2π·96.6 t + 0.7)` rad (the platen's f1, f2; docs/design.md
 //! §2), 1 s, quantised by rounding, noiseless encoder. Errors are against the analytic derivatives
 //! at the estimate's time stamp (newest sample minus [`SavitzkyGolay::delay`]), so they measure
 //! accuracy, not delay. "(bound)" is the derived worst case `bias + (q/2)‖c‖₁` (bias from the

@@ -24,10 +24,10 @@
 //!
 //! DOF layout (crate docs): for node `j` (0 = root) entry `2j` is the deflection `w_j` in m along
 //! the link frame's +z, entry `2j + 1` the slope `θ_j = dw/dx` in rad, both relative to the
-//! link's base frame (DESIGN.md §4). The tip deflection `δ = w_n` is entry `D − 2`, the tip slope
+//! link's base frame (docs/design.md §4). The tip deflection `δ = w_n` is entry `D − 2`, the tip slope
 //! `θ_n` entry `D − 1`.
 //!
-//! **Input, in terms of what a robot measures (DESIGN.md §4).** The gains map whatever quantities
+//! **Input, in terms of what a robot measures (docs/design.md §4).** The gains map whatever quantities
 //! they were designed for, in the frame of the modal model. With clamped-free modes that frame is
 //! the link's root tangent, so a `Measurement::Slope { node: n }` input is the tip slope relative
 //! to the root tangent: with encoders at both link ends, the platform-joint reading minus the
@@ -35,7 +35,7 @@
 //! encoder minus its rigid prediction gives the tip slope relative to the chord instead, which
 //! needs gains from a model in that description (`ModalModel::relative_to(ReferenceLine::Chord)`;
 //! relative to the chord the tip deflection is 0 by definition) or from another
-//! boundary-condition set (DESIGN.md §6); this module does not guess which one the caller has.
+//! boundary-condition set (docs/design.md §6); this module does not guess which one the caller has.
 
 use core::fmt;
 
@@ -89,7 +89,7 @@ impl core::error::Error for EstimatorError {}
 /// The paper's virtual sensor in its cheapest form (`r = k = 1`, tip-slope input): the tip
 /// deflection `δ = g · θ_tip`, with the same gain for rate and acceleration (paper eq. 3–4).
 ///
-/// `g` (m/rad) is `X_1[tip deflection] / X_1[tip slope]`; for the platen of DESIGN.md §3,
+/// `g` (m/rad) is `X_1[tip deflection] / X_1[tip slope]`; for the platen of docs/design.md §3,
 /// clamped-free, 3 elements, `g ≈ 0.29059 m/rad ≈ 0.7265 L`. Positive `θ_tip` (tangent turning
 /// toward +z) gives positive `δ` (along the base frame's +z) for clamped-free modes.
 ///
@@ -329,7 +329,7 @@ pub enum Measurement {
         node: usize,
     },
     /// Deflection `w(x)` (m) at any point, Hermite-interpolated from the element's nodal DOFs
-    /// (paper eq. 7–8, DESIGN.md §2 corrected φ2, φ4), e.g. a laser or capacitive probe.
+    /// (paper eq. 7–8, docs/design.md §2 corrected φ2, φ4), e.g. a laser or capacitive probe.
     DeflectionAt {
         /// Position along the link in m, within `[x_0, x_n]`.
         x: f64,
@@ -476,7 +476,7 @@ pub const MIN_MODE_VISIBILITY: f64 = 1e-3;
 pub const MAX_CONDITION: f64 = 1e6;
 
 /// Hermite shape functions `[φ, φ', φ'']` of an element of length `l` at local coordinate `s`
-/// (the FEM module's, paper eq. 8 with DESIGN.md §2's corrected φ2, φ4).
+/// (the FEM module's, paper eq. 8 with docs/design.md §2's corrected φ2, φ4).
 #[cfg(feature = "std")]
 fn hermite(s: f64, l: f64) -> [[f64; 4]; 3] {
     let (phi, dphi, ddphi) = crate::fem::hermite_shape(s, l);

@@ -1,4 +1,4 @@
-//! Euler–Bernoulli finite-element model of a flexible link (paper §2.2, DESIGN.md §2).
+//! Euler–Bernoulli finite-element model of a flexible link (paper §2.2, docs/design.md §2).
 //!
 //! A link is a chain of `n ≥ 1` two-node Hermite beam elements, each with its own length and
 //! section, plus optional lumped point masses / rotary inertias and springs to ground at any node,
@@ -10,7 +10,7 @@
 //! are symmetric banded with half-bandwidth 3, which the modal solvers exploit: they are stored as
 //! [`SymBand`].
 //!
-//! The element matrices follow DESIGN.md §2, which corrects the paper: the Hermite functions of
+//! The element matrices follow docs/design.md §2, which corrects the paper: the Hermite functions of
 //! eq. 8 are `φ2 = x − 2x²/l + x³/l²`, `φ4 = −x²/l + x³/l²`; the consistent mass (eq. 16) is scaled
 //! by `ρA·l/420` and the stiffness (eq. 21–23, 36) by `E I / l³`, with `l` the *element* length.
 
@@ -235,7 +235,7 @@ impl Section {
 }
 
 /// Element stiffness matrix of a Hermite beam element of length `l` (m) and bending stiffness
-/// `ei` (N m²), DOF order `(w_0, θ_0, w_1, θ_1)` (paper eq. 21–23; DESIGN.md §2: scale `EI/l³`).
+/// `ei` (N m²), DOF order `(w_0, θ_0, w_1, θ_1)` (paper eq. 21–23; docs/design.md §2: scale `EI/l³`).
 pub fn element_stiffness(ei: f64, l: f64) -> [[f64; 4]; 4] {
     let c = ei / (l * l * l);
     let (l2, l1) = (l * l, l);
@@ -248,7 +248,7 @@ pub fn element_stiffness(ei: f64, l: f64) -> [[f64; 4]; 4] {
 }
 
 /// Consistent element mass matrix of a Hermite beam element of length `l` (m) and mass per unit
-/// length `rho_a` (kg/m), DOF order `(w_0, θ_0, w_1, θ_1)` (paper eq. 16; DESIGN.md §2: scale
+/// length `rho_a` (kg/m), DOF order `(w_0, θ_0, w_1, θ_1)` (paper eq. 16; docs/design.md §2: scale
 /// `ρA·l/420`).
 pub fn element_mass(rho_a: f64, l: f64) -> [[f64; 4]; 4] {
     let c = rho_a * l / 420.0;
@@ -262,7 +262,7 @@ pub fn element_mass(rho_a: f64, l: f64) -> [[f64; 4]; 4] {
 }
 
 /// Hermite cubic shape functions of an element of length `l` (paper eq. 8 as corrected in
-/// DESIGN.md §2) at local coordinate `s ∈ [0, l]` from the element's first node: returns
+/// docs/design.md §2) at local coordinate `s ∈ [0, l]` from the element's first node: returns
 /// `(φ, dφ/dx, d²φ/dx²)`, each for DOFs `(w_0, θ_0, w_1, θ_1)`, so that
 /// `w(s) = Σ φ_a(s) q_a` (m), `w' = Σ φ'_a q_a` (rad), `w'' = Σ φ''_a q_a` (1/m).
 pub fn hermite_shape(s: f64, l: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
@@ -688,7 +688,7 @@ impl Link {
     }
 
     /// Global stiffness matrix over all nodal DOFs (elements plus springs to ground), N/m, N/rad,
-    /// N m/rad entries, assembled from [`element_stiffness`] (never hand-typed, DESIGN.md §2).
+    /// N m/rad entries, assembled from [`element_stiffness`] (never hand-typed, docs/design.md §2).
     pub fn stiffness(&self) -> SymBand {
         let mut k = SymBand::zeros(self.n_dofs());
         for (e, el) in self.elements.iter().enumerate() {

@@ -1,7 +1,7 @@
 //! # flexkin — kinematic virtual sensor for flexible links
 //!
 //! Implements (and extends) Bengoa et al., *Virtual Sensor for Kinematic Estimation of Flexible
-//! Links in Parallel Robots*, Sensors 2017, 17, 1934. `DESIGN.md` (shared with the project) fixes
+//! Links in Parallel Robots*, Sensors 2017, 17, 1934. `docs/design.md` (shared with the project) fixes
 //! the paper's misprints and defines every quantity; this crate follows it.
 //!
 //! | module | what it holds | `no_std` |

@@ -1,7 +1,7 @@
 //! Modal analysis of a link: the generalised symmetric-definite eigenproblem `K X = ω² M X`
 //! (paper eq. 24–31, 39) on the free DOFs of a [`Link`], returned as a [`ModalModel`].
 //!
-//! Two solvers, one method of reduction (DESIGN.md §2 and issue 2):
+//! Two solvers, one method of reduction (docs/design.md §2):
 //!
 //! * Both factor the **shifted stiffness** `A = K + σM = L D Lᵀ` (banded, `O(n)`), never `M`: the
 //!   usual `M`-Cholesky reduction works with `L_M⁻¹ K L_M⁻ᵀ`, whose spectrum spans ~n⁴ and whose
@@ -109,7 +109,7 @@ impl ModalModel {
         self.shapes[k][2 * j + 1]
     }
 
-    /// The same modes described relative to another reference line (DESIGN.md §4, §6).
+    /// The same modes described relative to another reference line (docs/design.md §4, §6).
     ///
     /// A mode shape is computed in the link's *undeformed* frame; what a sensor sees, and what the
     /// Delta's kinematics need, is the deformation relative to a line attached to the deformed
@@ -155,7 +155,7 @@ impl ModalModel {
     }
 }
 
-/// The line a link's deformation is measured from (DESIGN.md §4).
+/// The line a link's deformation is measured from (docs/design.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReferenceLine {
     /// The undeformed link axis of the FEM model (the modal solution as computed).

@@ -1,4 +1,4 @@
-//! The closed-loop sensor as a controller uses it (issue 17): convergence that cannot stall,
+//! The closed-loop sensor as a controller uses it: convergence that cannot stall,
 //! the failure contract (typed error, state kept, hold-and-mark, recovery without `reset`),
 //! the conditioning estimate against an independent SVD, encoder faults injected into a run,
 //! and property tests over random consistent and inconsistent readings.
@@ -380,7 +380,7 @@ fn fastest(cycles: &[Cycle], channel: Reading, link: usize, from: usize, to: usi
         .unwrap()
 }
 
-/// Acceptance (issue 17): detected at the fault's first sample or the next — for B with the
+/// Acceptance: detected at the fault's first sample or the next — for B with the
 /// faulty channel named — and, from 10 ms after the fault ends on, back within 1.5× the
 /// fault-free error (and never held).
 fn check_fault<const K: usize>(arr: Arrangement, channel: Reading, fault: Fault, length: usize) {

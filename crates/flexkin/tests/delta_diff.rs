@@ -1,5 +1,5 @@
 //! Velocity and acceleration kinematics against finite differences of the closed-form FK
-//! (issue 4, acceptance 4), and the singularity measure against a hand derivation.
+//!, and the singularity measure against a hand derivation.
 #![allow(clippy::needless_range_loop)] // index loops over the three arms
 
 use std::f64::consts::PI;
@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use flexkin::delta::{DeltaGeometry, DeltaPose};
 use nalgebra::Vector3;
 
-/// A smooth test motion: the paper's excitation (DESIGN.md §2 reading of eq. 40) for the motors
+/// A smooth test motion: the paper's excitation (docs/design.md §2 reading of eq. 40) for the motors
 /// and 2–15 mm deflections at other frequencies. Returns (value, first, second derivative).
 fn motion(t: f64) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
     let f = [3.0, 2.25, 3.6];

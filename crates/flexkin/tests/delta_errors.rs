@@ -1,4 +1,4 @@
-//! Typed errors of the Delta kinematics (issue 4, acceptance 5): invalid geometry, non-finite
+//! Typed errors of the Delta kinematics: invalid geometry, non-finite
 //! inputs, unreachable poses at the workspace boundary, no intersection, and singularities at
 //! configurations known to be singular.
 #![allow(clippy::needless_range_loop)] // index loops over the three arms

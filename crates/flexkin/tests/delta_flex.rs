@@ -1,5 +1,5 @@
 //! Flexible direct kinematics (paper eq. 41–42): the closed form against the Newton solve of the
-//! nine loop-closure equations, and against hand derivations (issue 4, acceptance 3).
+//! nine loop-closure equations, and against hand derivations.
 #![allow(clippy::needless_range_loop)] // index loops over the three arms
 
 use flexkin::delta::{DeltaGeometry, NewtonOptions, PassiveAngles};
@@ -24,7 +24,7 @@ fn compare(g: &DeltaGeometry, q: [f64; 3], d: [f64; 3]) -> (f64, f64) {
 
 /// δ = 5 mm on every link at home, by hand: the effective link length is
 /// √(0.4² + 0.005²) and the TCP drops to z = −√(0.4² + 0.005² − 0.21²) = −√0.115925,
-/// 36.7 µm below the rigid home (DESIGN.md §3: second order in δ).
+/// 36.7 µm below the rigid home (docs/design.md §3: second order in δ).
 #[test]
 fn home_with_equal_deflections_by_hand() {
     let g = DeltaGeometry::paper();

@@ -1,4 +1,4 @@
-//! Rigid Delta kinematics against hand-derived truth and round trips (issue 4, acceptance 1–2).
+//! Rigid Delta kinematics against hand-derived truth and round trips.
 #![allow(clippy::needless_range_loop)] // index loops over the three arms
 
 use std::f64::consts::PI;
@@ -7,7 +7,7 @@ use flexkin::delta::{DeltaGeometry, IkBranch};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
-/// Motor angles of the paper's excitation (eq. 40 as read in DESIGN.md §2):
+/// Motor angles of the paper's excitation (eq. 40 as read in docs/design.md §2):
 /// `q_a,k(t) = 0.5 sin(2π f_k t)`, f = 3, 2.25, 3.6 Hz.
 fn excitation(t: f64) -> [f64; 3] {
     let f = [3.0, 2.25, 3.6];
@@ -81,7 +81,7 @@ fn threefold_symmetry() {
     assert!((pr - rot).norm() < 1e-15, "{pr:?} vs {rot:?}");
 }
 
-/// The excitation's TCP range is the one DESIGN.md §2 quotes (≈0.29, 0.28, 0.13 m).
+/// The excitation's TCP range is the one docs/design.md §2 quotes (≈0.29, 0.28, 0.13 m).
 #[test]
 fn excitation_tcp_range() {
     let g = DeltaGeometry::paper();

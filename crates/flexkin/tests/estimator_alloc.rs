@@ -111,7 +111,7 @@ fn closed_loop_cycle_allocates_nothing() {
             x.tip_slope[i] = 0.02 * (270.0 * t + i as f64).sin();
         }
         if (100..104).contains(&k) {
-            // The failure path too (issue 17): a garbage reading refused and held.
+            // The failure path too: a garbage reading refused and held.
             x.tip_slope[1] += 0.5;
         }
         let (e, _) = s

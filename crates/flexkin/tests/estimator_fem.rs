@@ -85,7 +85,7 @@ fn strain_row_matches_fem_interpolation() {
 }
 
 /// Mesh refinement: the tip gain converges to the continuous beam's 0.7265 L; with a third of
-/// the platform mass on the tip (DESIGN.md §6) it moves toward the static 2/3 L.
+/// the platform mass on the tip (docs/design.md §6) it moves toward the static 2/3 L.
 #[test]
 fn tip_gain_convergence_and_tip_mass() {
     let exact = analytic_mode1_ratio(L);
@@ -110,7 +110,7 @@ fn tip_gain_convergence_and_tip_mass() {
     assert!(gm < exact && gm > 2.0 / 3.0 * L);
 }
 
-/// Other descriptions (DESIGN.md §6): a pinned-pinned link seen from its root tangent has tip
+/// Other descriptions (docs/design.md §6): a pinned-pinned link seen from its root tangent has tip
 /// deflection / tip slope `L/2` for its first mode `sin(πx/L)` (analytic: `w̃(L) = −πA`,
 /// `θ̃(L) = −2πA/L`); seen from the chord, the tip lies on the reference line (gain 0).
 #[test]

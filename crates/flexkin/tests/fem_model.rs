@@ -263,7 +263,7 @@ fn interpolate_gives_deflection_slope_and_curvature_of_the_mesh_field() {
 
 #[test]
 fn sections_from_material_and_validation() {
-    // DESIGN §3: I = b h³/12 = 3.375e-11 m⁴, EI ≈ 2.396 N m², ρA ≈ 0.1233 kg/m.
+    // docs/design.md §3: I = b h³/12 = 3.375e-11 m⁴, EI ≈ 2.396 N m², ρA ≈ 0.1233 kg/m.
     let s = Section::rectangular(71e9, 2740.0, 0.015, 0.003).unwrap();
     assert!((s.ei() - 71e9 * 3.375e-11).abs() < 1e-12);
     assert!((s.rho_a() - 2740.0 * 0.015 * 0.003).abs() < 1e-15);

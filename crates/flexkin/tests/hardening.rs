@@ -1,4 +1,4 @@
-//! Regressions of issue 15 (bad-input probe) in the core crate: meshes too fine for the modal
+//! Regressions found by a bad-input probe in the core crate: meshes too fine for the modal
 //! solvers' verification, sizes that overflowed or exhausted memory, the direct singularity
 //! missed by the closed-form forward kinematics, passive angles of an unreachable TCP.
 

@@ -1,4 +1,4 @@
-//! Modal solvers against analytic Euler–Bernoulli beams (issue 2, acceptance 2–4).
+//! Modal solvers against analytic Euler–Bernoulli beams.
 //!
 //! Truth: `ω_n = (β_n L)² √(EI / (ρA L⁴))` with `β_n L` the roots of the textbook frequency
 //! equations (e.g. Blevins, *Formulas for Natural Frequency and Mode Shape*, Table 8-1),
@@ -89,7 +89,7 @@ fn flexible_rel_errors(m: &ModalModel, bc: &Boundary) -> [f64; 3] {
 
 #[test]
 fn paper_platen_three_elements() {
-    // DESIGN §3 / issue 2 acceptance 2: f1 = 15.420 Hz, f2 = 96.94 Hz (±0.01 %), mode-1 tip
+    // docs/design.md §3: f1 = 15.420 Hz, f2 = 96.94 Hz (±0.01 %), mode-1 tip
     // deflection / tip slope = 0.29059 m (±1e-5 m).
     let sec = Section::rectangular(71e9, 2740.0, 0.015, 0.003).unwrap();
     let l = Link::uniform(0.4, sec, 3, Boundary::ClampedFree).unwrap();
@@ -105,7 +105,7 @@ fn paper_platen_three_elements() {
 #[test]
 fn mode_one_sensor_ratio_converges_to_the_analytic_shape() {
     // Analytic clamped-free mode: w = cosh βx − cos βx − k (sinh βx − sin βx),
-    // k = (cosh βL + cos βL)/(sinh βL + sin βL); ratio w(L)/w'(L) ≈ 0.7265 L (DESIGN §2).
+    // k = (cosh βL + cos βL)/(sinh βL + sin βL); ratio w(L)/w'(L) ≈ 0.7265 L (docs/design.md §2).
     let b = beta_l(&Boundary::ClampedFree)[0] / LEN;
     let bl = b * LEN;
     let k = (bl.cosh() + bl.cos()) / (bl.sinh() + bl.sin());

@@ -1,4 +1,4 @@
-//! Invalid modal problems return typed errors, never a panic or NaN (issue 2, acceptance 7).
+//! Invalid modal problems return typed errors, never a panic or NaN.
 
 use flexkin::fem::{Boundary, Element, Link, Section};
 use flexkin::modal::{ModalError, solve_banded, solve_dense};

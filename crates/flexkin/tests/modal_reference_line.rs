@@ -1,4 +1,4 @@
-//! Mode shapes re-described relative to the root tangent or the chord (DESIGN.md §4, §6).
+//! Mode shapes re-described relative to the root tangent or the chord (docs/design.md §4, §6).
 //!
 //! Independent truth: the exact first pinned-pinned mode `w = A sin(πx/L)` has end slopes
 //! `θ(0) = Aπ/L`, `θ(L) = −Aπ/L`. Seen from its root tangent the tip deflection is

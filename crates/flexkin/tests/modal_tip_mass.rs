@@ -1,5 +1,5 @@
 //! Clamped-free beam with a tip mass `m_t` and tip rotary inertia `J` against the roots of its
-//! exact frequency equation (issue 2, acceptance 5).
+//! exact frequency equation.
 //!
 //! Derivation. Euler–Bernoulli, `EI w'''' = ρA ω² w`, `β⁴ = ρA ω² / EI`. The clamped root
 //! (`w(0) = w'(0) = 0`) leaves `w = A (cosh βx − cos βx) + B (sinh βx − sin βx)`. Hamilton's
@@ -133,7 +133,7 @@ fn tip_mass_and_rotary_inertia_match_the_exact_frequency_equation() {
 
 #[test]
 fn tip_mass_lowers_f1_and_changes_the_sensor_ratio() {
-    // DESIGN §6: a third of the platform (≈ 0.043 kg) on each link roughly halves f1, and the
+    // docs/design.md §6: a third of the platform (≈ 0.043 kg) on each link roughly halves f1, and the
     // mode-1 ratio tip deflection / tip slope moves towards the static-load value 2L/3.
     let sec = Section::rectangular(71e9, 2740.0, 0.015, 0.003).unwrap();
     let bare = Link::uniform(0.4, sec, 20, Boundary::ClampedFree).unwrap();

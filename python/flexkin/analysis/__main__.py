@@ -5,7 +5,7 @@ sensor from the run's link (default: the paper's 3-element clamped-free model), 
 deflections from the recorded tip slopes, computes the flexible DKP of a Delta run, and writes
 ``fig08_tcp_trajectory.png``, ``fig10_tip_deflection.png``, ``fig11_rate_acc_errors.png``,
 ``fig12_tcp_estimate.png``, ``fig13_tcp_error.png`` (TCP figures for Delta runs only) and
-``analysis.json`` (the metrics of DESIGN.md §5 and the settings used) into OUT_DIR.
+``analysis.json`` (the metrics of docs/design.md §5 and the settings used) into OUT_DIR.
 """
 
 from __future__ import annotations

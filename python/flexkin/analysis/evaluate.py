@@ -1,9 +1,9 @@
 """Feeding a simulation record to the virtual sensor and the flexible kinematics, and the error
-metrics of DESIGN.md §5 — the Python side of the paper's validation (paper §4).
+metrics of docs/design.md §5 — the Python side of the paper's validation (paper §4).
 
 The estimator's input is the recorded tip slope relative to the link's root tangent
 (``tip_slope``, with its exact rate and acceleration), i.e. the quantity the clamped-free gains
-are designed for (DESIGN.md §4). The TCP estimate is the flexible direct kinematics (eq. 42)
+are designed for (docs/design.md §4). The TCP estimate is the flexible direct kinematics (eq. 42)
 from the recorded motor angles and the estimated tip deflections.
 """
 
@@ -24,7 +24,7 @@ FloatArray = npt.NDArray[np.float64]
 
 def series_error(estimate: npt.ArrayLike, reference: npt.ArrayLike) -> dict[str, list[float]]:
     """Per column (link): ``max_abs_error`` = max|x̂ − x|, ``max_abs_truth`` = max|x| and
-    ``relative_error`` = their ratio (DESIGN.md §5, tip quantities). Inputs (samples,) or
+    ``relative_error`` = their ratio (docs/design.md §5, tip quantities). Inputs (samples,) or
     (samples, k)."""
     est = np.asarray(estimate, dtype=np.float64)
     ref = np.asarray(reference, dtype=np.float64)
@@ -44,7 +44,7 @@ def series_error(estimate: npt.ArrayLike, reference: npt.ArrayLike) -> dict[str,
 
 def tcp_error(estimate: npt.ArrayLike, reference: npt.ArrayLike) -> dict[str, list[float]]:
     """Per TCP axis: ``max_abs_error`` = max|p̂ − p|, ``range`` = max p − min p and
-    ``relative_error`` = their ratio (DESIGN.md §5). Inputs (samples, 3) in m."""
+    ``relative_error`` = their ratio (docs/design.md §5). Inputs (samples, 3) in m."""
     est = np.asarray(estimate, dtype=np.float64)
     ref = np.asarray(reference, dtype=np.float64)
     if est.shape != ref.shape or ref.ndim != 2 or ref.shape[1] != 3:
@@ -109,7 +109,7 @@ def delta_from_metadata(metadata: dict[str, Any]) -> Delta:
 
 def evaluate(record: Record, sensor: VirtualSensor, delta: Delta | None = None) -> Evaluation:
     """Runs the virtual sensor on the record's tip slopes (and, for a Delta run with ``delta``,
-    the flexible DKP on the motor angles) and computes every metric of DESIGN.md §5."""
+    the flexible DKP on the motor angles) and computes every metric of docs/design.md §5."""
     t = record["t"]
     est = sensor.estimate_batch(
         record["tip_slope"], record["tip_slope_rate"], record["tip_slope_acc"]

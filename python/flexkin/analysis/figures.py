@@ -156,7 +156,7 @@ def plot_rate_acc_errors(
     """Fig. 11: errors of the estimated tip deflection velocity (m/s) and acceleration (m/s²).
 
     All series (samples, links) or (samples,); each panel also states the error as a percentage
-    of the reference's peak magnitude (the metric of DESIGN.md §5).
+    of the reference's peak magnitude (the metric of docs/design.md §5).
     """
     tt = _time(t)
     vr = _as_2d("rate_reference", rate_reference, tt.size)
@@ -213,7 +213,7 @@ def plot_tcp_error(
     path: str | os.PathLike[str],
 ) -> Path:
     """Fig. 13: TCP estimation error per axis (m), with max |error| and its percentage of the
-    axis's range of motion (DESIGN.md §5)."""
+    axis's range of motion (docs/design.md §5)."""
     tt = _time(t)
     ref = _as_2d("tcp_reference", tcp_reference, tt.size)
     est = _as_2d("tcp_estimate", tcp_estimate, tt.size)

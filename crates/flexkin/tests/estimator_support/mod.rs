@@ -1,4 +1,4 @@
-//! Test-only helpers: an independent modal model of the platen (DESIGN.md §3) built with a dense
+//! Test-only helpers: an independent modal model of the platen (docs/design.md §3) built with a dense
 //! nalgebra Cholesky + symmetric eigen solve, and the analytic cantilever. This is a second
 //! method beside the crate's FEM/modal code, written from the textbook element matrices.
 #![allow(dead_code)]
@@ -119,7 +119,7 @@ pub fn cantilever_model(n: usize, len: f64, ei: f64, rho_a: f64) -> ModalModel {
     }
 }
 
-/// The platen of DESIGN.md §3, 3 elements, clamped-free.
+/// The platen of docs/design.md §3, 3 elements, clamped-free.
 pub fn platen() -> ModalModel {
     cantilever_model(3, L, ei(), rho_a())
 }
