@@ -22,7 +22,7 @@ use crate::energy::{BodyInfo, GRAVITY};
 use crate::error::SimError;
 use crate::geometry::{DeltaKinematics, arm_angle};
 use crate::glam::{DQuat, DVec3};
-use crate::record::{ColumnSpec, Columns, quantise};
+use crate::record::{ColumnSpec, Columns, quantise, row_writer};
 use crate::runner::Scenario;
 
 struct Arm {
@@ -407,14 +407,7 @@ impl Scenario for DeltaSim {
 
     fn measure(&mut self, world: &PhysicsWorld, t: f64, row: &mut [f64]) {
         let n = self.cfg.nodes;
-        let mut i = 0;
-        let mut put = |v: f64, skip_acc: bool| {
-            row[i] = v;
-            i += 1;
-            if skip_acc {
-                i += 1;
-            }
-        };
+        let mut put = row_writer(row);
         put(t, false);
         let p = &world.bodies[self.platform];
         let (x, v) = (p.translation(), p.linvel());

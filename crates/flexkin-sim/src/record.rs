@@ -166,3 +166,16 @@ pub fn quantise(angle: f64, counts: u64) -> f64 {
     let step = std::f64::consts::TAU / counts as f64;
     (angle / step).round() * step
 }
+
+/// A writer of one recorded row in column order: `put(v, false)` writes a value; `put(v, true)`
+/// writes a rate and skips the `_acc` slot after it, which the runner fills.
+pub(crate) fn row_writer(row: &mut [f64]) -> impl FnMut(f64, bool) + '_ {
+    let mut i = 0;
+    move |v: f64, skip_acc: bool| {
+        row[i] = v;
+        i += 1;
+        if skip_acc {
+            i += 1;
+        }
+    }
+}

@@ -26,7 +26,7 @@ use crate::config::{CantileverConfig, HubConfig, HubDrive, LinkSpec, Numerics};
 use crate::drive::{PrescribedJoint, reset_user_forces};
 use crate::energy::{BodyInfo, GRAVITY};
 use crate::glam::DVec3;
-use crate::record::{ColumnSpec, Columns, quantise};
+use crate::record::{ColumnSpec, Columns, quantise, row_writer};
 use crate::runner::Scenario;
 
 /// How the root of the single link moves.
@@ -349,14 +349,7 @@ impl Scenario for SingleLink {
         let (q, qd) = chain_state(world, &self.chain);
         let nq = node_quantities(&self.layout, &q, &qd, self.nodes);
         let n = self.nodes;
-        let mut i = 0;
-        let mut put = |v: f64, skip_acc: bool| {
-            row[i] = v;
-            i += 1;
-            if skip_acc {
-                i += 1;
-            }
-        };
+        let mut put = row_writer(row);
         put(t, false);
         nq.record_row(n, &mut put);
         put(nq.theta_base[n], false);

@@ -29,7 +29,7 @@ use crate::energy::GRAVITY;
 use crate::error::SimError;
 use crate::geometry::{DeltaKinematics, arm_angle};
 use crate::glam::{DQuat, DVec3};
-use crate::record::{Column, quantise};
+use crate::record::{Column, quantise, row_writer};
 use crate::runner::{Progress, Stepper, run_stepper};
 
 /// Mass properties of one body: mass, principal inertia in its frame, centre of mass in it.
@@ -334,14 +334,7 @@ impl ReducedDelta {
         let rate = |a: f64, b: f64| (b - a) / (2.0 * tau);
         let (sm, sc, sp) = (&pm.state, &pc.state, &pp.state);
         let n = self.cfg.nodes;
-        let mut i = 0;
-        let mut put = |v: f64, skip_acc: bool| {
-            row[i] = v;
-            i += 1;
-            if skip_acc {
-                i += 1;
-            }
-        };
+        let mut put = row_writer(row);
         put(t, false);
         for k in 0..3 {
             put(sc.p[k], false);
