@@ -1,4 +1,4 @@
-//! The closed-loop sensor study: every sensing arrangement and link model of
+//! The closed-loop sensor evaluated on records: every sensing arrangement and link model of
 //! [`flexkin::closed_loop`] evaluated on a reference Delta record, from the joint angles the
 //! simulator records (`l{i}_motor_angle`, `l{i}_platform_joint_y`, `l{i}_elbow_q_na`,
 //! `l{i}_tip_slope`, each with `_rate` and `_acc`), exact or through quantised encoders and the
@@ -13,10 +13,9 @@ use flexkin::closed_loop::{
 use flexkin::encoder::{Encoder, SavitzkyGolay};
 use flexkin_sim::{DeltaConfig, Record};
 use serde::Serialize;
-use serde_json::{Value, json};
 
+use crate::evaluation::{LinkErrors, StudyError, kinematics_for, link_errors};
 use crate::metrics::{AxisError, axis_error};
-use crate::study::{LinkErrors, StudyError, kinematics_for, link_errors};
 
 /// One variant of the closed-loop sensor: arrangement and number of pinned-pinned modes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -600,64 +599,4 @@ pub fn quality_rows(out: &mut String, rows: &[VariantErrors]) {
             }
         );
     }
-}
-
-/// The whole study on one record: exact inputs, then each encoder resolution in `counts`
-/// (aligned and real time). Returns the JSON and appends the report.
-pub fn study(
-    rec: &Record,
-    cfg: &DeltaConfig,
-    counts: &[u64],
-    out: &mut String,
-) -> Result<Value, StudyError> {
-    use std::fmt::Write;
-    let (inp, tr) = exact_inputs(rec)?;
-    let exact = VARIANTS
-        .iter()
-        .map(|v| evaluate(cfg, *v, &inp, &tr))
-        .collect::<Result<Vec<_>, _>>()?;
-    let _ = writeln!(out, "  exact joint angles, rates and accelerations:");
-    report_rows(out, &exact);
-    quality_rows(out, &exact);
-    // Attribution: how much of A1's error the second mode causes.
-    let removed = evaluate(
-        cfg,
-        A1_WITHOUT_MODE_2,
-        &second_mode_removed(cfg, &inp)?,
-        &tr,
-    )?;
-    let _ = writeln!(
-        out,
-        "  attribution (not a sensor) {}: {}; what is left of A1's error is what one mode cannot represent:",
-        A1_WITHOUT_MODE_2.label, A1_WITHOUT_MODE_2.measured
-    );
-    report_rows(out, std::slice::from_ref(&removed));
-    let mut enc = Vec::new();
-    for &c in counts {
-        // Centred fit compared at its own time stamp; then what a controller gets now, from the
-        // centred fit (3 ms old) and from the undelayed endpoint fit (noisier).
-        for (lag, aligned) in [(3, true), (3, false), (0, false)] {
-            let (inp, tr, delay) = encoder_inputs(rec, c, cfg.sample_rate, lag, aligned)?;
-            let rows = VARIANTS
-                .iter()
-                .map(|v| evaluate(cfg, *v, &inp, &tr))
-                .collect::<Result<Vec<_>, _>>()?;
-            let _ = writeln!(
-                out,
-                "  encoders 2^{:.0} counts/rev on every joint, {} Hz, Savitzky–Golay 7/{SG_ORDER}/lag {lag} (delay {:.1} ms), {}:",
-                (c as f64).log2(),
-                cfg.sample_rate,
-                1e3 * delay,
-                if aligned {
-                    "aligned (vs the truth at the filter's time stamp)"
-                } else {
-                    "real time (vs the truth now)"
-                }
-            );
-            report_rows(out, &rows);
-            quality_rows(out, &rows);
-            enc.push(json!({"counts_per_rev": c, "lag_samples": lag, "aligned": aligned, "delay_s": delay, "variants": rows}));
-        }
-    }
-    Ok(json!({"exact": exact, "a1_without_mode_2": removed, "encoders": enc}))
 }

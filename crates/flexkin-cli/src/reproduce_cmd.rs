@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use clap::Args;
 use flexkin_cli::reproduce::{self, Options};
+use flexkin_sim::DeltaBackend;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `flexkin reproduce`.
@@ -42,6 +43,22 @@ pub struct ReproduceArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only these studies (comma-separated; default: all): headline, gravity-off,
+    /// quasi-static, closed-loop, mismatch, bc, hub, encoders, sweep.
+    #[arg(long, value_delimiter = ',', value_name = "STUDY,...")]
+    pub only: Option<Vec<String>>,
+    /// Reference backend of every Delta run: `rapier` (the reference) or `reduced` (the
+    /// reduced-order model, crates/flexkin-sim/README.md).
+    #[arg(long, default_value = "rapier", value_parser = parse_backend)]
+    pub backend: DeltaBackend,
+}
+
+fn parse_backend(s: &str) -> Result<DeltaBackend, String> {
+    match s {
+        "rapier" => Ok(DeltaBackend::Rapier),
+        "reduced" => Ok(DeltaBackend::Reduced),
+        _ => Err(format!("unknown backend '{s}' (rapier or reduced)")),
+    }
 }
 
 /// Shortest duration accepted for any run of the study, in s: the metrics relate the largest
@@ -76,8 +93,11 @@ pub fn run(args: &ReproduceArgs) -> Result<(), String> {
         sweep_frequencies: args.sweep_frequencies.clone(),
         threads: args.threads.max(1),
         python: (!args.no_figures).then(|| args.python.clone()),
+        only: args.only.clone(),
+        backend: args.backend,
         ..Options::default()
     };
+    reproduce::plan(&opts).map_err(|e| e.to_string())?;
     let total = reproduce::simulated_seconds(&opts);
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -98,7 +118,12 @@ pub fn run(args: &ReproduceArgs) -> Result<(), String> {
     bar.finish_and_clear();
     println!("{}", outcome.report);
     let mut failures = outcome.failures;
-    if let Some(py) = &opts.python {
+    // The figures are drawn from the headline run's files.
+    if let Some(py) = opts
+        .python
+        .as_ref()
+        .filter(|_| outcome.summary.headline.is_some())
+    {
         match figures(py, &opts.out) {
             Ok(Some(msg)) => println!("{msg}"),
             Ok(None) => println!(

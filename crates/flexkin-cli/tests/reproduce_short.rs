@@ -54,10 +54,12 @@ fn short_reproduce_writes_a_consistent_study() {
         closed_loop_counts: vec![1 << 20],
         threads: 2,
         python: None,
+        ..Options::default()
     };
     let out = run(&opts, &|_| {}).expect("reproduce runs");
     assert!(out.failures.is_empty(), "failures: {:?}", out.failures);
-    let s = &out.summary;
+    let summary = serde_json::to_value(&out.summary).unwrap();
+    let s = &summary;
     for key in [
         "paper",
         "settings",
@@ -248,5 +250,77 @@ fn short_reproduce_writes_a_consistent_study() {
     }
     assert!(out.report.contains("under model mismatch"));
     assert!(out.report.contains("A1 self-checks"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--only` plans exactly the union of the named studies' runs (shared runs once) and rejects an
+/// unknown name, naming the known ones.
+#[test]
+fn only_plans_the_union_of_the_named_studies_runs() {
+    let opts = Options {
+        only: Some(vec!["hub".into(), "bc".into(), "encoders".into()]),
+        python: None,
+        ..Options::default()
+    };
+    let (studies, runs) = flexkin_cli::reproduce::plan(&opts).unwrap();
+    let names: Vec<_> = studies.iter().map(|s| s.name()).collect();
+    assert_eq!(
+        names,
+        ["bc", "hub", "encoders"],
+        "report order, not request order"
+    );
+    let mut keys: Vec<_> = runs.iter().map(|r| r.key.as_str()).collect();
+    keys.sort_unstable();
+    assert_eq!(keys, ["hub_gravity_off", "hub_gravity_on", "paper"]);
+    let all = flexkin_cli::reproduce::plan(&Options::default()).unwrap().1;
+    let mut unique: Vec<_> = all.iter().map(|r| r.key.clone()).collect();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), all.len(), "a run planned twice");
+    let bad = Options {
+        only: Some(vec!["closed_loop".into()]),
+        ..Options::default()
+    };
+    let e = flexkin_cli::reproduce::plan(&bad)
+        .err()
+        .expect("unknown study")
+        .0;
+    assert!(
+        e.contains("closed_loop") && e.contains("closed-loop"),
+        "{e}"
+    );
+}
+
+/// A subset run writes only its own files and leaves every other study `null` in a summary of
+/// the current schema.
+#[test]
+fn a_subset_run_leaves_the_other_studies_null() {
+    let dir = std::env::temp_dir().join(format!("flexkin-reproduce-only-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = Options {
+        out: dir.clone(),
+        hub_duration: 0.2,
+        only: Some(vec!["hub".into()]),
+        python: None,
+        ..Options::default()
+    };
+    let out = run(&opts, &|_| {}).expect("reproduce --only hub runs");
+    assert!(out.failures.is_empty(), "failures: {:?}", out.failures);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["schema"], flexkin_cli::summary::SCHEMA);
+    assert_eq!(s["studies"], serde_json::json!(["hub"]));
+    assert_eq!(s["hub"].as_array().unwrap().len(), 2);
+    for key in [
+        "headline",
+        "gravity_off",
+        "closed_loop",
+        "bc_study",
+        "sweep",
+    ] {
+        assert!(s[key].is_null(), "{key} should be null");
+    }
+    assert!(dir.join("hub_gravity_on/simulation.csv").exists());
+    assert!(!dir.join("paper").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

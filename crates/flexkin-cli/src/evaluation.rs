@@ -9,13 +9,13 @@ use flexkin::delta::DeltaGeometry as Kinematics;
 use flexkin::estimator::tip_slope_gains;
 use flexkin::fem::{Boundary, Link, Section};
 use flexkin::modal::{ReferenceLine, solve_dense};
-use flexkin_sim::{LinkSpec, Record};
+use flexkin_sim::{DeltaConfig, LinkSpec, Record};
 use serde::Serialize;
 
 use crate::metrics::{AxisError, SeriesError, axis_error, series_error};
 
 /// What went wrong in a study step; the message names the step and the cause.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct StudyError(pub String);
 
 impl core::fmt::Display for StudyError {
@@ -244,4 +244,163 @@ pub fn kinematics_for(
         [0.0, tau / 3.0, 2.0 * tau / 3.0],
     )
     .map_err(|e| err("Delta geometry", e))
+}
+
+/// The largest of `f` over the links (the tables' "worst link"), 0 for no link.
+pub fn worst(links: &[LinkErrors], f: fn(&LinkErrors) -> f64) -> f64 {
+    links.iter().map(f).fold(0.0, f64::max)
+}
+
+/// Per-axis TCP errors (world frame, m).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct TcpErrors {
+    /// x axis, m.
+    pub x: AxisError,
+    /// y axis, m.
+    pub y: AxisError,
+    /// z axis, m.
+    pub z: AxisError,
+}
+
+impl From<[AxisError; 3]> for TcpErrors {
+    fn from(a: [AxisError; 3]) -> Self {
+        TcpErrors {
+            x: a[0],
+            y: a[1],
+            z: a[2],
+        }
+    }
+}
+
+impl TcpErrors {
+    /// The largest relative error of the three axes (% of range / 100).
+    pub fn max_relative(&self) -> f64 {
+        self.x
+            .relative_error
+            .max(self.y.relative_error)
+            .max(self.z.relative_error)
+    }
+
+    /// The axes in order x, y, z.
+    pub fn axes(&self) -> [(&'static str, AxisError); 3] {
+        [("x", self.x), ("y", self.y), ("z", self.z)]
+    }
+}
+
+/// The evaluation of one Delta record with one link model.
+#[derive(Clone, Debug, Serialize)]
+pub struct DeltaEvaluation {
+    /// The model the sensor was built from.
+    pub model: LinkModelChoice,
+    /// Its tip gain, m/rad.
+    pub gain: f64,
+    /// First flexible frequency of the model, Hz.
+    pub f1_hz: f64,
+    /// Per link (1, 2, 3).
+    pub links: Vec<LinkErrors>,
+    /// TCP per axis from the estimated deflections (eq. 42).
+    pub tcp: TcpErrors,
+    /// Per link: the estimated tip deflection, rate and acceleration series.
+    #[serde(skip)]
+    pub estimates: Vec<[Vec<f64>; 3]>,
+    /// The TCP estimate x, y, z series, m.
+    #[serde(skip)]
+    pub tcp_estimate: [Vec<f64>; 3],
+}
+
+impl DeltaEvaluation {
+    /// A model that could not be built: NaN entries and the reason in the label, so that no row
+    /// of a table disappears silently.
+    pub fn unusable(choice: &LinkModelChoice, e: &StudyError) -> Self {
+        let ax = AxisError {
+            max_abs_error: f64::NAN,
+            range: f64::NAN,
+            relative_error: f64::NAN,
+        };
+        let mut model = choice.clone();
+        model.label = format!("{} (not usable: {e})", choice.label);
+        DeltaEvaluation {
+            model,
+            gain: f64::NAN,
+            f1_hz: f64::NAN,
+            links: vec![],
+            tcp: [ax; 3].into(),
+            estimates: vec![],
+            tcp_estimate: [vec![], vec![], vec![]],
+        }
+    }
+}
+
+/// The three links' series of a Delta record.
+pub fn delta_series(rec: &Record) -> Result<Vec<LinkSeries>, StudyError> {
+    (1..=3)
+        .map(|i| link_series(rec, &format!("l{i}_")))
+        .collect()
+}
+
+/// The rows of `series` at one quantity `k` (0 deflection, 1 rate, 2 acceleration) per link.
+fn per_link(series: &[LinkSeries], k: usize) -> [Vec<f64>; 3] {
+    [0, 1, 2].map(|i| series[i].deflection[k].clone())
+}
+
+/// Evaluates the virtual sensor built from `model` on a Delta record of `cfg`.
+pub fn evaluate_delta(
+    rec: &Record,
+    cfg: &DeltaConfig,
+    model: &LinkModelChoice,
+) -> Result<DeltaEvaluation, StudyError> {
+    let designed = design(&cfg.link, model)?;
+    let series = delta_series(rec)?;
+    let estimates: Vec<[Vec<f64>; 3]> = series
+        .iter()
+        .map(|s| apply_gain(designed.gain, &s.slope))
+        .collect();
+    let links = series
+        .iter()
+        .zip(&estimates)
+        .map(|(s, e)| link_errors(e, &s.deflection))
+        .collect::<Result<Vec<_>, _>>()?;
+    let kin = kinematics_for(&cfg.geometry, &cfg.link)?;
+    let motors = motor_angles(rec)?;
+    let defl = [0, 1, 2].map(|i| estimates[i][0].clone());
+    let tcp_estimate = tcp_from_deflections(&kin, &motors, &defl)?;
+    let tcp = tcp_errors(&tcp_estimate, rec)?.into();
+    Ok(DeltaEvaluation {
+        model: model.clone(),
+        gain: designed.gain,
+        f1_hz: designed.f1_hz,
+        links,
+        tcp,
+        estimates,
+        tcp_estimate,
+    })
+}
+
+/// TCP errors of the kinematics alone (the floor any deflection estimate can reach with eq. 42,
+/// which has no platform tilt, docs/design.md §6).
+#[derive(Clone, Debug, Serialize)]
+pub struct KinematicFloor {
+    /// Rigid direct kinematics (δ = 0).
+    pub tcp_rigid_kinematics: TcpErrors,
+    /// Eq. 42 with the simulator's true tip deflections.
+    pub tcp_with_true_deflections: TcpErrors,
+    /// Largest platform rotation of the run, rad (`None` if the record has no such column).
+    pub max_platform_rotation_rad: Option<f64>,
+}
+
+/// The [`KinematicFloor`] of a Delta record of `cfg`.
+pub fn kinematic_floor(rec: &Record, cfg: &DeltaConfig) -> Result<KinematicFloor, StudyError> {
+    let kin = kinematics_for(&cfg.geometry, &cfg.link)?;
+    let motors = motor_angles(rec)?;
+    let n = motors[0].len();
+    let zero = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let truth = per_link(&delta_series(rec)?, 0);
+    Ok(KinematicFloor {
+        tcp_rigid_kinematics: tcp_errors(&tcp_from_deflections(&kin, &motors, &zero)?, rec)?.into(),
+        tcp_with_true_deflections: tcp_errors(&tcp_from_deflections(&kin, &motors, &truth)?, rec)?
+            .into(),
+        max_platform_rotation_rad: rec
+            .get("platform_rot_angle")
+            .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs()))),
+    })
 }

@@ -7,27 +7,19 @@
 //! [`DURATION`] s of the paper's excitation (or the headline's duration if shorter); each run also reports what the sensor's self-checks
 //! flagged (no run is stopped: failed cycles are held and counted).
 
-use flexkin_sim::{DeltaConfig, Record};
-use serde::Serialize;
-use serde_json::{Value, json};
+use std::fmt::Write;
+
+use flexkin_sim::{Config, DeltaConfig};
 
 use crate::closed_loop::{LoopInputs, LoopTruth, VARIANTS, VariantErrors, evaluate, exact_inputs};
-use crate::study::StudyError;
+use crate::evaluation::{LinkErrors, StudyError};
+use crate::plan::{Options, Run, headline_config};
+use crate::studies::study::{Context, Section, Study};
+use crate::summary::{Mismatch as Part_, MismatchCase as Case, MismatchRow as Row, Part};
 
 /// Simulated duration of each mismatch run, s (the first 3 s of the paper's 5 s excitation,
 /// which keeps `reproduce` within minutes on 2 cores).
 pub const DURATION: f64 = 3.0;
-
-/// One mismatch case: how the reference robot differs from the sensor's model.
-#[derive(Clone, Debug, Serialize)]
-pub struct Case {
-    /// Short label, e.g. `EI +10 %`.
-    pub label: String,
-    /// What differs, in words.
-    pub description: String,
-    /// Encoder zero offset added to every reading, rad (0 for the robot cases).
-    pub encoder_offset_rad: f64,
-}
 
 /// The robots of the study (reference configs differing from `nominal`, run for `duration` s)
 /// with their cases, the nominal robot first (label `nominal`).
@@ -80,19 +72,6 @@ pub fn robots(nominal: &DeltaConfig, duration: f64) -> Vec<(Case, DeltaConfig)> 
     out
 }
 
-/// The reference runs of [`robots`], for `reproduce`'s job list.
-pub fn jobs(nominal: &DeltaConfig, duration: f64) -> Vec<flexkin_sim::Config> {
-    robots(nominal, duration)
-        .into_iter()
-        .map(|(_, c)| flexkin_sim::Config::Delta(c))
-        .collect()
-}
-
-/// Simulated seconds of [`jobs`] (for a progress bar).
-pub fn simulated_seconds(duration: f64) -> f64 {
-    7.0 * duration
-}
-
 /// The encoder-offset cases, fed from the nominal robot's record.
 fn offset_cases() -> Vec<Case> {
     [1e-3, -1e-3]
@@ -120,15 +99,6 @@ fn with_offset(inp: &LoopInputs, o: f64) -> LoopInputs {
     out
 }
 
-/// One row: a case and every variant's errors on it.
-#[derive(Clone, Debug, Serialize)]
-pub struct Row {
-    /// The case.
-    pub case: Case,
-    /// Per variant (A1, B1, B2, C1).
-    pub variants: Vec<VariantErrors>,
-}
-
 fn evaluate_all(
     nominal: &DeltaConfig,
     inp: &LoopInputs,
@@ -140,20 +110,57 @@ fn evaluate_all(
         .collect()
 }
 
-/// The study: `records[k]` is the run of `robots(nominal, duration)[k]` (an `Err` is reported and
-/// skipped). Appends the table to `out` and returns the JSON.
-pub fn study(
-    nominal: &DeltaConfig,
-    duration: f64,
-    records: &[Result<Record, String>],
-    out: &mut String,
-) -> Result<Value, StudyError> {
-    use std::fmt::Write;
+/// The model-mismatch study.
+pub struct ModelMismatch;
+
+/// The duration of every mismatch run with `opts`: [`DURATION`], or the headline's if shorter.
+fn duration(opts: &Options) -> f64 {
+    opts.duration.min(DURATION)
+}
+
+/// The run key of a mismatch case.
+fn key(case: &Case) -> String {
+    format!("mismatch/{}", case.label)
+}
+
+impl Study for ModelMismatch {
+    fn name(&self) -> &'static str {
+        "mismatch"
+    }
+
+    fn runs(&self, opts: &Options) -> Vec<Run> {
+        robots(&headline_config(opts, true), duration(opts))
+            .into_iter()
+            .map(|(case, c)| Run {
+                key: key(&case),
+                config: Config::Delta(c),
+            })
+            .collect()
+    }
+
+    fn evaluate(&self, ctx: &Context<'_>) -> Section {
+        let mut report = String::new();
+        match study(ctx, &mut report) {
+            Ok(part) => Section {
+                parts: vec![Part::Mismatch(part)],
+                report,
+                ..Section::default()
+            },
+            Err(e) => Section::failed("model-mismatch study", e),
+        }
+    }
+}
+
+/// The study: each robot's run (a failed one is reported and skipped), the offsets fed from the
+/// nominal record. Appends the table to `out`.
+fn study(ctx: &Context<'_>, out: &mut String) -> Result<Part_, StudyError> {
+    let nominal = &headline_config(ctx.opts, true);
+    let duration = duration(ctx.opts);
     let cases = robots(nominal, duration);
     let mut rows = Vec::new();
     let mut failures = Vec::new();
-    for ((case, _), rec) in cases.iter().zip(records) {
-        match rec {
+    for (case, _) in &cases {
+        match ctx.record(&key(case)) {
             Ok(rec) => {
                 let (inp, tr) = exact_inputs(rec)?;
                 if case.label == "nominal" {
@@ -197,9 +204,8 @@ pub fn study(
     for r in &rows {
         let _ = write!(out, "  {:<16}", r.case.label);
         for v in &r.variants {
-            let worst = |f: &dyn Fn(&crate::study::LinkErrors) -> f64| {
-                v.links.iter().map(f).fold(0.0f64, f64::max)
-            };
+            let worst =
+                |f: &dyn Fn(&LinkErrors) -> f64| v.links.iter().map(f).fold(0.0f64, f64::max);
             let cell = format!(
                 "{:.2}/{:.1}/{:.1} {:.4} h{} i{}",
                 100.0 * worst(&|l| l.tip_deflection.relative_error),
@@ -220,10 +226,10 @@ pub fn study(
     for f in &failures {
         let _ = writeln!(out, "  not run: {f}");
     }
-    Ok(json!({
-        "duration_s": duration,
-        "inputs": "exact joint angles, rates and accelerations",
-        "rows": rows,
-        "failures": failures,
-    }))
+    Ok(Part_ {
+        duration_s: duration,
+        inputs: "exact joint angles, rates and accelerations".into(),
+        rows,
+        failures,
+    })
 }

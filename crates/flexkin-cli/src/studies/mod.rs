@@ -1,0 +1,32 @@
+//! The studies of `reproduce`, one file each; each declares the runs it needs and turns their
+//! records into its typed summary part and report section (`study::Study`).
+
+mod bc;
+mod closed_loop;
+mod encoders;
+mod files;
+mod gravity_off;
+mod headline;
+mod hub;
+mod mismatch;
+mod quasi_static;
+mod registry;
+mod report;
+mod study;
+mod sweep;
+
+pub use bc::{BOUNDARIES, Boundaries};
+pub use closed_loop::ClosedLoop;
+pub use encoders::Encoders;
+pub use files::{save_run, write_atomic};
+pub use gravity_off::GravityOff;
+pub use headline::Headline;
+pub use hub::Hub;
+pub use mismatch::{DURATION as MISMATCH_DURATION, ModelMismatch, robots as mismatch_robots};
+pub use quasi_static::{
+    BOUND as QUASI_STATIC_BOUND, INSTANTS as QUASI_STATIC_INSTANTS, QuasiStatic,
+};
+pub use registry::{ALL, names, select};
+pub use report::{describe_reference, link_rows, pct, tcp_line, tcp_rows};
+pub use study::{Context, Section, Study};
+pub use sweep::Sweep;

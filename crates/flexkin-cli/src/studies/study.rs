@@ -1,0 +1,89 @@
+//! What a study is: the runs it needs and how it turns their records into its summary part and
+//! report section. The driver (`crate::reproduce`) runs the union of every requested study's
+//! runs once and hands each study a [`Context`] holding the records by key.
+
+use std::collections::HashMap;
+use std::sync::OnceLock;
+
+use flexkin_sim::{DeltaConfig, Record};
+
+use crate::evaluation::{DeltaEvaluation, LinkModelChoice, StudyError, evaluate_delta};
+use crate::plan::{Options, PAPER, Run, headline_config};
+use crate::summary::Part;
+
+/// One study of `reproduce`: a unit with a name, the reference runs it needs and its evaluation.
+pub trait Study: Sync {
+    /// The name `reproduce --only` selects it by (kebab-case).
+    fn name(&self) -> &'static str;
+    /// The reference runs it needs; runs of the same key are made once for every study.
+    fn runs(&self, opts: &Options) -> Vec<Run>;
+    /// Evaluates the records: the summary part(s), the report section, named partial failures.
+    fn evaluate(&self, ctx: &Context<'_>) -> Section;
+}
+
+/// A study's output.
+#[derive(Debug, Default)]
+pub struct Section {
+    /// What goes into `summary.json`.
+    pub parts: Vec<Part>,
+    /// Its section of `report.txt`.
+    pub report: String,
+    /// Named partial failures (the study still contributes what it could).
+    pub failures: Vec<String>,
+    /// A failure that fails the whole run (the headline only).
+    pub fatal: Option<StudyError>,
+}
+
+impl Section {
+    /// A section that failed with `e`, named `what`.
+    pub fn failed(what: &str, e: impl std::fmt::Display) -> Self {
+        Section {
+            failures: vec![format!("{what}: {e}")],
+            ..Section::default()
+        }
+    }
+}
+
+/// What a study reads: the options and the records of the runs, by key.
+pub struct Context<'a> {
+    /// The options of the run.
+    pub opts: &'a Options,
+    records: &'a HashMap<String, Result<Record, String>>,
+    headline: OnceLock<Result<DeltaEvaluation, StudyError>>,
+}
+
+impl<'a> Context<'a> {
+    /// A context over `records` (every planned run's result, by key).
+    pub fn new(opts: &'a Options, records: &'a HashMap<String, Result<Record, String>>) -> Self {
+        Context {
+            opts,
+            records,
+            headline: OnceLock::new(),
+        }
+    }
+
+    /// The record of run `key`, or why there is none.
+    pub fn record(&self, key: &str) -> Result<&'a Record, StudyError> {
+        match self.records.get(key) {
+            Some(Ok(r)) => Ok(r),
+            Some(Err(e)) => Err(StudyError(format!("simulation '{key}' failed: {e}"))),
+            None => Err(StudyError(format!("simulation '{key}' was not planned"))),
+        }
+    }
+
+    /// The headline config (paper preset, gravity on or off).
+    pub fn headline_config(&self, gravity: bool) -> DeltaConfig {
+        headline_config(self.opts, gravity)
+    }
+
+    /// The paper's sensor on the headline run, evaluated once for every study that needs it.
+    pub fn headline(&self) -> Result<&DeltaEvaluation, StudyError> {
+        self.headline
+            .get_or_init(|| {
+                let rec = self.record(PAPER)?;
+                evaluate_delta(rec, &self.headline_config(true), &LinkModelChoice::paper())
+            })
+            .as_ref()
+            .map_err(Clone::clone)
+    }
+}
