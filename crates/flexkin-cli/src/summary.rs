@@ -34,15 +34,15 @@ pub struct Summary {
     /// The TCP error of the kinematics alone on the headline run.
     pub kinematics: Option<KinematicFloor>,
     /// The paper's sensor with gravity off.
-    pub gravity_off: Option<GravityOff>,
+    pub gravity_off: Option<GravityOffPart>,
     /// The reference's d'Alembert quasi-static self-check.
-    pub quasi_static_check: Option<QuasiStaticCheck>,
+    pub quasi_static_check: Option<QuasiStaticPart>,
     /// The closed-loop sensor, gravity on and off.
-    pub closed_loop: Option<ClosedLoop>,
+    pub closed_loop: Option<ClosedLoopPart>,
     /// The closed-loop sensor under model mismatch.
-    pub mismatch: Option<Mismatch>,
+    pub mismatch: Option<MismatchPart>,
     /// Boundary conditions and tip mass of the sensor's model.
-    pub bc_study: Option<BcStudy>,
+    pub bc_study: Option<BcPart>,
     /// The hub-driven link, gravity on and off.
     pub hub: Option<Vec<HubRow>>,
     /// Real encoders on the tip slope.
@@ -67,15 +67,15 @@ pub enum Part {
     /// `settings.reference` (the headline record's metadata) and `settings.estimator`.
     Reference(serde_json::Value, EstimatorSettings),
     /// `gravity_off`.
-    GravityOff(GravityOff),
+    GravityOff(GravityOffPart),
     /// `quasi_static_check`.
-    QuasiStatic(QuasiStaticCheck),
+    QuasiStatic(QuasiStaticPart),
     /// `closed_loop`.
-    ClosedLoop(ClosedLoop),
+    ClosedLoop(ClosedLoopPart),
     /// `mismatch`.
-    Mismatch(Mismatch),
+    Mismatch(MismatchPart),
     /// `bc_study`.
-    Bc(BcStudy),
+    Bc(BcPart),
     /// `hub`.
     Hub(Vec<HubRow>),
     /// `encoders`.
@@ -218,7 +218,7 @@ pub struct EstimatorSettings {
 
 /// `gravity_off`.
 #[derive(Clone, Debug, Serialize)]
-pub struct GravityOff {
+pub struct GravityOffPart {
     /// The paper's sensor.
     pub evaluation: DeltaEvaluation,
     /// The kinematics alone.
@@ -227,7 +227,7 @@ pub struct GravityOff {
 
 /// `quasi_static_check`.
 #[derive(Clone, Debug, Serialize)]
-pub struct QuasiStaticCheck {
+pub struct QuasiStaticPart {
     /// How the check is made.
     pub settings: QuasiStaticSettings,
     /// On the headline run.
@@ -261,7 +261,7 @@ pub struct QuasiStaticSettings {
 #[derive(Clone, Debug, Serialize)]
 pub struct QuasiStaticRun {
     /// Per instant.
-    pub rows: Vec<QuasiStaticRow>,
+    pub rows: Vec<QuasiStaticInstant>,
     /// Smallest and largest rated ratio.
     pub ratio_range: Option<[f64; 2]>,
     /// Every rated ratio within the bound.
@@ -270,7 +270,7 @@ pub struct QuasiStaticRun {
 
 /// One instant of the quasi-static check (per link 1–3).
 #[derive(Clone, Debug, Serialize)]
-pub struct QuasiStaticRow {
+pub struct QuasiStaticInstant {
     /// Instant, s.
     pub t: f64,
     /// Quasi-static tip deflection, m.
@@ -289,7 +289,7 @@ pub struct QuasiStaticRow {
 
 /// `closed_loop`.
 #[derive(Clone, Debug, Serialize)]
-pub struct ClosedLoop {
+pub struct ClosedLoopPart {
     /// On the headline run.
     pub gravity_on: Option<ClosedLoopRun>,
     /// On the gravity-off run.
@@ -344,7 +344,7 @@ pub struct MismatchRow {
 
 /// `mismatch`.
 #[derive(Clone, Debug, Serialize)]
-pub struct Mismatch {
+pub struct MismatchPart {
     /// Simulated duration of each case, s.
     pub duration_s: f64,
     /// What the sensor reads, in words.
@@ -357,7 +357,7 @@ pub struct Mismatch {
 
 /// `bc_study`.
 #[derive(Clone, Debug, Serialize)]
-pub struct BcStudy {
+pub struct BcPart {
     /// Per boundary-condition set, without and with the tip mass.
     pub rows: Vec<DeltaEvaluation>,
     /// The model with the smallest worst-link tip-deflection error.

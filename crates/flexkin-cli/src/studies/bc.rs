@@ -9,8 +9,8 @@ use crate::evaluation::{
     evaluate_delta, fitted_gain, link_errors, worst,
 };
 use crate::plan::{Options, PAPER, Run, headline_run};
-use crate::studies::study::{Context, Section, Study};
-use crate::summary::{BcStudy, Part};
+use crate::studies::study::{Context, Study, StudyOutput};
+use crate::summary::{BcPart, Part};
 
 /// The boundary-condition sets of the table, by the core crate's names.
 pub const BOUNDARIES: [&str; 6] = [
@@ -23,9 +23,9 @@ pub const BOUNDARIES: [&str; 6] = [
 ];
 
 /// The boundary-condition / tip-mass study.
-pub struct Boundaries;
+pub struct BoundaryStudy;
 
-impl Study for Boundaries {
+impl Study for BoundaryStudy {
     fn name(&self) -> &'static str {
         "bc"
     }
@@ -34,8 +34,8 @@ impl Study for Boundaries {
         vec![headline_run(opts, true)]
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
-        evaluate(ctx).unwrap_or_else(|e| Section::failed("boundary-condition study", e))
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
+        evaluate(ctx).unwrap_or_else(|e| StudyOutput::failed("boundary-condition study", e))
     }
 }
 
@@ -51,7 +51,7 @@ fn acc(l: &LinkErrors) -> f64 {
     l.tip_deflection_acc.relative_error
 }
 
-fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
+fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
     let rec = ctx.record(PAPER)?;
     let cfg = ctx.headline_config(true);
     let tip_mass = cfg.geometry.platform_mass / 3.0;
@@ -130,14 +130,14 @@ fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
         "  best model by tip-deflection error: {}; the headline keeps the paper's clamped-free choice",
         best.as_deref().unwrap_or("none")
     );
-    Ok(Section {
-        parts: vec![Part::Bc(BcStudy {
+    Ok(StudyOutput {
+        parts: vec![Part::Bc(BcPart {
             rows,
             best_model: best,
             fitted_gain: fitted,
             fitted_gain_errors: fitted_errors,
         })],
         report,
-        ..Section::default()
+        ..StudyOutput::default()
     })
 }

@@ -13,13 +13,13 @@ use crate::closed_loop::{
 };
 use crate::evaluation::StudyError;
 use crate::plan::{GRAVITY_OFF, Options, PAPER, Run, headline_run};
-use crate::studies::study::{Context, Section, Study};
-use crate::summary::{ClosedLoop as Part_, ClosedLoopEncoderRow, ClosedLoopRun, Part};
+use crate::studies::study::{Context, Study, StudyOutput};
+use crate::summary::{ClosedLoopEncoderRow, ClosedLoopPart, ClosedLoopRun, Part};
 
 /// The closed-loop study.
-pub struct ClosedLoop;
+pub struct ClosedLoopStudy;
 
-impl Study for ClosedLoop {
+impl Study for ClosedLoopStudy {
     fn name(&self) -> &'static str {
         "closed-loop"
     }
@@ -28,7 +28,7 @@ impl Study for ClosedLoop {
         vec![headline_run(opts, true), headline_run(opts, false)]
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
         let mut report = String::new();
         let _ = writeln!(
             report,
@@ -55,8 +55,8 @@ impl Study for ClosedLoop {
             })
             .map_err(|e| failures.push(format!("closed-loop sensor (gravity off): {e}")))
             .ok();
-        Section {
-            parts: vec![Part::ClosedLoop(Part_ {
+        StudyOutput {
+            parts: vec![Part::ClosedLoop(ClosedLoopPart {
                 gravity_on,
                 gravity_off,
             })],

@@ -12,7 +12,7 @@ use crate::evaluation::{
     motor_angles, tcp_errors, tcp_from_deflections, worst,
 };
 use crate::plan::{Options, PAPER, Run, headline_run};
-use crate::studies::study::{Context, Section, Study};
+use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{DifferentiatorSettings, EncoderRow, Part};
 
 /// The differentiator's window, order and lag (samples).
@@ -21,9 +21,9 @@ const ORDER: usize = 4;
 const LAG: usize = 3;
 
 /// The real-encoder study.
-pub struct Encoders;
+pub struct EncoderStudy;
 
-impl Study for Encoders {
+impl Study for EncoderStudy {
     fn name(&self) -> &'static str {
         "encoders"
     }
@@ -32,8 +32,8 @@ impl Study for Encoders {
         vec![headline_run(opts, true)]
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
-        evaluate(ctx).unwrap_or_else(|e| Section::failed("encoder study", e))
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
+        evaluate(ctx).unwrap_or_else(|e| StudyOutput::failed("encoder study", e))
     }
 }
 
@@ -79,11 +79,11 @@ fn encoder_errors(
     Ok((real_time, aligned, sg.delay(), quantised))
 }
 
-fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
+fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
     let rec = ctx.record(PAPER)?;
     let cfg = ctx.headline_config(true);
     let headline = ctx.headline()?;
-    let mut s = Section::default();
+    let mut s = StudyOutput::default();
     let report = &mut s.report;
     let _ = writeln!(
         report,

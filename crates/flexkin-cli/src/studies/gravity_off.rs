@@ -7,13 +7,13 @@ use crate::evaluation::{LinkModelChoice, StudyError, evaluate_delta, kinematic_f
 use crate::plan::{GRAVITY_OFF, Options, Run, headline_run};
 use crate::studies::files::save_run;
 use crate::studies::report::{link_rows, tcp_rows};
-use crate::studies::study::{Context, Section, Study};
-use crate::summary::{GravityOff as Part_, Part};
+use crate::studies::study::{Context, Study, StudyOutput};
+use crate::summary::{GravityOffPart, Part};
 
 /// The gravity-off study.
-pub struct GravityOff;
+pub struct GravityOffStudy;
 
-impl Study for GravityOff {
+impl Study for GravityOffStudy {
     fn name(&self) -> &'static str {
         "gravity-off"
     }
@@ -22,12 +22,12 @@ impl Study for GravityOff {
         vec![headline_run(opts, false)]
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
-        evaluate(ctx).unwrap_or_else(|e| Section::failed("gravity off", e))
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
+        evaluate(ctx).unwrap_or_else(|e| StudyOutput::failed("gravity off", e))
     }
 }
 
-fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
+fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
     let rec = ctx.record(GRAVITY_OFF)?;
     let cfg = ctx.headline_config(false);
     let ev = evaluate_delta(rec, &cfg, &LinkModelChoice::paper())?;
@@ -37,12 +37,12 @@ fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
     tcp_rows(&mut report, "no gravity", &ev.tcp);
     save_run(&ctx.opts.out.join("gravity_off"), "simulation", rec)?;
     let kinematics = kinematic_floor(rec, &cfg)?;
-    Ok(Section {
-        parts: vec![Part::GravityOff(Part_ {
+    Ok(StudyOutput {
+        parts: vec![Part::GravityOff(GravityOffPart {
             evaluation: ev,
             kinematics,
         })],
         report,
-        ..Section::default()
+        ..StudyOutput::default()
     })
 }

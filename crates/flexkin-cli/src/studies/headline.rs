@@ -9,7 +9,7 @@ use crate::evaluation::{DeltaEvaluation, StudyError, kinematic_floor};
 use crate::plan::{Options, PAPER, Run, headline_run};
 use crate::studies::files::{save_run, write_atomic};
 use crate::studies::report::{link_rows, tcp_line, tcp_rows};
-use crate::studies::study::{Context, Section, Study};
+use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{EstimatorSettings, Part};
 
 /// What the paper's sensor reads, in words (`settings.estimator.input`).
@@ -17,9 +17,9 @@ const INPUT: &str =
     "root-tangent tip slope recorded by the simulator (l{i}_tip_slope and its rate/acc)";
 
 /// The headline study (its failure fails the run).
-pub struct Headline;
+pub struct HeadlineStudy;
 
-impl Study for Headline {
+impl Study for HeadlineStudy {
     fn name(&self) -> &'static str {
         "headline"
     }
@@ -28,18 +28,18 @@ impl Study for Headline {
         vec![headline_run(opts, true)]
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
         match evaluate(ctx) {
             Ok(s) => s,
-            Err(e) => Section {
+            Err(e) => StudyOutput {
                 fatal: Some(e),
-                ..Section::default()
+                ..StudyOutput::default()
             },
         }
     }
 }
 
-fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
+fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
     let rec = ctx
         .record(PAPER)
         .map_err(|e| StudyError(format!("headline simulation failed: {e}")))?;
@@ -81,14 +81,14 @@ fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
         f1_hz: headline.f1_hz,
         input: INPUT.into(),
     };
-    Ok(Section {
+    Ok(StudyOutput {
         parts: vec![
             Part::Headline(headline.clone()),
             Part::Kinematics(floor),
             Part::Reference(rec.metadata.clone(), estimator),
         ],
         report,
-        ..Section::default()
+        ..StudyOutput::default()
     })
 }
 

@@ -12,17 +12,17 @@ use crate::evaluation::{
 use crate::plan::{Options, Run, hub_config};
 use crate::studies::files::save_run;
 use crate::studies::report::link_rows;
-use crate::studies::study::{Context, Section, Study};
+use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{HubRow, Part};
 
 /// The hub study.
-pub struct Hub;
+pub struct HubStudy;
 
 fn key(gravity: bool) -> String {
     format!("hub_gravity_{}", if gravity { "on" } else { "off" })
 }
 
-impl Study for Hub {
+impl Study for HubStudy {
     fn name(&self) -> &'static str {
         "hub"
     }
@@ -36,8 +36,8 @@ impl Study for Hub {
             .to_vec()
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
-        let mut s = Section::default();
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
+        let mut s = StudyOutput::default();
         let mut rows = Vec::new();
         for gravity in [true, false] {
             let grav = if gravity { "on" } else { "off" };

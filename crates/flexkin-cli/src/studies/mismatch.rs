@@ -14,8 +14,8 @@ use flexkin_sim::{Config, DeltaConfig};
 use crate::closed_loop::{LoopInputs, LoopTruth, VARIANTS, VariantErrors, evaluate, exact_inputs};
 use crate::evaluation::{LinkErrors, StudyError};
 use crate::plan::{Options, Run, headline_config};
-use crate::studies::study::{Context, Section, Study};
-use crate::summary::{Mismatch as Part_, MismatchCase as Case, MismatchRow as Row, Part};
+use crate::studies::study::{Context, Study, StudyOutput};
+use crate::summary::{MismatchCase as Case, MismatchPart, MismatchRow as Row, Part};
 
 /// Simulated duration of each mismatch run, s (the first 3 s of the paper's 5 s excitation,
 /// which keeps `reproduce` within minutes on 2 cores).
@@ -111,7 +111,7 @@ fn evaluate_all(
 }
 
 /// The model-mismatch study.
-pub struct ModelMismatch;
+pub struct MismatchStudy;
 
 /// The duration of every mismatch run with `opts`: [`DURATION`], or the headline's if shorter.
 fn duration(opts: &Options) -> f64 {
@@ -123,7 +123,7 @@ fn key(case: &Case) -> String {
     format!("mismatch/{}", case.label)
 }
 
-impl Study for ModelMismatch {
+impl Study for MismatchStudy {
     fn name(&self) -> &'static str {
         "mismatch"
     }
@@ -138,22 +138,22 @@ impl Study for ModelMismatch {
             .collect()
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
         let mut report = String::new();
         match study(ctx, &mut report) {
-            Ok(part) => Section {
+            Ok(part) => StudyOutput {
                 parts: vec![Part::Mismatch(part)],
                 report,
-                ..Section::default()
+                ..StudyOutput::default()
             },
-            Err(e) => Section::failed("model-mismatch study", e),
+            Err(e) => StudyOutput::failed("model-mismatch study", e),
         }
     }
 }
 
 /// The study: each robot's run (a failed one is reported and skipped), the offsets fed from the
 /// nominal record. Appends the table to `out`.
-fn study(ctx: &Context<'_>, out: &mut String) -> Result<Part_, StudyError> {
+fn study(ctx: &Context<'_>, out: &mut String) -> Result<MismatchPart, StudyError> {
     let nominal = &headline_config(ctx.opts, true);
     let duration = duration(ctx.opts);
     let cases = robots(nominal, duration);
@@ -226,7 +226,7 @@ fn study(ctx: &Context<'_>, out: &mut String) -> Result<Part_, StudyError> {
     for f in &failures {
         let _ = writeln!(out, "  not run: {f}");
     }
-    Ok(Part_ {
+    Ok(MismatchPart {
         duration_s: duration,
         inputs: "exact joint angles, rates and accelerations".into(),
         rows,

@@ -15,18 +15,18 @@ mod report;
 mod study;
 mod sweep;
 
-pub use bc::{BOUNDARIES, Boundaries};
-pub use closed_loop::ClosedLoop;
-pub use encoders::Encoders;
+pub use bc::{BOUNDARIES, BoundaryStudy};
+pub use closed_loop::ClosedLoopStudy;
+pub use encoders::EncoderStudy;
 pub use files::{save_run, write_atomic};
-pub use gravity_off::GravityOff;
-pub use headline::Headline;
-pub use hub::Hub;
-pub use mismatch::{DURATION as MISMATCH_DURATION, ModelMismatch, robots as mismatch_robots};
+pub use gravity_off::GravityOffStudy;
+pub use headline::HeadlineStudy;
+pub use hub::HubStudy;
+pub use mismatch::{DURATION as MISMATCH_DURATION, MismatchStudy, robots as mismatch_robots};
 pub use quasi_static::{
-    BOUND as QUASI_STATIC_BOUND, INSTANTS as QUASI_STATIC_INSTANTS, QuasiStatic,
+    BOUND as QUASI_STATIC_BOUND, INSTANTS as QUASI_STATIC_INSTANTS, QuasiStaticStudy,
 };
 pub use registry::{ALL, names, select};
 pub use report::{describe_reference, link_rows, pct, tcp_line, tcp_rows};
-pub use study::{Context, Section, Study};
-pub use sweep::Sweep;
+pub use study::{Context, Study, StudyOutput};
+pub use sweep::SweepStudy;

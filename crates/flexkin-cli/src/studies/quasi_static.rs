@@ -9,8 +9,10 @@ use flexkin_sim::{DeltaConfig, Record};
 
 use crate::evaluation::StudyError;
 use crate::plan::{GRAVITY_OFF, Options, PAPER, Run, headline_run};
-use crate::studies::study::{Context, Section, Study};
-use crate::summary::{Part, QuasiStaticCheck, QuasiStaticRow, QuasiStaticRun, QuasiStaticSettings};
+use crate::studies::study::{Context, Study, StudyOutput};
+use crate::summary::{
+    Part, QuasiStaticInstant, QuasiStaticPart, QuasiStaticRun, QuasiStaticSettings,
+};
 
 /// Instants of the check on the paper preset, s: near the bending peaks and between them.
 pub const INSTANTS: [f64; 5] = [0.34, 0.75, 0.90, 1.18, 1.87];
@@ -36,9 +38,9 @@ fn instants(t_end: f64) -> Vec<f64> {
 }
 
 /// The check on the headline run and the gravity-off run, each within [`BOUND`] or a failure.
-pub struct QuasiStatic;
+pub struct QuasiStaticStudy;
 
-impl Study for QuasiStatic {
+impl Study for QuasiStaticStudy {
     fn name(&self) -> &'static str {
         "quasi-static"
     }
@@ -47,7 +49,7 @@ impl Study for QuasiStatic {
         vec![headline_run(opts, true), headline_run(opts, false)]
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
         let mut report = String::new();
         let _ = writeln!(
             report,
@@ -91,8 +93,8 @@ impl Study for QuasiStatic {
         };
         let gravity_on = part("gravity on", Some(on));
         let gravity_off = part("gravity off", off.ok());
-        Section {
-            parts: vec![Part::QuasiStatic(QuasiStaticCheck {
+        StudyOutput {
+            parts: vec![Part::QuasiStatic(QuasiStaticPart {
                 settings: settings(),
                 gravity_on,
                 gravity_off,
@@ -146,7 +148,7 @@ pub fn study(
             ratio(links[1].ratio),
             ratio(links[2].ratio),
         );
-        rows.push(QuasiStaticRow {
+        rows.push(QuasiStaticInstant {
             t: qs.t,
             quasi_static_tip_deflection: links.iter().map(|r| r.quasi_static).collect(),
             dynamic_lowpassed_tip_deflection: links.iter().map(|r| r.dynamic_lowpassed).collect(),

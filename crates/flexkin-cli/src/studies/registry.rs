@@ -1,28 +1,28 @@
 //! Every study of `reproduce`, in report order, and the selection by name (`--only`).
 
 use crate::evaluation::StudyError;
-use crate::studies::bc::Boundaries;
-use crate::studies::closed_loop::ClosedLoop;
-use crate::studies::encoders::Encoders;
-use crate::studies::gravity_off::GravityOff;
-use crate::studies::headline::Headline;
-use crate::studies::hub::Hub;
-use crate::studies::mismatch::ModelMismatch;
-use crate::studies::quasi_static::QuasiStatic;
+use crate::studies::bc::BoundaryStudy;
+use crate::studies::closed_loop::ClosedLoopStudy;
+use crate::studies::encoders::EncoderStudy;
+use crate::studies::gravity_off::GravityOffStudy;
+use crate::studies::headline::HeadlineStudy;
+use crate::studies::hub::HubStudy;
+use crate::studies::mismatch::MismatchStudy;
+use crate::studies::quasi_static::QuasiStaticStudy;
 use crate::studies::study::Study;
-use crate::studies::sweep::Sweep;
+use crate::studies::sweep::SweepStudy;
 
 /// Every study, in the order of the report.
 pub const ALL: [&dyn Study; 9] = [
-    &Headline,
-    &GravityOff,
-    &QuasiStatic,
-    &ClosedLoop,
-    &ModelMismatch,
-    &Boundaries,
-    &Hub,
-    &Encoders,
-    &Sweep,
+    &HeadlineStudy,
+    &GravityOffStudy,
+    &QuasiStaticStudy,
+    &ClosedLoopStudy,
+    &MismatchStudy,
+    &BoundaryStudy,
+    &HubStudy,
+    &EncoderStudy,
+    &SweepStudy,
 ];
 
 /// The names `--only` accepts, in report order.

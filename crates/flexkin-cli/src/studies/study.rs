@@ -18,12 +18,12 @@ pub trait Study: Sync {
     /// The reference runs it needs; runs of the same key are made once for every study.
     fn runs(&self, opts: &Options) -> Vec<Run>;
     /// Evaluates the records: the summary part(s), the report section, named partial failures.
-    fn evaluate(&self, ctx: &Context<'_>) -> Section;
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput;
 }
 
 /// A study's output.
 #[derive(Debug, Default)]
-pub struct Section {
+pub struct StudyOutput {
     /// What goes into `summary.json`.
     pub parts: Vec<Part>,
     /// Its section of `report.txt`.
@@ -34,12 +34,12 @@ pub struct Section {
     pub fatal: Option<StudyError>,
 }
 
-impl Section {
+impl StudyOutput {
     /// A section that failed with `e`, named `what`.
     pub fn failed(what: &str, e: impl std::fmt::Display) -> Self {
-        Section {
+        StudyOutput {
             failures: vec![format!("{what}: {e}")],
-            ..Section::default()
+            ..StudyOutput::default()
         }
     }
 }

@@ -11,11 +11,11 @@ use crate::evaluation::{LinkModelChoice, StudyError, design, evaluate_delta, wor
 use crate::plan::{Options, Run, delta_config, sweep_motors};
 use crate::plot::{Series, line_plot};
 use crate::studies::files::write_atomic;
-use crate::studies::study::{Context, Section, Study};
+use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{Part, SweepRow};
 
 /// The sweep study.
-pub struct Sweep;
+pub struct SweepStudy;
 
 /// The sweep's points (amplitude rad, motor-1 frequency Hz), amplitude-major.
 fn points(opts: &Options) -> Vec<(f64, f64)> {
@@ -36,7 +36,7 @@ fn config(opts: &Options, a: f64, f: f64) -> flexkin_sim::DeltaConfig {
     delta_config(opts, opts.sweep_duration, true, Some(sweep_motors(a, f)))
 }
 
-impl Study for Sweep {
+impl Study for SweepStudy {
     fn name(&self) -> &'static str {
         "sweep"
     }
@@ -51,16 +51,16 @@ impl Study for Sweep {
             .collect()
     }
 
-    fn evaluate(&self, ctx: &Context<'_>) -> Section {
-        evaluate(ctx).unwrap_or_else(|e| Section::failed("sweep", e))
+    fn evaluate(&self, ctx: &Context<'_>) -> StudyOutput {
+        evaluate(ctx).unwrap_or_else(|e| StudyOutput::failed("sweep", e))
     }
 }
 
-fn evaluate(ctx: &Context<'_>) -> Result<Section, StudyError> {
+fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
     let opts = ctx.opts;
     let model = LinkModelChoice::paper();
     let f1 = design(&ctx.headline_config(true).link, &model)?.f1_hz;
-    let mut s = Section::default();
+    let mut s = StudyOutput::default();
     let mut rows = Vec::new();
     let _ = writeln!(
         s.report,
