@@ -1,0 +1,7 @@
+//! Integration tests of the `flexkin` command and its study layer.
+//!
+//! One test binary for the crate (one link, one `target/` entry); a module per area.
+
+mod hardening_cli;
+mod reproduce_short;
+mod simulate_cli;

@@ -1,0 +1,5 @@
+//! Cross-crate regression tests: the core checked against the simulator.
+//!
+//! One test binary for the crate (one link, one `target/` entry); a module per area.
+
+mod sim_vs_fem;

@@ -1,1 +1,0 @@
-//! Cross-crate regression tests live in this directory.
