@@ -1,6 +1,6 @@
 """`summary.json` of `flexkin reproduce` is recomputable from the time series it writes.
 
-Issue 7, point 2: the docs/design.md §5 metrics are recomputed here with numpy, independently of the
+The docs/design.md §5 metrics are recomputed here with numpy, independently of the
 Rust metric code, from `paper/simulation.csv` (the reference's truth) and `paper/estimates.csv`
 (the virtual sensor's output), for a short-horizon run of the real command.
 """

@@ -1,4 +1,4 @@
-//! Issue 5, acceptance 3: the closed-loop Delta held still under gravity settles to the static
+//! The closed-loop Delta held still under gravity settles to the static
 //! shape an independent solution predicts for each link.
 //!
 //! Independent solution used (the core FEM had not landed when this was written): each lower

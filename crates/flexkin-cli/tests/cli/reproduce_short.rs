@@ -220,7 +220,7 @@ fn short_reproduce_writes_a_consistent_study() {
         "2^20: centred aligned, centred real time, endpoint real time"
     );
     assert!(!s["closed_loop"]["gravity_off"].is_null());
-    // Issue 17: every closed-loop run counts its samples by status (none stopped the run), and
+    // Every closed-loop run counts its samples by status (none stopped the run), and
     // the model-mismatch study has the nominal robot, six mismatched ones and two encoder
     // offsets, each with the four variants.
     let mut totals = Vec::new();
