@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
+use crate::geometry::DeltaKinematics;
 
 /// One simulation run. The `scenario` key selects the variant (`"cantilever"`, `"hub"`,
 /// `"delta"`); every other key belongs to that variant and unknown keys are rejected.
@@ -358,6 +359,20 @@ impl Default for DeltaGeometry {
     }
 }
 
+// Built here, not in `geometry`, so that the kinematics know nothing of configs (config →
+// geometry only; the validation below needs the kinematics for reachability).
+impl DeltaKinematics {
+    /// The rigid kinematics of the config geometry `g` with the lower link length `l_T` in m.
+    pub fn new(g: &DeltaGeometry, lower_arm_length: f64) -> Self {
+        DeltaKinematics {
+            base_radius: g.base_radius,
+            upper_arm_length: g.upper_arm_length,
+            lower_arm_length,
+            platform_radius: g.platform_radius,
+        }
+    }
+}
+
 /// The flexible Delta robot (docs/design.md §3): three arms at β = 0, 2π/3, 4π/3, motor angles
 /// prescribed exactly, each lower link a segmented compliant chain, the platform a free rigid
 /// body joined to each link tip by a universal joint (revolute about the link's z in the arm's
@@ -607,7 +622,7 @@ impl Config {
                     c.motors[1].angle(0.0),
                     c.motors[2].angle(0.0),
                 ];
-                crate::geometry::DeltaKinematics::new(g, c.link.length)
+                DeltaKinematics::new(g, c.link.length)
                     .inverse_passive(q0)
                     .map(|_| ())
             }

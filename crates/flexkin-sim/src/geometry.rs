@@ -8,7 +8,6 @@
 
 use crate::glam::{DQuat, DVec3};
 
-use crate::config::DeltaGeometry;
 use crate::error::SimError;
 
 /// Rigid Delta geometry: base radius, upper arm, lower arm and platform radius, in m.
@@ -60,16 +59,6 @@ pub fn rot_z(beta: f64, v: DVec3) -> DVec3 {
 }
 
 impl DeltaKinematics {
-    /// From the config geometry and the lower link length `l_T` in m.
-    pub fn new(g: &DeltaGeometry, lower_arm_length: f64) -> Self {
-        DeltaKinematics {
-            base_radius: g.base_radius,
-            upper_arm_length: g.upper_arm_length,
-            lower_arm_length,
-            platform_radius: g.platform_radius,
-        }
-    }
-
     /// Elbow of arm `i` at motor angle `q` (rad), world coordinates in m:
     /// `Rz(β_i) [a + L cos q, 0, −L sin q]`.
     pub fn elbow(&self, i: usize, q: f64) -> DVec3 {
