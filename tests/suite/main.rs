@@ -2,4 +2,5 @@
 //!
 //! One test binary for the crate (one link, one `target/` entry); a module per area.
 
+mod layering;
 mod sim_vs_fem;
