@@ -136,8 +136,9 @@ pub fn run(args: &ReproduceArgs) -> Result<(), String> {
         }
     }
     println!(
-        "wrote {} (summary.json, report.txt, paper/, gravity_off/, hub_gravity_on/, hub_gravity_off/, sweep.csv, sweep_*.svg)",
-        opts.out.display()
+        "wrote {} (summary.json, report.txt and the files of the studies run: {})",
+        opts.out.display(),
+        outcome.summary.studies.join(", ")
     );
     if failures.is_empty() {
         Ok(())
