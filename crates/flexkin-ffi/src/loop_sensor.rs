@@ -1,0 +1,206 @@
+//! The closed-loop sensor (`flexkin::closed_loop::LoopSensor`) behind an opaque handle: create
+//! once, one allocation-free cycle per sample, free.
+
+use flexkin::closed_loop::{LinkShape, LoopEstimate, LoopSensor, SampleStatus};
+
+use crate::params::{FlexkinDeltaParams, FlexkinReadings, arrangement, geometry};
+use crate::status::{
+    FLEXKIN_STATUS_INVALID_ARGUMENT, FLEXKIN_STATUS_NULL_POINTER, FLEXKIN_STATUS_OK, FlexkinStatus,
+    fail, guard, loop_code,
+};
+
+/// An opaque closed-loop sensor (one or two pinned-pinned modes per link).
+pub struct FlexkinLoopSensor {
+    inner: Inner,
+}
+
+// The handle is boxed once at creation; the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+enum Inner {
+    One(LoopSensor<1>),
+    Two(LoopSensor<2>),
+}
+
+/// What one cycle estimates (frames and signs of `flexkin::closed_loop::LoopEstimate`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlexkinLoopOutput {
+    /// Tip deflection `δ_i` per link, m (root-tangent frame, +z).
+    pub deflection: [f64; 3],
+    /// `δ̇_i`, m/s.
+    pub deflection_rate: [f64; 3],
+    /// `δ̈_i`, m/s².
+    pub deflection_acc: [f64; 3],
+    /// Tip slope `θ_i` relative to the root tangent, rad.
+    pub tip_slope: [f64; 3],
+    /// TCP (platform centre), m, world frame.
+    pub tcp: [f64; 3],
+    /// TCP velocity, m/s, world frame.
+    pub tcp_rate: [f64; 3],
+    /// TCP acceleration, m/s², world frame.
+    pub tcp_acc: [f64; 3],
+    /// Platform rotation vector, rad, world frame.
+    pub platform_rotation: [f64; 3],
+    /// Newton iterations of this cycle.
+    pub iterations: u32,
+    /// Scaled max-norm of the loop-closure residual at the solution.
+    pub residual: f64,
+    /// Condition estimate of the loop Jacobian (large: poorly observed).
+    pub condition: f64,
+    /// `FLEXKIN_SAMPLE_*`: ok, unchecked, ill-conditioned, or held (the last good estimate).
+    pub sample_status: i32,
+    /// For a held sample, the `FLEXKIN_STATUS_*` code of the cycle's failure; else 0.
+    pub held_error: i32,
+}
+
+fn fill<const K: usize>(e: &LoopEstimate<K>, status: &SampleStatus, out: &mut FlexkinLoopOutput) {
+    let v = |x: &nalgebra::Vector3<f64>| [x[0], x[1], x[2]];
+    *out = FlexkinLoopOutput {
+        deflection: e.deflection,
+        deflection_rate: e.deflection_rate,
+        deflection_acc: e.deflection_acc,
+        tip_slope: e.tip_slope,
+        tcp: v(&e.tcp),
+        tcp_rate: v(&e.tcp_rate),
+        tcp_acc: v(&e.tcp_acc),
+        platform_rotation: v(&e.platform_rotation),
+        iterations: e.iterations as u32,
+        residual: e.residual,
+        condition: e.quality.condition,
+        sample_status: i32::from(status.code()),
+        held_error: match status {
+            SampleStatus::Held(err) => loop_code(err),
+            _ => 0,
+        },
+    };
+}
+
+/// Creates a closed-loop sensor for the robot `params` with `arrangement`
+/// (`FLEXKIN_ARRANGEMENT_*`) and `modes` (1 or 2) pinned-pinned modes per link, and stores its
+/// handle in `*out` (free it with `flexkin_loop_sensor_free`). On failure `*out` is set to null
+/// and the code says why (`flexkin_last_error_message` has the details).
+///
+/// # Safety
+/// `params` must be null or point to a valid `FlexkinDeltaParams`; `out` must be null or point
+/// to writable storage for one pointer.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_loop_sensor_new(
+    params: *const FlexkinDeltaParams,
+    arrangement_code: u32,
+    modes: u32,
+    out: *mut *mut FlexkinLoopSensor,
+) -> FlexkinStatus {
+    guard("flexkin_loop_sensor_new", || {
+        if out.is_null() {
+            return fail(FLEXKIN_STATUS_NULL_POINTER, "out", &"is null");
+        }
+        // SAFETY: checked non-null; the caller provides storage for one pointer.
+        unsafe { *out = core::ptr::null_mut() };
+        // SAFETY: null or valid by the contract.
+        let Some(p) = (unsafe { params.as_ref() }) else {
+            return fail(FLEXKIN_STATUS_NULL_POINTER, "params", &"is null");
+        };
+        let g = match geometry(p) {
+            Ok(g) => g,
+            Err(code) => return code,
+        };
+        let arr = match arrangement(arrangement_code) {
+            Ok(a) => a,
+            Err(code) => return code,
+        };
+        let l = g.lower_arm();
+        let inner = match modes {
+            1 => LinkShape::<1>::pinned_pinned(l)
+                .and_then(|s| LoopSensor::new(g, s, arr))
+                .map(Inner::One),
+            2 => LinkShape::<2>::pinned_pinned(l)
+                .and_then(|s| LoopSensor::new(g, s, arr))
+                .map(Inner::Two),
+            _ => {
+                return fail(
+                    FLEXKIN_STATUS_INVALID_ARGUMENT,
+                    "modes",
+                    &format_args!("must be 1 or 2, got {modes}"),
+                );
+            }
+        };
+        match inner {
+            Ok(inner) => {
+                // SAFETY: checked non-null above.
+                unsafe { *out = Box::into_raw(Box::new(FlexkinLoopSensor { inner })) };
+                FLEXKIN_STATUS_OK
+            }
+            Err(e) => fail(loop_code(&e), "flexkin_loop_sensor_new", &e),
+        }
+    })
+}
+
+/// One cycle: the joint readings `value`, their rates `rate` and accelerations `acc` (rad,
+/// rad/s, rad/s²) in, the estimate out into `*out`. A failing cycle after a good one holds the
+/// last good estimate (`sample_status = FLEXKIN_SAMPLE_HELD`, `held_error` the reason) and
+/// returns `FLEXKIN_STATUS_OK`; a failure before any good cycle returns its code and leaves
+/// `*out` unchanged. Allocation-free.
+///
+/// # Safety
+/// `sensor` must be null or a live handle from `flexkin_loop_sensor_new`, used by one thread
+/// at a time; the other pointers null or valid.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_loop_sensor_cycle(
+    sensor: *mut FlexkinLoopSensor,
+    value: *const FlexkinReadings,
+    rate: *const FlexkinReadings,
+    acc: *const FlexkinReadings,
+    out: *mut FlexkinLoopOutput,
+) -> FlexkinStatus {
+    guard("flexkin_loop_sensor_cycle", || {
+        // SAFETY: each pointer is null or valid by the contract.
+        let (s, v, r, a, o) = unsafe {
+            (
+                sensor.as_mut(),
+                value.as_ref(),
+                rate.as_ref(),
+                acc.as_ref(),
+                out.as_mut(),
+            )
+        };
+        let (Some(s), Some(v), Some(r), Some(a), Some(o)) = (s, v, r, a, o) else {
+            let which = if sensor.is_null() {
+                "sensor"
+            } else if value.is_null() {
+                "value"
+            } else if rate.is_null() {
+                "rate"
+            } else if acc.is_null() {
+                "acc"
+            } else {
+                "out"
+            };
+            return fail(FLEXKIN_STATUS_NULL_POINTER, which, &"is null");
+        };
+        let (v, r, a) = (v.into(), r.into(), a.into());
+        let result = match &mut s.inner {
+            Inner::One(x) => x
+                .estimate_or_hold(&v, &r, &a)
+                .map(|(e, st)| fill(&e, &st, o)),
+            Inner::Two(x) => x
+                .estimate_or_hold(&v, &r, &a)
+                .map(|(e, st)| fill(&e, &st, o)),
+        };
+        match result {
+            Ok(()) => FLEXKIN_STATUS_OK,
+            Err(e) => fail(loop_code(&e), "flexkin_loop_sensor_cycle", &e),
+        }
+    })
+}
+
+/// Frees a handle from `flexkin_loop_sensor_new` (null is ignored).
+///
+/// # Safety
+/// `sensor` must be null or a live handle, not used afterwards.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_loop_sensor_free(sensor: *mut FlexkinLoopSensor) {
+    if !sensor.is_null() {
+        // SAFETY: a live handle from Box::into_raw, freed once by the contract.
+        drop(unsafe { Box::from_raw(sensor) });
+    }
+}

@@ -1,0 +1,82 @@
+//! The plain-data structs a C caller fills: the robot's dimensions and one set of joint
+//! readings.
+
+use flexkin::closed_loop::{Arrangement, JointReadings};
+use flexkin::delta::DeltaGeometry;
+
+use crate::status::{FLEXKIN_STATUS_INVALID_ARGUMENT, FlexkinStatus, delta_code, fail};
+
+/// One platform-joint encoder per link (`φ_i`), the paper's placement (arrangement A).
+pub const FLEXKIN_ARRANGEMENT_PLATFORM_JOINT: u32 = 0;
+/// Platform-joint and elbow encoders per link (`φ_i`, `q_na,i`) (arrangement B).
+pub const FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW: u32 = 1;
+/// The root-tangent tip slope `θ_i` per link, the paper's idealised input (arrangement C).
+pub const FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE: u32 = 2;
+
+/// The Delta robot's dimensions (docs/design.md §3), m and rad.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlexkinDeltaParams {
+    /// Base radius `|a_i|`, m.
+    pub base_radius: f64,
+    /// Upper (motor) arm length `L`, m.
+    pub upper_arm_length: f64,
+    /// Lower (flexible) link length `l_T`, m.
+    pub lower_arm_length: f64,
+    /// Platform radius `|d_i|`, m.
+    pub platform_radius: f64,
+    /// Arm angles `β_i` about the world z axis, rad (the paper: 0, 2π/3, 4π/3).
+    pub arm_angles: [f64; 3],
+}
+
+/// One value per link of what the robot measures (or their rates / accelerations), rad
+/// (rad/s, rad/s²). Only the fields the arrangement uses are read.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlexkinReadings {
+    /// Motor angles `q_a,i` (always used).
+    pub motor: [f64; 3],
+    /// Platform-joint angles `φ_i` about the arm's y (arrangements A, B).
+    pub platform: [f64; 3],
+    /// Elbow angles `q_na,i` (arrangement B).
+    pub elbow: [f64; 3],
+    /// Root-tangent tip slopes `θ_i` (arrangement C).
+    pub tip_slope: [f64; 3],
+}
+
+impl From<&FlexkinReadings> for JointReadings {
+    fn from(r: &FlexkinReadings) -> Self {
+        JointReadings {
+            motor: r.motor,
+            platform: r.platform,
+            elbow: r.elbow,
+            tip_slope: r.tip_slope,
+        }
+    }
+}
+
+/// The core's kinematics for `p`, or the failure recorded.
+pub(crate) fn geometry(p: &FlexkinDeltaParams) -> Result<DeltaGeometry, FlexkinStatus> {
+    DeltaGeometry::new(
+        p.base_radius,
+        p.upper_arm_length,
+        p.lower_arm_length,
+        p.platform_radius,
+        p.arm_angles,
+    )
+    .map_err(|e| fail(delta_code(&e), "params", &e))
+}
+
+/// The arrangement of a `FLEXKIN_ARRANGEMENT_*` code.
+pub(crate) fn arrangement(code: u32) -> Result<Arrangement, FlexkinStatus> {
+    match code {
+        FLEXKIN_ARRANGEMENT_PLATFORM_JOINT => Ok(Arrangement::PlatformJoint),
+        FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW => Ok(Arrangement::PlatformAndElbow),
+        FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE => Ok(Arrangement::RootTangentSlope),
+        _ => Err(fail(
+            FLEXKIN_STATUS_INVALID_ARGUMENT,
+            "arrangement",
+            &format_args!("{code} is not a FLEXKIN_ARRANGEMENT_* value (0, 1 or 2)"),
+        )),
+    }
+}

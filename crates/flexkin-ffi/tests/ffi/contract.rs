@@ -1,0 +1,226 @@
+//! The boundary's contract: every bad call returns a code and a message naming the argument,
+//! never a crash; a cycle allocates nothing (a counting allocator armed on this thread only).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::ffi::CStr;
+
+use flexkin_ffi::*;
+
+struct Counting;
+
+std::thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts on an armed thread.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if ARMED.try_with(Cell::get).unwrap_or(false) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: same layout contract as the caller's.
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        // SAFETY: p was allocated by System with l.
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+fn paper() -> FlexkinDeltaParams {
+    let Config::Delta(c) = flexkin_sim::Config::paper() else {
+        unreachable!()
+    };
+    FlexkinDeltaParams {
+        base_radius: c.geometry.base_radius,
+        upper_arm_length: c.geometry.upper_arm_length,
+        lower_arm_length: c.link.length,
+        platform_radius: c.geometry.platform_radius,
+        arm_angles: [
+            0.0,
+            std::f64::consts::TAU / 3.0,
+            2.0 * std::f64::consts::TAU / 3.0,
+        ],
+    }
+}
+use flexkin_sim::Config;
+
+fn last_error() -> String {
+    let mut buf = [0 as std::ffi::c_char; 512];
+    // SAFETY: buf has 512 writable bytes.
+    unsafe { flexkin_last_error_message(buf.as_mut_ptr(), buf.len()) };
+    // SAFETY: the function NUL-terminates within the buffer.
+    unsafe { CStr::from_ptr(buf.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn new(
+    params: &FlexkinDeltaParams,
+    arr: u32,
+    modes: u32,
+) -> (FlexkinStatus, *mut FlexkinLoopSensor) {
+    let mut s = std::ptr::null_mut();
+    // SAFETY: valid pointers.
+    let code = unsafe { flexkin_loop_sensor_new(params, arr, modes, &mut s) };
+    (code, s)
+}
+
+#[test]
+fn bad_creation_arguments_get_codes_that_name_them() {
+    let p = paper();
+    let (code, s) = new(&p, 7, 1);
+    assert_eq!((code, s.is_null()), (FLEXKIN_STATUS_INVALID_ARGUMENT, true));
+    assert!(last_error().contains("arrangement"), "{}", last_error());
+    let (code, _) = new(&p, FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW, 3);
+    assert_eq!(code, FLEXKIN_STATUS_INVALID_ARGUMENT);
+    assert!(last_error().contains("modes"), "{}", last_error());
+    // One platform encoder cannot fix two modes per link.
+    let (code, _) = new(&p, FLEXKIN_ARRANGEMENT_PLATFORM_JOINT, 2);
+    assert_eq!(code, FLEXKIN_STATUS_UNDERDETERMINED, "{}", last_error());
+    let mut bad = p;
+    bad.upper_arm_length = f64::NAN;
+    let (code, _) = new(&bad, FLEXKIN_ARRANGEMENT_PLATFORM_JOINT, 1);
+    assert!(
+        matches!(
+            code,
+            FLEXKIN_STATUS_INVALID_ARGUMENT | FLEXKIN_STATUS_NON_FINITE
+        ),
+        "{code}"
+    );
+    // SAFETY: null pointers are part of the contract.
+    let code = unsafe { flexkin_loop_sensor_new(std::ptr::null(), 0, 1, std::ptr::null_mut()) };
+    assert_eq!(code, FLEXKIN_STATUS_NULL_POINTER);
+    // SAFETY: as above.
+    let code =
+        unsafe { flexkin_loop_sensor_new(std::ptr::null(), 0, 1, &mut std::ptr::null_mut()) };
+    assert_eq!(code, FLEXKIN_STATUS_NULL_POINTER);
+    assert!(last_error().contains("params"));
+    // SAFETY: static strings.
+    let msg = unsafe { CStr::from_ptr(flexkin_status_message(FLEXKIN_STATUS_SINGULAR)) };
+    assert_eq!(msg.to_str().unwrap(), "singular configuration");
+    // SAFETY: as above.
+    let msg = unsafe { CStr::from_ptr(flexkin_status_message(12345)) };
+    assert_eq!(msg.to_str().unwrap(), "unknown status");
+    // SAFETY: null is ignored.
+    unsafe { flexkin_loop_sensor_free(std::ptr::null_mut()) };
+}
+
+/// The rigid pose of motor angles `q` through the sensor itself: readings of a rigid robot
+/// (platform = q_a + q_na from the rigid inverse; here from one cold cycle of arrangement C with
+/// zero slopes, which solves the rigid loop).
+fn rigid_readings(q: [f64; 3]) -> FlexkinReadings {
+    let (code, s) = new(&paper(), FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE, 1);
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    let r = FlexkinReadings {
+        motor: q,
+        ..FlexkinReadings::default()
+    };
+    let zero = FlexkinReadings::default();
+    let mut out = FlexkinLoopOutput::default();
+    // SAFETY: valid pointers and handle.
+    let code = unsafe { flexkin_loop_sensor_cycle(s, &r, &zero, &zero, &mut out) };
+    assert_eq!(code, FLEXKIN_STATUS_OK, "{}", last_error());
+    // SAFETY: live handle, freed once.
+    unsafe { flexkin_loop_sensor_free(s) };
+    r
+}
+
+#[test]
+fn cycles_check_their_inputs_and_allocate_nothing() {
+    let (code, s) = new(&paper(), FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE, 1);
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    let zero = FlexkinReadings::default();
+    let mut out = FlexkinLoopOutput::default();
+    let mut r = rigid_readings([0.1, -0.05, 0.2]);
+    // Null output, NaN reading before any good cycle: codes, not crashes.
+    // SAFETY: null pointers are part of the contract.
+    let code = unsafe { flexkin_loop_sensor_cycle(s, &r, &zero, &zero, std::ptr::null_mut()) };
+    assert_eq!(code, FLEXKIN_STATUS_NULL_POINTER);
+    assert!(last_error().contains("out"));
+    let mut nan = r;
+    nan.motor[1] = f64::NAN;
+    // SAFETY: valid pointers.
+    let code = unsafe { flexkin_loop_sensor_cycle(s, &nan, &zero, &zero, &mut out) };
+    assert_eq!(code, FLEXKIN_STATUS_NON_FINITE, "{}", last_error());
+    // Good cycles, counted: no allocation on this thread.
+    ARMED.with(|a| a.set(true));
+    for k in 0..50 {
+        r.motor[0] = 0.1 + 1e-4 * k as f64;
+        r.tip_slope = [1e-3 * (k as f64 * 0.1).sin(); 3];
+        // SAFETY: valid pointers.
+        let code = unsafe { flexkin_loop_sensor_cycle(s, &r, &zero, &zero, &mut out) };
+        assert_eq!(code, FLEXKIN_STATUS_OK);
+    }
+    // A failing cycle after good ones is held, still without allocating.
+    // SAFETY: valid pointers.
+    let code = unsafe { flexkin_loop_sensor_cycle(s, &nan, &zero, &zero, &mut out) };
+    ARMED.with(|a| a.set(false));
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    assert_eq!(out.sample_status, FLEXKIN_SAMPLE_HELD);
+    assert_eq!(out.held_error, FLEXKIN_STATUS_NON_FINITE);
+    assert_eq!(COUNT.with(Cell::get), 0, "a cycle allocated");
+    assert!(out.deflection.iter().all(|d| d.is_finite()));
+    // SAFETY: live handle, freed once.
+    unsafe { flexkin_loop_sensor_free(s) };
+}
+
+#[test]
+fn the_paper_sensor_gives_the_eq_42_pose_and_refuses_bad_gains() {
+    let p = paper();
+    let mut s = std::ptr::null_mut();
+    // SAFETY: valid pointers.
+    assert_eq!(
+        unsafe { flexkin_paper_sensor_new(&p, f64::INFINITY, &mut s) },
+        FLEXKIN_STATUS_INVALID_ARGUMENT
+    );
+    assert!(s.is_null() && last_error().contains("tip_gain"));
+    // SAFETY: valid pointers.
+    assert_eq!(
+        unsafe { flexkin_paper_sensor_new(&p, 0.2, &mut s) },
+        FLEXKIN_STATUS_OK
+    );
+    let q = [0.1, -0.05, 0.2];
+    let mut out = FlexkinPaperOutput::default();
+    // Zero slopes: the rigid forward kinematics of the core.
+    // SAFETY: valid pointers and handle.
+    let code =
+        unsafe { flexkin_paper_sensor_cycle(s, &q, &[0.0; 3], &[0.0; 3], &[0.0; 3], &mut out) };
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    let g = flexkin::delta::DeltaGeometry::new(
+        p.base_radius,
+        p.upper_arm_length,
+        p.lower_arm_length,
+        p.platform_radius,
+        p.arm_angles,
+    )
+    .unwrap();
+    let rigid = g.forward(q).unwrap();
+    for k in 0..3 {
+        assert!(
+            (out.tcp[k] - rigid[k]).abs() < 1e-12,
+            "{:?} vs {:?}",
+            out.tcp,
+            rigid
+        );
+    }
+    // δ = g θ.
+    // SAFETY: valid pointers and handle.
+    let code = unsafe {
+        flexkin_paper_sensor_cycle(s, &q, &[0.0; 3], &[0.01, 0.0, -0.01], &[0.0; 3], &mut out)
+    };
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    assert_eq!(out.deflection, [0.2 * 0.01, 0.0, -0.2 * 0.01]);
+    // SAFETY: valid pointers and handle.
+    let code = unsafe {
+        flexkin_paper_sensor_cycle(s, &q, &[0.0; 3], &[f64::NAN; 3], &[0.0; 3], &mut out)
+    };
+    assert_eq!(code, FLEXKIN_STATUS_NON_FINITE);
+    // SAFETY: live handle, freed once.
+    unsafe { flexkin_paper_sensor_free(s) };
+}
