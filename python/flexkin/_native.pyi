@@ -593,8 +593,7 @@ class Differentiator:
     """Savitzky–Golay differentiator on the last ``window`` encoder counts: a polynomial of
     ``order`` (2..=4) fitted by least squares, evaluated ``lag`` samples before the newest
     (default the centre, ``(window − 1) // 2``: linear phase, lowest noise; ``lag = 0`` is causal).
-    Output delay ``lag / sample_rate`` s. Supported windows: 3–11, 13, 15, 17, 19, 21, 25, 31,
-    41, 51."""
+    Output delay ``lag / sample_rate`` s. Any window from ``order + 1`` up to 64 samples."""
 
     def __init__(
         self,

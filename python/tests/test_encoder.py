@@ -84,7 +84,7 @@ def test_encoder_errors() -> None:
     with pytest.raises(flexkin.DtypeError, match="'counts' must be an int64"):
         flexkin.Differentiator.for_encoder(enc).differentiate(np.zeros(20))  # type: ignore[arg-type]
     with pytest.raises(flexkin.InvalidParameterError, match="'window'"):
-        flexkin.Differentiator.for_encoder(enc, window=12)
+        flexkin.Differentiator.for_encoder(enc, window=65)  # longer than the 64 held
     with pytest.raises(flexkin.InvalidParameterError, match="lag"):
         flexkin.Differentiator.for_encoder(enc, window=5, lag=5)
     with pytest.raises(flexkin.InvalidParameterError, match="order"):

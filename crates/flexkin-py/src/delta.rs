@@ -60,14 +60,12 @@ fn optional_rows<'py>(
 }
 
 fn branch_from(name: &str) -> PyResult<IkBranch> {
-    match name {
-        "elbow-out" | "elbow_out" => Ok(IkBranch::ElbowOut),
-        "elbow-in" | "elbow_in" => Ok(IkBranch::ElbowIn),
-        other => Err(err(
+    name.parse().map_err(|e: flexkin::UnknownName| {
+        err(
             Kind::InvalidParameter,
-            format!("parameter 'branch' must be 'elbow-out' or 'elbow-in', got {other:?}"),
-        )),
-    }
+            format!("parameter 'branch': {e}, got {name:?}"),
+        )
+    })
 }
 
 /// Contiguous data of an optional (3,)/(N,3) argument; zeros (one row) when absent.

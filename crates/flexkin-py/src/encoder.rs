@@ -3,8 +3,9 @@
 //! whole series.
 
 use flexkin::encoder::{
-    AccuracySpec, Derivatives, Encoder as CoreEncoder, EncoderError, ModalKalman, NoiseCriterion,
-    NoiseGains, OscillatorMode, Quantity, SavitzkyGolay, required_resolution as core_resolution,
+    AccuracySpec, Differentiator as CoreDifferentiator, Encoder as CoreEncoder, EncoderChannel,
+    EncoderError, ModalKalman, NoiseCriterion, NoiseGains, OscillatorMode, SavitzkyGolayRuntime,
+    required_resolution as core_resolution,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
@@ -187,83 +188,10 @@ fn int_counts<'py>(obj: &Bound<'py, PyAny>) -> PyResult<numpy::PyReadonlyArrayDy
     ))
 }
 
-macro_rules! sg_enum {
-    ($($v:ident = $n:literal),* $(,)?) => {
-        /// A Savitzky–Golay differentiator of one of the supported window lengths.
-        // Sizes differ by window; every variant is a plain Copy array, boxing buys nothing.
-        #[allow(clippy::large_enum_variant)]
-        #[derive(Clone, Copy)]
-        enum SgAny { $($v(SavitzkyGolay<$n>)),* }
-
-        /// Window lengths supported by `Differentiator`.
-        const WINDOWS: &[usize] = &[$($n),*];
-
-        impl SgAny {
-            fn new(window: usize, quantum: f64, rate: f64, order: usize, lag: usize) -> Result<Option<Self>, EncoderError> {
-                Ok(match window {
-                    $($n => Some(SgAny::$v(SavitzkyGolay::<$n>::new(quantum, rate, order, lag)?)),)*
-                    _ => None,
-                })
-            }
-            fn push(&mut self, c: i64) -> Option<Derivatives> {
-                match self { $(SgAny::$v(s) => s.push(c)),* }
-            }
-            fn delay(&self) -> f64 {
-                match self { $(SgAny::$v(s) => s.delay()),* }
-            }
-            fn lag(&self) -> usize {
-                match self { $(SgAny::$v(s) => s.lag()),* }
-            }
-            fn order(&self) -> usize {
-                match self { $(SgAny::$v(s) => s.order()),* }
-            }
-            fn coefficients(&self, d: usize) -> Option<Vec<f64>> {
-                match self { $(SgAny::$v(s) => s.coefficients(d).map(|c| c.to_vec())),* }
-            }
-            fn response_error(&self, d: usize, omega: f64) -> Option<f64> {
-                match self { $(SgAny::$v(s) => s.response_error(d, omega)),* }
-            }
-            fn bandwidth(&self, d: usize, tol: f64) -> Option<f64> {
-                match self { $(SgAny::$v(s) => s.bandwidth(d, tol)),* }
-            }
-            fn reset(&mut self) {
-                match self { $(SgAny::$v(s) => s.reset()),* }
-            }
-            fn noise_gains(&self, c: NoiseCriterion) -> NoiseGains {
-                match self { $(SgAny::$v(s) => s.noise_gains(c)),* }
-            }
-        }
-    };
-}
-
-sg_enum!(
-    W3 = 3,
-    W4 = 4,
-    W5 = 5,
-    W6 = 6,
-    W7 = 7,
-    W8 = 8,
-    W9 = 9,
-    W10 = 10,
-    W11 = 11,
-    W13 = 13,
-    W15 = 15,
-    W17 = 17,
-    W19 = 19,
-    W21 = 21,
-    W25 = 25,
-    W31 = 31,
-    W41 = 41,
-    W51 = 51,
-);
-
 /// A Savitzky–Golay differentiator (see the stub).
 #[pyclass(module = "flexkin", name = "Differentiator", frozen)]
 pub struct Differentiator {
-    sg: SgAny,
-    window: usize,
-    sample_rate: f64,
-    quantum: f64,
+    sg: SavitzkyGolayRuntime,
 }
 
 fn build_sg(
@@ -274,20 +202,17 @@ fn build_sg(
     lag: Option<usize>,
 ) -> PyResult<Differentiator> {
     let lag = lag.unwrap_or(window.saturating_sub(1) / 2);
-    let sg = SgAny::new(window, quantum, sample_rate, order, lag)
-        .map_err(|e| enc_err("Differentiator", &e))?
-        .ok_or_else(|| {
-            err(
-                Kind::InvalidParameter,
-                format!("parameter 'window' must be one of {WINDOWS:?}, got {window}"),
-            )
-        })?;
-    Ok(Differentiator {
-        sg,
-        window,
-        sample_rate,
-        quantum,
-    })
+    let sg =
+        SavitzkyGolayRuntime::new(window, quantum, sample_rate, order, lag).map_err(
+            |e| match e {
+                EncoderError::WindowTooLong { capacity, .. } => err(
+                    Kind::InvalidParameter,
+                    format!("parameter 'window' must be at most {capacity} samples, got {window}"),
+                ),
+                e => enc_err("Differentiator", &e),
+            },
+        )?;
+    Ok(Differentiator { sg })
 }
 
 #[pymethods]
@@ -324,7 +249,7 @@ impl Differentiator {
 
     #[getter]
     fn window(&self) -> usize {
-        self.window
+        self.sg.window()
     }
     #[getter]
     fn order(&self) -> usize {
@@ -340,19 +265,19 @@ impl Differentiator {
     }
     #[getter]
     fn sample_rate(&self) -> f64 {
-        self.sample_rate
+        self.sg.sample_rate()
     }
     #[getter]
     fn quantum(&self) -> f64 {
-        self.quantum
+        self.sg.quantum()
     }
 
     fn __repr__(&self) -> String {
         format!(
             "Differentiator(quantum={}, sample_rate={}, window={}, order={}, lag={})",
-            self.quantum,
-            self.sample_rate,
-            self.window,
+            self.sg.quantum(),
+            self.sg.sample_rate(),
+            self.sg.window(),
             self.sg.order(),
             self.sg.lag()
         )
@@ -364,12 +289,16 @@ impl Differentiator {
         py: Python<'py>,
         #[pyo3(from_py_with = crate::arrays::uint)] d: usize,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = self.sg.coefficients(d).ok_or_else(|| {
-            err(
-                Kind::InvalidParameter,
-                format!("argument 'd' must be 0, 1 or 2, got {d}"),
-            )
-        })?;
+        let c: Vec<f64> = self
+            .sg
+            .coefficients(d)
+            .ok_or_else(|| {
+                err(
+                    Kind::InvalidParameter,
+                    format!("argument 'd' must be 0, 1 or 2, got {d}"),
+                )
+            })?
+            .collect();
         array(py, &[c.len()], c)
     }
 
@@ -414,15 +343,7 @@ impl Differentiator {
         py: Python<'py>,
         counts: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut base = self.sg;
-        base.reset();
-        let series = Series {
-            what: "Differentiator.differentiate",
-            first: self.window - 1,
-            lag: self.sg.lag(),
-            delay: self.sg.delay(),
-        };
-        series.run(py, counts, base, |sg, c| sg.push(c))
+        run_series(py, "Differentiator.differentiate", counts, self.sg)
     }
 }
 
@@ -436,65 +357,61 @@ fn bad_response_args(d: usize, omega: f64) -> PyErr {
     )
 }
 
-/// How a filter's outputs line up with its input series: the first sample that yields one, the
-/// lag of each output (samples before the newest) and its delay in s.
-struct Series {
-    what: &'static str,
-    first: usize,
-    lag: usize,
-    delay: f64,
-}
-
-impl Series {
-    /// Runs a fresh copy of `filter` per link over int64 counts shaped (samples,) or (samples,
-    /// links) and packs what `push` yields as the `Derivatives` dict of the stub: `angle`,
-    /// `rate`, `acc` (samples − first, ...), `index[i] = i + first − lag`, `delay`.
-    fn run<'py, F: Copy + Send + Sync>(
-        &self,
-        py: Python<'py>,
-        counts: &Bound<'py, PyAny>,
-        filter: F,
-        push: impl Fn(&mut F, i64) -> Option<Derivatives> + Sync,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let c = int_counts(counts)?;
-        let shape = c.shape().to_vec();
-        let (n, links) = series_shape(&shape, self.what, "counts")?;
-        let data: Vec<i64> = c.as_array().iter().copied().collect();
-        let m = n.saturating_sub(self.first);
-        let first = self.first;
-        let (angle, rate, acc) = py.detach(|| {
+/// Runs a fresh [`EncoderChannel`] over `filter` per link on int64 counts shaped (samples,) or
+/// (samples, links) and packs its samples as the `Derivatives` dict of the stub: `angle`,
+/// `rate`, `acc` (samples − warm-up, ...), `index` (each output's time stamp, the channel's
+/// `stamp`), `delay`.
+fn run_series<'py, D>(
+    py: Python<'py>,
+    what: &str,
+    counts: &Bound<'py, PyAny>,
+    filter: D,
+) -> PyResult<Bound<'py, PyDict>>
+where
+    D: CoreDifferentiator + Copy + Send + Sync,
+{
+    let base = EncoderChannel::new(filter).map_err(|e| enc_err(what, &e))?;
+    let c = int_counts(counts)?;
+    let shape = c.shape().to_vec();
+    let (n, links) = series_shape(&shape, what, "counts")?;
+    let data: Vec<i64> = c.as_array().iter().copied().collect();
+    let first = base.warm_up();
+    let m = n.saturating_sub(first);
+    let (angle, rate, acc, index) = py
+        .detach(|| -> Result<_, EncoderError> {
             let mut angle = vec![0.0; m * links];
             let mut rate = vec![0.0; m * links];
             let mut acc = vec![0.0; m * links];
+            let mut index = vec![0i64; m];
             for l in 0..links {
-                let mut f = filter;
+                let mut ch = base;
                 for s in 0..n {
-                    if let Some(d) = push(&mut f, data[s * links + l]) {
-                        let o = (s - first) * links + l;
-                        angle[o] = d.angle;
-                        rate[o] = d.rate;
-                        acc[o] = d.acceleration;
+                    if let Some(x) = ch.push(data[s * links + l])? {
+                        let o = (x.index - first) * links + l;
+                        angle[o] = x.derivatives.angle;
+                        rate[o] = x.derivatives.rate;
+                        acc[o] = x.derivatives.acceleration;
+                        index[x.index - first] = x.stamp as i64;
                     }
                 }
             }
-            (angle, rate, acc)
-        });
-        let mut out_shape = shape.clone();
-        out_shape[0] = m;
-        let index: Vec<i64> = (0..m).map(|i| (i + first - self.lag) as i64).collect();
-        let out = PyDict::new(py);
-        out.set_item("angle", array(py, &out_shape, angle)?)?;
-        out.set_item("rate", array(py, &out_shape, rate)?)?;
-        out.set_item("acc", array(py, &out_shape, acc)?)?;
-        out.set_item(
-            "index",
-            ArrayD::from_shape_vec(IxDyn(&[m]), index)
-                .map_err(|e| err(Kind::Shape, format!("internal shape error: {e}")))?
-                .into_pyarray(py),
-        )?;
-        out.set_item("delay", self.delay)?;
-        Ok(out)
-    }
+            Ok((angle, rate, acc, index))
+        })
+        .map_err(|e| enc_err(what, &e))?;
+    let mut out_shape = shape.clone();
+    out_shape[0] = m;
+    let out = PyDict::new(py);
+    out.set_item("angle", array(py, &out_shape, angle)?)?;
+    out.set_item("rate", array(py, &out_shape, rate)?)?;
+    out.set_item("acc", array(py, &out_shape, acc)?)?;
+    out.set_item(
+        "index",
+        ArrayD::from_shape_vec(IxDyn(&[m]), index)
+            .map_err(|e| err(Kind::Shape, format!("internal shape error: {e}")))?
+            .into_pyarray(py),
+    )?;
+    out.set_item("delay", base.delay())?;
+    Ok(out)
 }
 
 /// A modal Kalman observer of one to three modes (the state size is a type parameter in the core).
@@ -722,31 +639,18 @@ impl ModalObserver {
         py: Python<'py>,
         counts: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut base = self.kf;
-        kf_each!(&mut base, k => k.reset());
-        let series = Series {
-            what: "ModalObserver.differentiate",
-            first: 0,
-            lag: 0,
-            delay: 0.0,
-        };
-        series.run(py, counts, base, |kf, c| Some(kf_each!(kf, k => k.push(c))))
+        let what = "ModalObserver.differentiate";
+        kf_each!(self.kf, k => run_series(py, what, counts, k))
     }
 }
 
 fn parse_criterion(criterion: &str) -> PyResult<NoiseCriterion> {
-    match criterion
-        .to_ascii_lowercase()
-        .replace(['_', ' '], "-")
-        .as_str()
-    {
-        "rms" => Ok(NoiseCriterion::Rms),
-        "worst-case" | "max" => Ok(NoiseCriterion::WorstCase),
-        _ => Err(err(
+    criterion.parse().map_err(|e: flexkin::UnknownName| {
+        err(
             Kind::InvalidParameter,
-            format!("argument 'criterion' must be \"rms\" or \"worst-case\", got {criterion:?}"),
-        )),
-    }
+            format!("argument 'criterion': {e}, got {criterion:?}"),
+        )
+    })
 }
 
 fn gains_dict(py: Python<'_>, g: NoiseGains) -> PyResult<Bound<'_, PyDict>> {
@@ -827,13 +731,6 @@ pub fn required_resolution<'py>(
     d.set_item("bits", r.bits)?;
     d.set_item("counts_per_rev", r.counts_per_rev)?;
     d.set_item("max_quantum", r.max_quantum)?;
-    d.set_item(
-        "limited_by",
-        match r.limited_by {
-            Quantity::Deflection => "deflection",
-            Quantity::Rate => "rate",
-            Quantity::Acceleration => "acceleration",
-        },
-    )?;
+    d.set_item("limited_by", r.limited_by.name())?;
     Ok(d)
 }

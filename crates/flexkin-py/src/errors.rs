@@ -175,6 +175,7 @@ pub fn delta_kind(e: &DeltaError) -> Kind {
         DeltaError::Unreachable { .. } | DeltaError::NoIntersection => Kind::Unreachable,
         DeltaError::Singular { .. } => Kind::Singular,
         DeltaError::NotConverged { .. } => Kind::Convergence,
+        _ => Kind::InvalidParameter,
     }
 }
 

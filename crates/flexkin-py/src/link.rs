@@ -37,17 +37,12 @@ pub(crate) fn modal_err(context: &str, e: &ModalError) -> PyErr {
 
 /// The reference line a mode shape is described from (docs/design.md §4, §6).
 pub(crate) fn reference_line(name: &str) -> PyResult<ReferenceLine> {
-    match name.replace('_', "-").as_str() {
-        "undeformed" => Ok(ReferenceLine::Undeformed),
-        "root-tangent" => Ok(ReferenceLine::RootTangent),
-        "chord" => Ok(ReferenceLine::Chord),
-        _ => Err(err(
+    name.parse().map_err(|e: flexkin::UnknownName| {
+        err(
             Kind::InvalidParameter,
-            format!(
-                "parameter 'reference' must be 'undeformed', 'root-tangent' or 'chord', got {name:?}"
-            ),
-        )),
-    }
+            format!("parameter 'reference': {e}, got {name:?}"),
+        )
+    })
 }
 
 /// A boundary condition from a name or a sequence of constrained DOF indices.

@@ -1,7 +1,9 @@
 //! `flexkin.VirtualSensor`: the gain design and estimate of `flexkin::estimator`, vectorised over
 //! samples and links.
 
-use flexkin::estimator::{EstimatorError, GainError, GainMatrix, Measurement, design_gains};
+use flexkin::estimator::{
+    BatchOutput, EstimatorError, GainError, GainMatrix, Measurement, design_gains,
+};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
@@ -34,7 +36,7 @@ fn estimator_err(context: &str, e: &EstimatorError) -> PyErr {
     let kind = match e {
         EstimatorError::NonFiniteInput { .. } | EstimatorError::Overflow => Kind::NonFinite,
         EstimatorError::BadDimension { .. } => Kind::Shape,
-        EstimatorError::NonFiniteGain => Kind::InvalidParameter,
+        _ => Kind::InvalidParameter,
     };
     err(kind, format!("{context}: {e}"))
 }
@@ -178,9 +180,7 @@ impl VirtualSensor {
         lead: &[usize],
         nodal: bool,
     ) -> Result<Outputs<'py>, (usize, EstimatorError)> {
-        let k = self.k();
         let nodes = self.n_nodes;
-        let count: usize = lead.iter().product();
         let gm = &self.gm;
         let mut node_shape = lead.to_vec();
         node_shape.push(nodes);
@@ -193,115 +193,26 @@ impl VirtualSensor {
         // SAFETY (all three): the arrays were created just above and nothing else references
         // them (they are not yet visible to Python), so these are the only views of their data.
         let tip = unsafe { out.tip.as_slice_mut() }.expect(CONTIGUOUS);
-        let mut deflection: &mut [f64] = match &out.deflection {
+        let deflection: &mut [f64] = match &out.deflection {
             Some(a) => unsafe { a.as_slice_mut() }.expect(CONTIGUOUS),
             None => &mut [],
         };
-        let mut slope: &mut [f64] = match &out.slope {
+        let slope: &mut [f64] = match &out.slope {
             Some(a) => unsafe { a.as_slice_mut() }.expect(CONTIGUOUS),
             None => &mut [],
         };
-        // The gain rows are borrowed once; each sample is then a few dot products written straight
-        // into the output buffers (no per-sample allocation). The dot product is the same
-        // expression as `GainMatrix::estimate`, so the batch equals the per-sample path bit for
-        // bit.
-        let rows: Vec<&[f64]> = (0..2 * nodes).filter_map(|d| gm.row(d)).collect();
         py.detach(|| {
-            let dot =
-                |row: &[f64], ys: &[f64]| -> f64 { row.iter().zip(ys).map(|(g, v)| g * v).sum() };
-            if k == 1 {
-                // One measurement: every output is `g · y`, which is bit-identical to the
-                // one-term sum above (f64 sums start from −0.0). Written as plain slices so the
-                // loops vectorise. Overflow is excluded up front instead of by reading every
-                // output back: rounding is monotonic, so if `max|g| · max|y|` is finite, so is
-                // every product `g · y`.
-                let y = &y[..count];
-                let col = |d: usize| rows[d][0];
-                let g_tip = col(2 * nodes - 2);
-                let gw: Vec<f64> = (0..nodes).map(|j| col(2 * j)).collect();
-                let gs: Vec<f64> = (0..nodes).map(|j| col(2 * j + 1)).collect();
-                let g_max = gw.iter().chain(&gs).fold(0.0f64, |m, g| m.max(g.abs()));
-                let y_max = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                if !(g_max * y_max).is_finite() {
-                    // Some product may overflow: report the first sample where one does.
-                    let used = if nodal { &gw[..] } else { &gw[nodes - 1..] };
-                    let gains = used.iter().chain(if nodal { &gs[..] } else { &[] });
-                    if let Some(s) = y
-                        .iter()
-                        .position(|&v| gains.clone().any(|g| !(g * v).is_finite()))
-                    {
-                        return Err((s, EstimatorError::Overflow));
-                    }
-                }
-                for (t, &v) in tip.iter_mut().zip(y) {
-                    *t = g_tip * v;
-                }
-                if nodal {
-                    fill_one(deflection, slope, &gw, &gs, y);
-                }
-                return Ok(());
-            }
-            for s in 0..count {
-                let ys = &y[s * k..(s + 1) * k];
-                let t = dot(rows[2 * nodes - 2], ys);
-                if !t.is_finite() {
-                    return Err((s, EstimatorError::Overflow));
-                }
-                tip[s] = t;
-                if nodal {
-                    let (dw, rest_w) = core::mem::take(&mut deflection).split_at_mut(nodes);
-                    let (ds, rest_s) = core::mem::take(&mut slope).split_at_mut(nodes);
-                    for j in 0..nodes {
-                        let (w, t) = (dot(rows[2 * j], ys), dot(rows[2 * j + 1], ys));
-                        if !(w.is_finite() && t.is_finite()) {
-                            return Err((s, EstimatorError::Overflow));
-                        }
-                        dw[j] = w;
-                        ds[j] = t;
-                    }
-                    deflection = rest_w;
-                    slope = rest_s;
-                }
-            }
-            Ok(())
-        })?;
+            gm.estimate_batch(
+                y,
+                BatchOutput {
+                    tip,
+                    deflection: nodal.then_some(deflection),
+                    slope: nodal.then_some(slope),
+                },
+            )
+        })
+        .map_err(|e| (e.sample, e.error))?;
         Ok(out)
-    }
-}
-
-/// `deflection[s, j] = gw[j] · y[s]`, `slope[s, j] = gs[j] · y[s]` (row-major, `nodes` values
-/// per sample); the common small node counts are fixed at compile time so that each sample
-/// becomes a few full-width vector stores.
-fn fill_one(deflection: &mut [f64], slope: &mut [f64], gw: &[f64], gs: &[f64], y: &[f64]) {
-    fn fixed<const N: usize>(dw: &mut [f64], ds: &mut [f64], gw: &[f64], gs: &[f64], y: &[f64]) {
-        let gw: [f64; N] = gw.try_into().expect("N deflection gains");
-        let gs: [f64; N] = gs.try_into().expect("N slope gains");
-        for ((dw, ds), &v) in dw.chunks_exact_mut(N).zip(ds.chunks_exact_mut(N)).zip(y) {
-            for j in 0..N {
-                dw[j] = gw[j] * v;
-                ds[j] = gs[j] * v;
-            }
-        }
-    }
-    match gw.len() {
-        2 => fixed::<2>(deflection, slope, gw, gs, y),
-        3 => fixed::<3>(deflection, slope, gw, gs, y),
-        4 => fixed::<4>(deflection, slope, gw, gs, y),
-        5 => fixed::<5>(deflection, slope, gw, gs, y),
-        6 => fixed::<6>(deflection, slope, gw, gs, y),
-        8 => fixed::<8>(deflection, slope, gw, gs, y),
-        nodes => {
-            for ((dw, ds), &v) in deflection
-                .chunks_exact_mut(nodes)
-                .zip(slope.chunks_exact_mut(nodes))
-                .zip(y)
-            {
-                for j in 0..nodes {
-                    dw[j] = gw[j] * v;
-                    ds[j] = gs[j] * v;
-                }
-            }
-        }
     }
 }
 

@@ -21,6 +21,7 @@ use std::vec::Vec;
 
 /// Errors from building or evaluating a link model.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum FemError {
     /// A physical parameter is non-finite, or not strictly positive where it must be (or negative
     /// where zero is allowed). `what` names the parameter.

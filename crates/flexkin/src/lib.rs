@@ -11,6 +11,7 @@
 //! | [`estimator`] | the virtual sensor: offline gain design (std) and the online step (no_std) | online part |
 //! | [`encoder`] | encoder quantisation model, online differentiator, resolution requirements | yes |
 //! | [`delta`] | Delta robot kinematics, rigid and flexible (paper eq. 41–42) | yes |
+//! | [`online`] | the one per-sample convention (`step(&mut self, input) -> Result<Output, Error>`) of every online part | yes |
 //! | [`closed_loop`] | the closed-loop sensor: loop closure with pinned-pinned link modes from real joint readings (arrangements A/B/C) | yes |
 //!
 //! Units are SI throughout (m, rad, s, kg, N). Nodal DOF layout of a link with nodes `j = 0..=n`
@@ -32,3 +33,7 @@ pub mod fem;
 mod math;
 #[cfg(feature = "std")]
 pub mod modal;
+mod name;
+pub mod online;
+
+pub use name::UnknownName;

@@ -29,9 +29,10 @@
 // NaN-rejecting comparison.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
-use super::{
-    ModalError, Prepared, base_shift, fix_sign, positive, prepare_with, solve_banded, sym_eig,
-};
+use super::ModalError;
+use super::lanczos::solve_banded;
+use super::prepare::{Prepared, base_shift, fix_sign, positive, prepare_with};
+use super::rayleigh_ritz::ritz_coefficients;
 use crate::fem::{Boundary, Element, Link, NodeExtras, hermite_shape};
 use std::vec::Vec;
 
@@ -426,69 +427,18 @@ fn rayleigh_ritz<const B: usize>(
     mx: &mut [[f64; B]],
 ) -> Option<()> {
     let (kr, mr) = ops.gram(x, mx);
-    // Cholesky of the projected mass, L Lᵀ = Mr (lower, l[i][j], j ≤ i).
-    let mut l = [[0.0; B]; B];
+    // Column-major lower triangles for the shared kernel: entry (i, j), i ≥ j, is kr[i][j].
+    let mut krc = std::vec![0.0; B * B];
+    let mut mrc = std::vec![0.0; B * B];
     for i in 0..B {
         for j in 0..=i {
-            let mut s = mr[i][j];
-            for q in 0..j {
-                s -= l[i][q] * l[j][q];
-            }
-            if i == j {
-                if !positive(s) {
-                    return None;
-                }
-                l[i][i] = s.sqrt();
-            } else {
-                l[i][j] = s / l[j][j];
-            }
+            krc[j * B + i] = kr[i][j];
+            mrc[j * B + i] = mr[i][j];
         }
     }
-    // C = L⁻¹ Kr L⁻ᵀ, column-major for `sym_eig`.
-    let full_k = |i: usize, j: usize| if j <= i { kr[i][j] } else { kr[j][i] };
-    let mut t = [[0.0; B]; B]; // L⁻¹ Kr
-    for col in 0..B {
-        for i in 0..B {
-            let mut s = full_k(i, col);
-            for q in 0..i {
-                s -= l[i][q] * t[q][col];
-            }
-            t[i][col] = s / l[i][i];
-        }
-    }
-    let mut c = std::vec![0.0; B * B];
-    for row in 0..B {
-        // Row `row` of t L⁻ᵀ: solve L y = t[row]ᵀ.
-        let mut y = [0.0; B];
-        for i in 0..B {
-            let mut s = t[row][i];
-            for q in 0..i {
-                s -= l[i][q] * y[q];
-            }
-            y[i] = s / l[i][i];
-        }
-        for (i, &yi) in y.iter().enumerate() {
-            c[i * B + row] = yi;
-        }
-    }
-    for i in 0..B {
-        for j in 0..i {
-            let s = 0.5 * (c[j * B + i] + c[i * B + j]);
-            c[j * B + i] = s;
-            c[i * B + j] = s;
-        }
-    }
-    let (_, mut z) = sym_eig(&c, B).ok()?;
-    // Ritz coefficients L⁻ᵀ z (column-major z, one column per Ritz vector).
+    let z = ritz_coefficients(&krc, &mrc, B).ok()?;
     let mut coef = [[0.0; B]; B]; // coef[j][r]: weight of old vector j in Ritz vector r
-    for (r, col) in z.chunks_exact_mut(B).enumerate() {
-        for i in (0..B).rev() {
-            let mut s = col[i];
-            for q in i + 1..B {
-                s -= l[q][i] * col[q];
-            }
-            col[i] = s / l[i][i];
-        }
+    for (r, col) in z.chunks_exact(B).enumerate() {
         for j in 0..B {
             coef[j][r] = col[j];
         }
@@ -628,7 +578,7 @@ fn finish<const B: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::modal::prepare;
+    use crate::modal::prepare::prepare;
     use crate::modal::tests::featured_link;
 
     /// The coarse link is the Galerkin projection of the fine one (module docs): every coarse

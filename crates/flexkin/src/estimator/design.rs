@@ -1,355 +1,15 @@
-//! The kinematic virtual sensor (paper §2, eq. 3–4, 39).
-//!
-//! The flexible DOFs of a link are approximated by a few retained modes, `q_f ≈ X_r ε_r`
-//! (paper eq. 3 with `r` modes instead of one). `k ≥ r` measured quantities `y = S q_f` fix the
-//! modal coordinates in the least-squares sense, `ε_r = (S X_r)⁺ y`, so every nodal DOF follows
-//! from one constant gain matrix
-//!
-//! ```text
-//! q_f = G y,   G = X_r (S X_r)⁺      (n_dof × k)
-//! ```
-//!
-//! and, because `G` is constant, the same matrix maps measured rates and accelerations to nodal
-//! rates and accelerations (paper eq. 4). The paper's case is `r = k = 1` with the tip slope:
-//! `G = X_1 / X_1[tip slope]`.
-//!
-//! The crate is split the way a controller uses it:
-//! - **offline** (`std` feature): [`design_gains`] builds `G` from a
-//!   [`ModalModel`] and refuses sensor sets that cannot see a retained
-//!   mode or are ill-conditioned ([`GainError`]);
-//! - **online** (`no_std`, no allocation): [`Estimator`] holds `G` in fixed-size arrays (const
-//!   generics) and maps a [`Sample`] to an [`Estimate`]; [`TipSensor`] is the paper's one-gain
-//!   case, a single multiply per quantity, for the Delta kinematics. Both can be built from
-//!   stored numbers on a target that has no FEM code.
-//!
-//! DOF layout (crate docs): for node `j` (0 = root) entry `2j` is the deflection `w_j` in m along
-//! the link frame's +z, entry `2j + 1` the slope `θ_j = dw/dx` in rad, both relative to the
-//! link's base frame (docs/design.md §4). The tip deflection `δ = w_n` is entry `D − 2`, the tip slope
-//! `θ_n` entry `D − 1`.
-//!
-//! **Input, in terms of what a robot measures (docs/design.md §4).** The gains map whatever quantities
-//! they were designed for, in the frame of the modal model. With clamped-free modes that frame is
-//! the link's root tangent, so a `Measurement::Slope { node: n }` input is the tip slope relative
-//! to the root tangent: with encoders at both link ends, the platform-joint reading minus the
-//! elbow-joint reading (each after removing its rigid-kinematics prediction). A single platform
-//! encoder minus its rigid prediction gives the tip slope relative to the chord instead, which
-//! needs gains from a model in that description (`ModalModel::relative_to(ReferenceLine::Chord)`;
-//! relative to the chord the tip deflection is 0 by definition) or from another
-//! boundary-condition set (docs/design.md §6); this module does not guess which one the caller has.
+//! Offline gain design (`std`): `G = X_r (S X_r)⁺` from a modal model and a sensor set, with
+//! the checks that refuse sensor sets which cannot see a retained mode or are ill-conditioned.
 
 use core::fmt;
-
-#[cfg(feature = "std")]
-use crate::modal::ModalModel;
-#[cfg(feature = "std")]
 use std::vec::Vec;
 
-/// Errors of the online estimator (`no_std`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum EstimatorError {
-    /// A measurement (position, rate or acceleration entry) was NaN or infinite. `index` is the
-    /// measurement's position in the sample. The estimator state was left unchanged.
-    NonFiniteInput {
-        /// Which measurement (0-based) was not finite.
-        index: usize,
-    },
-    /// A gain was NaN or infinite.
-    NonFiniteGain,
-    /// Finite inputs produced a non-finite output (|value × gain| overflowed `f64`). The
-    /// estimator state was left unchanged.
-    Overflow,
-    /// The DOF count `D` does not describe a link: it must be even and ≥ 4 (two nodes).
-    BadDimension {
-        /// The rejected DOF count.
-        dofs: usize,
-    },
-}
-
-impl fmt::Display for EstimatorError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NonFiniteInput { index } => {
-                write!(
-                    f,
-                    "measurement {index} is not finite; estimator state unchanged"
-                )
-            }
-            Self::NonFiniteGain => write!(f, "a gain is not finite"),
-            Self::Overflow => write!(f, "estimate overflowed; estimator state unchanged"),
-            Self::BadDimension { dofs } => write!(
-                f,
-                "{dofs} DOFs do not describe a link (need an even number >= 4: deflection and slope per node)"
-            ),
-        }
-    }
-}
-
-impl core::error::Error for EstimatorError {}
-
-/// The paper's virtual sensor in its cheapest form (`r = k = 1`, tip-slope input): the tip
-/// deflection `δ = g · θ_tip`, with the same gain for rate and acceleration (paper eq. 3–4).
-///
-/// `g` (m/rad) is `X_1[tip deflection] / X_1[tip slope]`; for the platen of docs/design.md §3,
-/// clamped-free, 3 elements, `g ≈ 0.29059 m/rad ≈ 0.7265 L`. Positive `θ_tip` (tangent turning
-/// toward +z) gives positive `δ` (along the base frame's +z) for clamped-free modes.
-///
-/// Each call costs one finiteness check and one multiply per quantity; it holds no state.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TipSensor {
-    gain: f64,
-}
-
-/// Tip deflection `δ` (m), its rate (m/s) and acceleration (m/s²) from [`TipSensor::kinematics`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TipKinematics {
-    /// Tip deflection `δ = w_n` in m along the base frame's +z.
-    pub deflection: f64,
-    /// `dδ/dt` in m/s.
-    pub rate: f64,
-    /// `d²δ/dt²` in m/s².
-    pub acceleration: f64,
-}
-
-impl TipSensor {
-    /// A tip sensor from its stored gain `g` in m/rad (tip deflection per tip slope). Errors if
-    /// `g` is not finite. (A zero gain is accepted: it is the rigid-link limit.)
-    pub const fn new(gain: f64) -> Result<Self, EstimatorError> {
-        if gain.is_finite() {
-            Ok(Self { gain })
-        } else {
-            Err(EstimatorError::NonFiniteGain)
-        }
-    }
-
-    /// The gain `g` in m/rad.
-    pub const fn gain(&self) -> f64 {
-        self.gain
-    }
-
-    /// Tip deflection `δ = g θ` in m from the tip slope `θ` in rad (paper eq. 3).
-    #[inline(always)]
-    pub fn deflection(&self, tip_slope: f64) -> Result<f64, EstimatorError> {
-        // One check on the product covers NaN/inf input (the gain is finite) and overflow.
-        let d = self.gain * tip_slope;
-        if d.is_finite() {
-            Ok(d)
-        } else if tip_slope.is_finite() {
-            Err(EstimatorError::Overflow)
-        } else {
-            Err(EstimatorError::NonFiniteInput { index: 0 })
-        }
-    }
-
-    /// `δ, δ̇, δ̈` from the tip slope (rad), its rate (rad/s) and acceleration (rad/s²), all with
-    /// the same gain (paper eq. 4). Any non-finite input gives an error (index 0 = slope,
-    /// 1 = rate, 2 = acceleration).
-    #[inline]
-    pub fn kinematics(
-        &self,
-        tip_slope: f64,
-        rate: f64,
-        acceleration: f64,
-    ) -> Result<TipKinematics, EstimatorError> {
-        let k = TipKinematics {
-            deflection: self.gain * tip_slope,
-            rate: self.gain * rate,
-            acceleration: self.gain * acceleration,
-        };
-        if k.deflection.is_finite() && k.rate.is_finite() && k.acceleration.is_finite() {
-            return Ok(k);
-        }
-        // Cold path: say which input was bad, or that the product overflowed.
-        match [tip_slope, rate, acceleration]
-            .iter()
-            .position(|v| !v.is_finite())
-        {
-            Some(index) => Err(EstimatorError::NonFiniteInput { index }),
-            None => Err(EstimatorError::Overflow),
-        }
-    }
-}
-
-/// One measurement sample for an [`Estimator`] with `K` measured quantities: their values and,
-/// optionally, their first and second time derivatives (units of each quantity: m, rad or
-/// strain; per s and per s² for the derivatives).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample<const K: usize> {
-    /// Measured values `y`.
-    pub position: [f64; K],
-    /// Measured rates `ẏ`, if available.
-    pub rate: Option<[f64; K]>,
-    /// Measured accelerations `ÿ`, if available.
-    pub acceleration: Option<[f64; K]>,
-}
-
-impl<const K: usize> Sample<K> {
-    /// A sample with positions only.
-    pub const fn position(position: [f64; K]) -> Self {
-        Self {
-            position,
-            rate: None,
-            acceleration: None,
-        }
-    }
-}
-
-/// Estimated nodal DOFs of a link (layout in the module docs), with rates and accelerations when
-/// the sample carried them.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimate<const D: usize> {
-    /// `q_f = G y`: deflections (m) and slopes (rad) of every node, root first.
-    pub position: [f64; D],
-    /// `q̇_f = G ẏ` (m/s, rad/s), if the sample had rates.
-    pub rate: Option<[f64; D]>,
-    /// `q̈_f = G ÿ` (m/s², rad/s²), if the sample had accelerations.
-    pub acceleration: Option<[f64; D]>,
-}
-
-impl<const D: usize> Estimate<D> {
-    const ZERO: Self = Self {
-        position: [0.0; D],
-        rate: None,
-        acceleration: None,
-    };
-
-    /// Tip deflection `δ = w_n` in m (entry `D − 2`), what the Delta kinematics needs (eq. 42).
-    pub fn tip_deflection(&self) -> f64 {
-        self.position[D - 2]
-    }
-
-    /// Tip deflection rate in m/s, if estimated.
-    pub fn tip_deflection_rate(&self) -> Option<f64> {
-        self.rate.map(|r| r[D - 2])
-    }
-
-    /// Tip deflection acceleration in m/s², if estimated.
-    pub fn tip_deflection_acceleration(&self) -> Option<f64> {
-        self.acceleration.map(|a| a[D - 2])
-    }
-}
-
-/// The online virtual sensor for a link with `D` nodal DOFs and `K` measurements: fixed gains
-/// `G` (`D × K`, row-major) and the last estimate. `no_std`, allocation-free; one
-/// [`step`](Self::step) costs `D·K` multiply-adds per quantity supplied.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimator<const D: usize, const K: usize> {
-    gains: [[f64; K]; D],
-    last: Estimate<D>,
-}
-
-impl<const D: usize, const K: usize> Estimator<D, K> {
-    /// An estimator from stored gains `G[dof][measurement]` (e.g. printed by
-    /// [`GainMatrix::to_estimator`] on a host). Errors if `D` is odd or < 4, `K` is 0, or a gain is
-    /// not finite. The initial estimate is all zeros.
-    pub fn new(gains: [[f64; K]; D]) -> Result<Self, EstimatorError> {
-        if D < 4 || !D.is_multiple_of(2) || K == 0 {
-            return Err(EstimatorError::BadDimension { dofs: D });
-        }
-        if gains.iter().flatten().any(|g| !g.is_finite()) {
-            return Err(EstimatorError::NonFiniteGain);
-        }
-        Ok(Self {
-            gains,
-            last: Estimate::ZERO,
-        })
-    }
-
-    /// The gains `G[dof][measurement]`.
-    pub fn gains(&self) -> &[[f64; K]; D] {
-        &self.gains
-    }
-
-    /// The estimate of the last successful [`step`](Self::step) (zeros before the first).
-    pub fn last(&self) -> &Estimate<D> {
-        &self.last
-    }
-
-    #[inline]
-    fn apply(&self, y: &[f64; K]) -> [f64; D] {
-        let mut q = [0.0; D];
-        for (qi, row) in q.iter_mut().zip(self.gains.iter()) {
-            let mut acc = 0.0;
-            for (g, v) in row.iter().zip(y.iter()) {
-                acc += g * v;
-            }
-            *qi = acc;
-        }
-        q
-    }
-
-    /// Maps a sample to nodal deflections/slopes, and their rates and accelerations when given
-    /// (paper eq. 4: `q_f = G y`, `q̇_f = G ẏ`, `q̈_f = G ÿ`). On any non-finite entry returns
-    /// [`EstimatorError::NonFiniteInput`], on an overflowing result [`EstimatorError::Overflow`];
-    /// either way [`last`](Self::last) is left unchanged.
-    pub fn step(&mut self, sample: &Sample<K>) -> Result<&Estimate<D>, EstimatorError> {
-        let check = |y: &[f64; K]| match y.iter().position(|v| !v.is_finite()) {
-            Some(index) => Err(EstimatorError::NonFiniteInput { index }),
-            None => Ok(()),
-        };
-        check(&sample.position)?;
-        if let Some(r) = &sample.rate {
-            check(r)?;
-        }
-        if let Some(a) = &sample.acceleration {
-            check(a)?;
-        }
-        let new = Estimate {
-            position: self.apply(&sample.position),
-            rate: sample.rate.as_ref().map(|r| self.apply(r)),
-            acceleration: sample.acceleration.as_ref().map(|a| self.apply(a)),
-        };
-        let finite = |q: &[f64; D]| q.iter().all(|v| v.is_finite());
-        if !(finite(&new.position)
-            && new.rate.as_ref().is_none_or(finite)
-            && new.acceleration.as_ref().is_none_or(finite))
-        {
-            return Err(EstimatorError::Overflow);
-        }
-        self.last = new;
-        Ok(&self.last)
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Offline gain design (std)
-// ---------------------------------------------------------------------------------------------
-
-/// A measurable quantity of a link, i.e. one row `s` of the selection operator `S` (reading
-/// `y = s · q_f`). Positions `x` are along the undeformed link from the root, in m.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Measurement {
-    /// Nodal deflection `w_j` (m) at node `node`.
-    Deflection {
-        /// Node index (0 = root).
-        node: usize,
-    },
-    /// Nodal slope `θ_j` (rad) at node `node`; `node = n` is the paper's tip-slope encoder.
-    Slope {
-        /// Node index (0 = root).
-        node: usize,
-    },
-    /// Deflection `w(x)` (m) at any point, Hermite-interpolated from the element's nodal DOFs
-    /// (paper eq. 7–8, docs/design.md §2 corrected φ2, φ4), e.g. a laser or capacitive probe.
-    DeflectionAt {
-        /// Position along the link in m, within `[x_0, x_n]`.
-        x: f64,
-    },
-    /// Surface strain of a gauge on the +z face, `ε = −c · w''(x)` (dimensionless), `c` the
-    /// half-thickness (gauge's distance from the neutral axis) in m. A gauge on the −z face reads
-    /// the negative. `w''` is the Hermite-element curvature (linear within an element); at an
-    /// interior node the element to the right is used.
-    Strain {
-        /// Position along the link in m, within `[x_0, x_n]`.
-        x: f64,
-        /// Distance of the gauge from the neutral axis in m (> 0), `h/2` for a rectangular
-        /// section of thickness `h`.
-        half_thickness: f64,
-    },
-}
+use super::{Estimator, EstimatorError, Measurement, TipSensor};
+use crate::modal::ModalModel;
 
 /// Errors of the offline gain design.
-#[cfg(feature = "std")]
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum GainError {
     /// The modal model is inconsistent (lengths, ordering or non-finite entries); the text says
     /// what.
@@ -412,7 +72,6 @@ pub enum GainError {
     },
 }
 
-#[cfg(feature = "std")]
 impl fmt::Display for GainError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -460,7 +119,6 @@ impl fmt::Display for GainError {
     }
 }
 
-#[cfg(feature = "std")]
 impl std::error::Error for GainError {}
 
 /// Minimum relative visibility of each retained mode: at least one sensor must read the mode at
@@ -477,7 +135,6 @@ pub const MAX_CONDITION: f64 = 1e6;
 
 /// Hermite shape functions `[φ, φ', φ'']` of an element of length `l` at local coordinate `s`
 /// (the FEM module's, paper eq. 8 with docs/design.md §2's corrected φ2, φ4).
-#[cfg(feature = "std")]
 fn hermite(s: f64, l: f64) -> [[f64; 4]; 3] {
     let (phi, dphi, ddphi) = crate::fem::hermite_shape(s, l);
     [phi, dphi, ddphi]
@@ -485,7 +142,6 @@ fn hermite(s: f64, l: f64) -> [[f64; 4]; 3] {
 
 /// Row `s` (over all `2·node_x.len()` DOFs) with `reading = s · q`, for derivative order
 /// `order` ∈ {0, 1, 2} of `w` at `x`.
-#[cfg(feature = "std")]
 fn interpolation_row(node_x: &[f64], x: f64, order: usize) -> Option<Vec<f64>> {
     let n_el = node_x.len().checked_sub(1)?;
     if n_el == 0 || !x.is_finite() || x < node_x[0] || x > node_x[n_el] {
@@ -500,7 +156,6 @@ fn interpolation_row(node_x: &[f64], x: f64, order: usize) -> Option<Vec<f64>> {
     Some(row)
 }
 
-#[cfg(feature = "std")]
 impl Measurement {
     /// The selection row `s` over all nodal DOFs of a mesh with nodes `node_x` (m), so that the
     /// reading is `s · q`. `None` if the measurement is not on the link or has a bad parameter.
@@ -560,7 +215,6 @@ impl Measurement {
 
 /// Designed gains `G = X_r (S X_r)⁺` (`n_dof × k`, row-major) with the choices that produced
 /// them. Built by [`design_gains`].
-#[cfg(feature = "std")]
 #[derive(Clone, Debug, PartialEq)]
 pub struct GainMatrix {
     n_dof: usize,
@@ -570,7 +224,6 @@ pub struct GainMatrix {
     condition: f64,
 }
 
-#[cfg(feature = "std")]
 impl GainMatrix {
     /// Number of nodal DOFs (rows).
     pub fn n_dof(&self) -> usize {
@@ -625,21 +278,44 @@ impl GainMatrix {
     /// or finite entries whose product overflows ([`EstimatorError::Overflow`], as
     /// [`Estimator::step`] reports it).
     pub fn estimate(&self, y: &[f64]) -> Result<Vec<f64>, EstimatorError> {
+        let mut q = std::vec![0.0; self.n_dof];
+        self.estimate_into(y, &mut q)?;
+        Ok(q)
+    }
+
+    /// `q_f = G y` written into `q` (`n_dof` entries, DOF layout of the module docs): the kernel
+    /// of [`Self::estimate`] without allocation, for batches. Each entry is
+    /// `Σ_m G[dof][m] · y[m]` summed in measurement order, so a batch equals the per-sample
+    /// path bit for bit. Errors as [`Self::estimate`], and with
+    /// [`EstimatorError::BadDimension`] (the length given) if `q.len() != n_dof`; on any error
+    /// `q` holds no meaning.
+    pub fn estimate_into(&self, y: &[f64], q: &mut [f64]) -> Result<(), EstimatorError> {
         let k = self.n_measurements();
         if y.len() != k {
             return Err(EstimatorError::BadDimension { dofs: y.len() });
         }
+        if q.len() != self.n_dof {
+            return Err(EstimatorError::BadDimension { dofs: q.len() });
+        }
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(EstimatorError::NonFiniteInput { index });
         }
-        let q: Vec<f64> = (0..self.n_dof)
-            .map(|d| self.row_in_range(d).iter().zip(y).map(|(g, v)| g * v).sum())
-            .collect();
+        for (d, out) in q.iter_mut().enumerate() {
+            *out = dot(self.row_in_range(d), y);
+        }
         if q.iter().all(|v| v.is_finite()) {
-            Ok(q)
+            Ok(())
         } else {
             Err(EstimatorError::Overflow)
         }
+    }
+
+    /// `Σ_m G[dof][m] · y[m]` for one DOF: the entry [`Self::estimate_into`] writes (`y` of
+    /// length `k`, finite). `None` if `dof` is out of range or `y` has the wrong length; the
+    /// caller checks the result for overflow. For batches that need only some DOFs (e.g. the
+    /// tip deflection).
+    pub fn estimate_dof(&self, dof: usize, y: &[f64]) -> Option<f64> {
+        (y.len() == self.n_measurements()).then(|| self.row(dof).map(|r| dot(r, y)))?
     }
 
     /// The gains as a fixed-size array `G[dof][measurement]` for [`Estimator::new`].
@@ -678,7 +354,6 @@ impl GainMatrix {
     }
 }
 
-#[cfg(feature = "std")]
 fn validate_model(model: &ModalModel) -> Result<(), GainError> {
     let nodes = model.n_nodes();
     if nodes < 2 {
@@ -715,7 +390,6 @@ fn validate_model(model: &ModalModel) -> Result<(), GainError> {
 /// Refuses (typed [`GainError`]): an inconsistent model, no/duplicate/out-of-range modes,
 /// `k < r`, measurements off the link or with a non-positive half-thickness, a retained mode that
 /// no sensor sees ([`MIN_MODE_VISIBILITY`]) and an ill-conditioned set ([`MAX_CONDITION`]).
-#[cfg(feature = "std")]
 pub fn design_gains(
     model: &ModalModel,
     modes: &[usize],
@@ -861,8 +535,13 @@ pub fn design_gains(
 
 /// The paper's virtual sensor (eq. 39 with `ε_1 = θ_tip`): mode `mode` only, tip-slope input.
 /// Same as `design_gains(model, &[mode], &[Measurement::Slope { node: n }])`.
-#[cfg(feature = "std")]
 pub fn tip_slope_gains(model: &ModalModel, mode: usize) -> Result<GainMatrix, GainError> {
     let tip = model.n_nodes().saturating_sub(1);
     design_gains(model, &[mode], &[Measurement::Slope { node: tip }])
+}
+
+/// `Σ g_m y_m` in index order (the one gain product of [`GainMatrix`]).
+#[inline]
+fn dot(row: &[f64], y: &[f64]) -> f64 {
+    row.iter().zip(y).map(|(g, v)| g * v).sum()
 }
