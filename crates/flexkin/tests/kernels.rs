@@ -227,6 +227,7 @@ fn estimate_into_and_batch_equal_estimate() {
     )
     .unwrap();
     let nodes = model.n_nodes();
+    let mut overflow_checked = 0;
     for gm in [&one, &two] {
         let k = gm.n_measurements();
         let mut rng = SplitMix64::new(k as u64);
@@ -282,24 +283,41 @@ fn estimate_into_and_batch_equal_estimate() {
             .unwrap_err();
         assert_eq!(e.sample, 5);
         assert!(matches!(e.error, EstimatorError::NonFiniteInput { .. }));
-        let mut huge = y.clone();
-        huge[9 * k] = f64::MAX;
-        let e = gm
-            .estimate_batch(
-                &huge,
-                BatchOutput {
-                    tip: &mut tip_out,
-                    deflection: Some(&mut w),
-                    slope: Some(&mut th),
-                },
-            )
-            .unwrap_err();
-        assert_eq!((e.sample, e.error), (9, EstimatorError::Overflow));
+        // Finite inputs overflow only through a gain above 1 (f64::MAX · g).
+        let g_max = (0..gm.n_dof())
+            .flat_map(|d| gm.row(d).unwrap().to_vec())
+            .fold(0.0f64, |m, g| m.max(g.abs()));
+        if g_max > 1.0 {
+            overflow_checked += 1;
+            let mut huge = y.clone();
+            for v in &mut huge[9 * k..10 * k] {
+                *v = f64::MAX;
+            }
+            let e = gm
+                .estimate_batch(
+                    &huge,
+                    BatchOutput {
+                        tip: &mut tip_out,
+                        deflection: Some(&mut w),
+                        slope: Some(&mut th),
+                    },
+                )
+                .unwrap_err();
+            assert_eq!((e.sample, e.error), (9, EstimatorError::Overflow));
+            assert_eq!(
+                gm.estimate(&huge[9 * k..10 * k]),
+                Err(EstimatorError::Overflow)
+            );
+        }
         assert_eq!(
             gm.estimate_into(&y[..k], &mut q[..1]),
             Err(EstimatorError::BadDimension { dofs: 1 })
         );
     }
+    assert!(
+        overflow_checked > 0,
+        "no gain set could overflow: the check never ran"
+    );
 }
 
 #[test]
