@@ -10,7 +10,7 @@
 use flexkin::closed_loop::{
     Arrangement, JointReadings, LinkShape, LoopError, LoopSensor, SampleStatus,
 };
-use flexkin::encoder::{Encoder, SavitzkyGolay};
+use flexkin::encoder::{Encoder, EncoderChannel, SavitzkyGolay};
 use flexkin_sim::{DeltaConfig, Record};
 use serde::Serialize;
 
@@ -299,11 +299,13 @@ pub fn encoder_inputs(
 ) -> Result<(LoopInputs, LoopTruth, f64), StudyError> {
     let e = |x: flexkin::encoder::EncoderError| StudyError(format!("encoder {counts}: {x}"));
     let n = col(rec, "t")?.len();
-    let proto = Encoder::new(counts, sample_rate).map_err(e)?;
-    let lag = SavitzkyGolay::<7>::for_encoder(&proto, SG_ORDER, lag_samples)
-        .map_err(e)?
-        .lag();
-    let first = 6; // the 7-sample window is full from sample 6 on
+    let channel = || -> Result<(Encoder, EncoderChannel<SavitzkyGolay<7>>), StudyError> {
+        let enc = Encoder::new(counts, sample_rate).map_err(e)?;
+        let sg = SavitzkyGolay::<7>::for_encoder(&enc, SG_ORDER, lag_samples).map_err(e)?;
+        Ok((enc, EncoderChannel::new(sg).map_err(e)?))
+    };
+    let proto = channel()?.1;
+    let (lag, first, delay) = (proto.lag(), proto.warm_up(), proto.delay());
     if n <= first {
         return Err(StudyError(
             "record shorter than the differentiator window".into(),
@@ -315,23 +317,21 @@ pub fn encoder_inputs(
         rate: vec![JointReadings::default(); m],
         acc: vec![JointReadings::default(); m],
     };
-    let mut delay = 0.0;
-    for (c, ch) in CHANNELS.iter().enumerate() {
+    for (c, name) in CHANNELS.iter().enumerate() {
         for i in 0..3 {
-            let x = col(rec, &format!("l{}_{ch}", i + 1))?;
-            let mut enc = Encoder::new(counts, sample_rate).map_err(e)?;
-            let mut sg = SavitzkyGolay::<7>::for_encoder(&enc, SG_ORDER, lag_samples).map_err(e)?;
-            delay = sg.delay();
-            let mut angles = Vec::with_capacity(n);
-            for (k, &v) in x.iter().enumerate() {
-                let cts = enc.read(v).map_err(e)?;
-                angles.push(enc.angle(cts));
-                if let Some(d) = sg.push(cts) {
-                    let s = k - first;
-                    let angle = if aligned { angles[k - lag] } else { angles[k] };
+            let x = col(rec, &format!("l{}_{name}", i + 1))?;
+            let (mut enc, mut ch) = channel()?;
+            for &v in x {
+                if let Some(smp) = ch.read(&mut enc, v).map_err(e)? {
+                    let s = smp.index - first;
+                    let angle = if aligned {
+                        smp.angle_at_stamp
+                    } else {
+                        smp.angle
+                    };
                     set(&mut inp.value[s], c, i, angle);
-                    set(&mut inp.rate[s], c, i, d.rate);
-                    set(&mut inp.acc[s], c, i, d.acceleration);
+                    set(&mut inp.rate[s], c, i, smp.derivatives.rate);
+                    set(&mut inp.acc[s], c, i, smp.derivatives.acceleration);
                 }
             }
         }

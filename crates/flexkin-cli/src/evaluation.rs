@@ -93,11 +93,7 @@ pub fn design(link: &LinkSpec, choice: &LinkModelChoice) -> Result<DesignedGain,
             .map_err(|e| err(&ctx, e))?;
     }
     let modal = solve_dense(&fem, None).map_err(|e| err(&ctx, e))?;
-    let line = match choice.reference.as_str() {
-        "root-tangent" => ReferenceLine::RootTangent,
-        "chord" => ReferenceLine::Chord,
-        other => return Err(err(&ctx, format!("unknown reference line '{other}'"))),
-    };
+    let line: ReferenceLine = choice.reference.parse().map_err(|e| err(&ctx, e))?;
     let described = modal.relative_to(line);
     let mode = modal
         .omega

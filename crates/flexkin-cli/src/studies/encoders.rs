@@ -5,7 +5,7 @@
 
 use std::fmt::Write;
 
-use flexkin::encoder::{Encoder, SavitzkyGolay};
+use flexkin::encoder::{Encoder, EncoderChannel, SavitzkyGolay};
 
 use crate::evaluation::{
     LinkErrors, LinkSeries, StudyError, TcpErrors, delta_series, kinematics_for, link_errors,
@@ -48,24 +48,26 @@ fn encoder_errors(
 ) -> Result<(LinkErrors, LinkErrors, f64, Vec<f64>), StudyError> {
     let e = |x: flexkin::encoder::EncoderError| StudyError(format!("encoder {counts}: {x}"));
     let mut enc = Encoder::new(counts, sample_rate).map_err(e)?;
-    let mut sg = SavitzkyGolay::<WINDOW>::for_encoder(&enc, ORDER, LAG).map_err(e)?;
-    let lag = sg.lag();
+    let sg = SavitzkyGolay::<WINDOW>::for_encoder(&enc, ORDER, LAG).map_err(e)?;
+    let mut ch = EncoderChannel::new(sg).map_err(e)?;
+    let (lag, first) = (ch.lag(), ch.warm_up());
     let n = series.slope[0].len();
+    if n <= first {
+        return Err(StudyError(
+            "record shorter than the differentiator window".into(),
+        ));
+    }
     let mut est = [Vec::new(), Vec::new(), Vec::new()];
-    let mut first = None;
     let mut quantised = Vec::with_capacity(n);
-    for (k, &theta) in series.slope[0].iter().enumerate() {
+    for &theta in &series.slope[0] {
         let c = enc.read(theta).map_err(e)?;
         quantised.push(gain * enc.angle(c));
-        if let Some(d) = sg.push(c) {
-            first.get_or_insert(k);
-            est[0].push(gain * enc.angle(c));
-            est[1].push(gain * d.rate);
-            est[2].push(gain * d.acceleration);
+        if let Some(s) = ch.push(c).map_err(e)? {
+            est[0].push(gain * s.angle);
+            est[1].push(gain * s.derivatives.rate);
+            est[2].push(gain * s.derivatives.acceleration);
         }
     }
-    let first =
-        first.ok_or_else(|| StudyError("record shorter than the differentiator window".into()))?;
     let truth_rt: [Vec<f64>; 3] = series.deflection.clone().map(|v| v[first..].to_vec());
     let real_time = link_errors(&est, &truth_rt)?;
     // Aligned: rate/acc refer to sample k − lag; the position is undelayed.
@@ -76,7 +78,7 @@ fn encoder_errors(
         series.deflection[2][first - lag..first - lag + m].to_vec(),
     ];
     let aligned = link_errors(&est, &aligned_truth)?;
-    Ok((real_time, aligned, sg.delay(), quantised))
+    Ok((real_time, aligned, ch.delay(), quantised))
 }
 
 fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
