@@ -19,7 +19,7 @@
 // Index loops read the parallel per-link arrays of the readings.
 #![allow(clippy::needless_range_loop)]
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
 use flexkin::delta::DeltaGeometry;
 use std::f64::consts::PI;
@@ -172,4 +172,37 @@ criterion_group! {
         .measurement_time(Duration::from_secs(3));
     targets = bench
 }
-criterion_main!(benches);
+
+/// `FLEXKIN_CALLGRIND=<variant>` (A1, B1, B2, C1): run that variant's 4000 cycles once inside
+/// [`counted`] and exit, for `valgrind --tool=callgrind --toggle-collect=*counted*`.
+fn main() {
+    if let Ok(v) = std::env::var("FLEXKIN_CALLGRIND") {
+        let traj = trajectory();
+        let n = match v.as_str() {
+            "A1" => counted::<1>(Arrangement::PlatformJoint, &traj),
+            "B1" => counted::<1>(Arrangement::PlatformAndElbow, &traj),
+            "B2" => counted::<2>(Arrangement::PlatformAndElbow, &traj),
+            "C1" => counted::<1>(Arrangement::RootTangentSlope, &traj),
+            other => panic!("FLEXKIN_CALLGRIND: unknown variant {other}"),
+        };
+        println!("{v}: {n} cycles");
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
+
+#[inline(never)]
+fn counted<const K: usize>(arr: Arrangement, traj: &[Cycle]) -> usize {
+    let g = DeltaGeometry::paper();
+    let mut s = LoopSensor::new(
+        g,
+        LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
+        arr,
+    )
+    .expect("sensor");
+    for (x, v, a) in traj {
+        black_box(s.estimate(black_box(x), black_box(v), black_box(a))).expect("cycle");
+    }
+    traj.len()
+}

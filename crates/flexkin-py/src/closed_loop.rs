@@ -72,28 +72,12 @@ const READING_DOCS: [&str; 4] = [
 ];
 
 fn parse_arrangement(name: &str) -> PyResult<Arrangement> {
-    let norm = name.trim().to_ascii_lowercase().replace(['_', ' '], "-");
-    match norm.as_str() {
-        "a" | "platform-joint" => Ok(Arrangement::PlatformJoint),
-        "b" | "platform-and-elbow" => Ok(Arrangement::PlatformAndElbow),
-        "c" | "root-tangent-slope" => Ok(Arrangement::RootTangentSlope),
-        _ => Err(err(
+    name.parse().map_err(|e| {
+        err(
             Kind::InvalidParameter,
-            format!(
-                "parameter 'arrangement' must be 'A' / 'platform-joint', 'B' / \
-                 'platform-and-elbow' or 'C' / 'root-tangent-slope' (case-insensitive), got \
-                 {name:?}"
-            ),
-        )),
-    }
-}
-
-fn arrangement_name(a: Arrangement) -> &'static str {
-    match a {
-        Arrangement::PlatformJoint => "platform-joint",
-        Arrangement::PlatformAndElbow => "platform-and-elbow",
-        Arrangement::RootTangentSlope => "root-tangent-slope",
-    }
+            format!("parameter 'arrangement': {e}, got {name:?}"),
+        )
+    })
 }
 
 /// Indices into [`READINGS`] of the readings the arrangement uses.
@@ -422,7 +406,7 @@ impl LoopSensor {
                     format!(
                         "LoopSensor.{method}: arrangement '{}' needs the reading '{}' ({}), \
                          which was not given",
-                        arrangement_name(arrangement),
+                        arrangement.name(),
                         READINGS[f],
                         READING_DOCS[f]
                     ),
@@ -507,7 +491,7 @@ impl LoopSensor {
         }
         let context = format!(
             "LoopSensor: arrangement '{}' with modes={modes}",
-            arrangement_name(arr)
+            arr.name()
         );
         let e = |e: LoopError| loop_err(&context, &e);
         let l = geometry.lower_arm();
@@ -567,7 +551,7 @@ impl LoopSensor {
     /// Canonical arrangement name.
     #[getter]
     fn arrangement(&self) -> &'static str {
-        arrangement_name(self.arrangement_enum())
+        self.arrangement_enum().name()
     }
 
     /// Modes per link.

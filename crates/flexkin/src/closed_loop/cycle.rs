@@ -1,0 +1,263 @@
+//! One cycle with the structured solver ([`super::LoopSolver::Structured`]): Newton from the
+//! predicted state on the arm-by-arm factorisation ([`super::structured`]) of the closed-form
+//! Jacobian ([`super::linearize`]), then the rates and accelerations on the factor at the
+//! solution.
+//!
+//! The factor is fresh at the start point of every cycle (it costs about as much as two
+//! residuals, and from the prediction the first step is a full Newton step), and kept while the
+//! steps contract by at least 4× (the chord iteration then converges as fast as Newton would to
+//! the step tolerance); if the cap is hit, a second phase refreshes it at every step. The
+//! self-checks (innovation, residual floor, branch jump, condition estimate) are the reference
+//! solver's ([`super::reference`]).
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+use nalgebra::SVector;
+
+use super::LoopError;
+use super::closure::{NR, NZ, Slots};
+use super::estimate::{LoopEstimate, LoopQuality};
+use super::linearize::ArmJacobian;
+use super::options::RESIDUAL_FLOOR;
+use super::sensor::LoopSensor;
+use super::structured::Structured;
+use crate::math::{abs, sqrt};
+
+const ZERO_ARM: ArmJacobian = ArmJacobian {
+    own: [[0.0; 6]; 6],
+    motor: [0.0; 6],
+    platform: [[0.0; 6]; 6],
+};
+
+impl<const K: usize> LoopSensor<K> {
+    fn structured_factor(&self, jac: &[ArmJacobian; 3]) -> Result<Structured, LoopError> {
+        Structured::new(jac, &self.own, self.n_own).ok_or(LoopError::Singular)
+    }
+
+    fn structured_step(
+        f: &Structured,
+        r: &SVector<f64, NR>,
+    ) -> Result<SVector<f64, NR>, LoopError> {
+        let x = f.solve(r);
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x)
+        } else {
+            Err(LoopError::Singular)
+        }
+    }
+
+    /// `Σ_s ∂R/∂z_s · v_s` over the measured and fixed slots (unscaled `v`), from the arm blocks.
+    fn along_inputs_structured(&self, jac: &[ArmJacobian; 3], v: &Slots) -> SVector<f64, NR> {
+        let mut out = SVector::<f64, NR>::zeros();
+        for i in 0..3 {
+            let arm = &jac[i];
+            let b = 6 + 6 * i;
+            let mut add = |col: &[f64; 6], w: f64| {
+                if w != 0.0 {
+                    for row in 0..6 {
+                        out[6 * i + row] += col[row] * w;
+                    }
+                }
+            };
+            add(&arm.motor, v[24 + i]);
+            for k in 0..4 + K {
+                if !self.active[b + k] {
+                    add(&arm.own[k], v[b + k] / self.scale[b + k]);
+                }
+            }
+        }
+        out
+    }
+
+    /// Condition estimate `‖J‖_F / σ_min` with the structured factor (as
+    /// [`Self::condition`] with the dense one) and the next inverse-iteration vector.
+    fn condition_structured(&self, f: &Structured) -> (f64, SVector<f64, NR>) {
+        let mut v = self.cond_v;
+        let steps = if v.norm_squared() > 0.0 {
+            1
+        } else {
+            let e = 1.0 / sqrt(self.n_active as f64);
+            for c in 0..self.n_active {
+                v[c] = e;
+            }
+            6
+        };
+        let mut lam = 0.0;
+        for _ in 0..steps {
+            let y = f.inverse_normal(&v);
+            lam = y.norm();
+            if !(lam > 0.0 && lam.is_finite()) {
+                return (f64::INFINITY, SVector::zeros());
+            }
+            v = y / lam;
+        }
+        let k = f.frobenius * sqrt(lam);
+        if k.is_finite() {
+            (k, v)
+        } else {
+            (f64::INFINITY, SVector::zeros())
+        }
+    }
+
+    /// One cycle with the structured solver (module docs); same contract as
+    /// [`Self::solve_dense`].
+    pub(super) fn solve_structured(
+        &mut self,
+        zin: &Slots,
+        ud: &Slots,
+        udd: &Slots,
+    ) -> Result<LoopEstimate<K>, LoopError> {
+        let pred = self.prediction();
+        let mut z = match &pred {
+            Some((p, _)) => *p,
+            None => self.z,
+        };
+        for s in 0..NZ {
+            if !self.active[s] {
+                z[s] = zin[s];
+            }
+        }
+        let square = self.n_active == NR;
+        let cap = self.options.max_iterations;
+        let mut jac = [ZERO_ARM; 3];
+        let mut r = self.linearize(&z, Some(&mut jac));
+        let mut innovation = None;
+        if let Some((_, rp)) = &pred {
+            let inn = r - rp;
+            let v = inn.amax();
+            innovation = Some(v);
+            if !(v <= self.options.innovation_tolerance) {
+                return Err(self.inconsistent(&z, &inn));
+            }
+        }
+        let mut factor = self.structured_factor(&jac)?;
+        let mut fresh = true;
+        let (mut iterations, mut refreshes) = (0usize, 0usize);
+        let (mut converged, mut at_floor) = (false, false);
+        let mut last = f64::INFINITY;
+        'phases: for phase in 0..2 {
+            if phase == 1 && !fresh {
+                r = self.linearize(&z, Some(&mut jac));
+                factor = self.structured_factor(&jac)?;
+                refreshes += 1;
+            }
+            let mut prev = f64::INFINITY;
+            for _ in 0..cap {
+                if square && r.amax() <= RESIDUAL_FLOOR {
+                    converged = true;
+                    at_floor = true;
+                    break 'phases;
+                }
+                let dx = Self::structured_step(&factor, &r)?;
+                last = self.step(&mut z, &dx);
+                iterations += 1;
+                if self.small_step(&dx) {
+                    converged = true;
+                    break 'phases;
+                }
+                if phase == 1 || last > 0.25 * prev {
+                    r = self.linearize(&z, Some(&mut jac));
+                    factor = self.structured_factor(&jac)?;
+                    refreshes += 1;
+                    fresh = true;
+                } else {
+                    r = self.linearize(&z, None);
+                    fresh = false;
+                }
+                prev = last;
+            }
+        }
+        if !converged {
+            return Err(LoopError::NotConverged {
+                iterations,
+                step: last,
+            });
+        }
+        // The Jacobian at the solution: the rates' matrix and the condition estimate's.
+        let mut r = self.linearize(&z, Some(&mut jac));
+        let factor = self.structured_factor(&jac)?;
+        if !square {
+            // Gauss–Newton: one step with the Jacobian at the solution (as the reference).
+            let dx = Self::structured_step(&factor, &r)?;
+            self.step(&mut z, &dx);
+            r = self.linearize(&z, None);
+        }
+        let residual = r.amax();
+        let prediction_distance = pred.as_ref().map(|(p, _)| {
+            let mut m = 0.0f64;
+            for c in 0..self.n_active {
+                let s = self.act[c];
+                m = m.max(abs(z[s] - p[s]) / self.scale[s]);
+            }
+            m
+        });
+        if let Some(d) = prediction_distance
+            && !(d <= self.options.jump_tolerance)
+        {
+            return Err(LoopError::BranchJump { distance: d });
+        }
+        let (condition, cond_v) = self.condition_structured(&factor);
+        let (mut res_pos, mut res_ang) = (0.0f64, 0.0f64);
+        for i in 0..3 {
+            for k in 0..3 {
+                res_pos = res_pos.max(abs(r[6 * i + k]));
+                res_ang = res_ang.max(abs(r[6 * i + 3 + k]));
+            }
+        }
+        let quality = LoopQuality {
+            iterations,
+            refreshes,
+            at_residual_floor: at_floor,
+            residual_position: res_pos * self.geometry.lower_arm(),
+            residual_angle: res_ang,
+            condition,
+            innovation,
+            prediction_distance,
+        };
+        // Rates: J ż = −R_u u̇; accelerations: J z̈ = −(R_u ü + D²R[(ż, u̇)]).
+        let mut zdot = [0.0; NZ];
+        let mut zddot = [0.0; NZ];
+        for s in 0..NZ {
+            if !self.active[s] {
+                zdot[s] = ud[s];
+                zddot[s] = udd[s];
+            }
+        }
+        let x = Self::structured_step(&factor, &self.along_inputs_structured(&jac, &zdot))?;
+        for c in 0..self.n_active {
+            let s = self.act[c];
+            zdot[s] = x[c] * self.scale[s];
+        }
+        let second = self.second_order(&z, &zdot, &r);
+        let rhs = self.along_inputs_structured(&jac, &zddot) + second;
+        let x = Self::structured_step(&factor, &rhs)?;
+        for c in 0..self.n_active {
+            let s = self.act[c];
+            zddot[s] = x[c] * self.scale[s];
+        }
+        let est = self.assemble(&z, &zdot, &zddot, iterations, residual, quality)?;
+        self.z = z;
+        self.cond_v = cond_v;
+        self.last_r = r;
+        Ok(est)
+    }
+
+    /// `D²R[(ż, u̇)]`, the second derivative of the residual along the motion, by a central
+    /// second difference with a scaled step of 1e-4 (truncation ≈ 1e-8 relative, round-off
+    /// ≈ ε / 1e-8).
+    fn second_order(&self, z: &Slots, zdot: &Slots, r: &SVector<f64, NR>) -> SVector<f64, NR> {
+        let mut m = 0.0_f64;
+        for s in 0..NZ {
+            m = m.max(abs(zdot[s]) / self.scale[s]);
+        }
+        if !(m > 0.0) {
+            return SVector::zeros();
+        }
+        let h = 1e-4 / m;
+        let (mut zp, mut zm) = (*z, *z);
+        for s in 0..NZ {
+            zp[s] += h * zdot[s];
+            zm[s] -= h * zdot[s];
+        }
+        (self.linearize(&zp, None) + self.linearize(&zm, None) - r * 2.0) / (h * h)
+    }
+}

@@ -1,0 +1,146 @@
+//! What the robot measures: the sensing arrangement, the joint readings, the channels.
+
+use core::fmt;
+use core::str::FromStr;
+
+/// Which joint angles the robot measures (docs/design.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Arrangement {
+    /// (A) one encoder per link at the platform joint, reading `φ_i` about the arm's `y`
+    /// (the paper's placement, as a real encoder reads it).
+    PlatformJoint,
+    /// (B) encoders at the platform joint (`φ_i`) and at the elbow (`q_na,i`).
+    PlatformAndElbow,
+    /// (C) the paper's idealised input: the root-tangent-relative tip slope `θ_i` itself.
+    RootTangentSlope,
+}
+
+impl Arrangement {
+    /// Every arrangement, in the order A, B, C.
+    pub const ALL: [Self; 3] = [
+        Self::PlatformJoint,
+        Self::PlatformAndElbow,
+        Self::RootTangentSlope,
+    ];
+
+    /// The text name: `platform-joint`, `platform-and-elbow`, `root-tangent-slope`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PlatformJoint => "platform-joint",
+            Self::PlatformAndElbow => "platform-and-elbow",
+            Self::RootTangentSlope => "root-tangent-slope",
+        }
+    }
+
+    /// The letter of docs/design.md §4: `A`, `B`, `C`.
+    pub fn letter(self) -> char {
+        match self {
+            Self::PlatformJoint => 'A',
+            Self::PlatformAndElbow => 'B',
+            Self::RootTangentSlope => 'C',
+        }
+    }
+
+    pub(super) fn unknowns(self, modes: usize) -> usize {
+        6 + 3 * match self {
+            Self::PlatformJoint => 3 + modes,
+            Self::PlatformAndElbow => 2 + modes,
+            Self::RootTangentSlope => 4,
+        }
+    }
+}
+
+impl fmt::Display for Arrangement {
+    /// The text name ([`Arrangement::name`]).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A text that names no [`Arrangement`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownArrangement;
+
+impl fmt::Display for UnknownArrangement {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(
+            "an arrangement is 'A' / 'platform-joint', 'B' / 'platform-and-elbow' or 'C' / \
+             'root-tangent-slope' (case-insensitive, '_' or ' ' for '-')",
+        )
+    }
+}
+
+impl core::error::Error for UnknownArrangement {}
+
+impl FromStr for Arrangement {
+    type Err = UnknownArrangement;
+
+    /// The letter (`A`, `B`, `C`) or the name ([`Arrangement::name`]), case-insensitive, with
+    /// `_` or a space accepted for `-`, surrounding white space ignored.
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let t = text.trim();
+        let same = |name: &str| {
+            t.len() == name.len()
+                && t.bytes().zip(name.bytes()).all(|(a, b)| {
+                    let a = match a.to_ascii_lowercase() {
+                        b'_' | b' ' => b'-',
+                        c => c,
+                    };
+                    a == b
+                })
+        };
+        Self::ALL
+            .into_iter()
+            .find(|a| same(a.name()) || t.eq_ignore_ascii_case(a.letter().encode_utf8(&mut [0; 4])))
+            .ok_or(UnknownArrangement)
+    }
+}
+
+/// One value per link of what the robot measures, in rad (or the rates / accelerations of
+/// these, rad/s, rad/s²). Only the fields the [`Arrangement`] uses are read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointReadings {
+    /// Motor angles `q_a,i` (always used).
+    pub motor: [f64; 3],
+    /// Platform-joint angles `φ_i` about the arm's `y` (A, B); rigid value `q_a + q_na`.
+    pub platform: [f64; 3],
+    /// Elbow angles `q_na,i` (B).
+    pub elbow: [f64; 3],
+    /// Root-tangent-relative tip slopes `θ_i` (C).
+    pub tip_slope: [f64; 3],
+}
+
+/// One measured joint channel: which reading and which link (0, 1, 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Channel {
+    /// Which reading of [`JointReadings`].
+    pub reading: Reading,
+    /// Link index 0, 1, 2.
+    pub link: usize,
+}
+
+/// The fields of [`JointReadings`], as channel kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Reading {
+    /// Motor angle `q_a,i`.
+    Motor,
+    /// Platform-joint angle `φ_i`.
+    Platform,
+    /// Elbow angle `q_na,i`.
+    Elbow,
+    /// Root-tangent tip slope `θ_i`.
+    TipSlope,
+}
+
+impl fmt::Display for Channel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let name = match self.reading {
+            Reading::Motor => "motor",
+            Reading::Platform => "platform",
+            Reading::Elbow => "elbow",
+            Reading::TipSlope => "tip_slope",
+        };
+        write!(f, "{name} channel of link {}", self.link + 1)
+    }
+}

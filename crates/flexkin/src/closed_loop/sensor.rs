@@ -1,0 +1,606 @@
+//! The closed-loop virtual sensor: state, self-checks and the cycle.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+use core::f64::consts::PI;
+
+use nalgebra::{Matrix3, SVector};
+
+use super::closure::{NR, NZ, Slots, leg_slot};
+use nalgebra::Vector3;
+
+use super::LoopError;
+use super::estimate::{LoopEstimate, LoopQuality, SampleStatus};
+use super::options::{COAST_SAMPLES, LoopOptions, LoopSolver, MAX_LOOP_ITERATIONS};
+use super::readings::{Arrangement, Channel, JointReadings, Reading};
+use super::reference::Factor;
+use super::shape::LinkShape;
+use crate::delta::DeltaGeometry;
+use crate::math::abs;
+
+/// The closed-loop virtual sensor (module docs): state (the warm start) plus the model.
+#[derive(Clone, Copy, Debug)]
+pub struct LoopSensor<const K: usize> {
+    pub(super) geometry: DeltaGeometry,
+    pub(super) shape: LinkShape<K>,
+    pub(super) arrangement: Arrangement,
+    pub(super) options: LoopOptions,
+    /// Unknown slots (true) vs measured / fixed (false).
+    pub(super) active: [bool; NZ],
+    /// Slot scales: 1 for angles, `l_T` for lengths.
+    pub(super) scale: Slots,
+    /// Active slots in order, `n_active` of them.
+    pub(super) act: [usize; NR],
+    pub(super) n_active: usize,
+    /// Each arm's own unknowns (indices `k` of its slots `q_na, α, ψ, φ, a₁, a₂`), `n_own` of
+    /// them (3 or 4): the structured solver's per-arm blocks.
+    pub(super) own: [usize; 4],
+    pub(super) n_own: usize,
+    pub(super) rz: [Matrix3<f64>; 3],
+    pub(super) z: Slots,
+    pub(super) warm: bool,
+    /// Factor of the linearised loop closure at the last solution (the next cycle's Newton
+    /// matrix).
+    pub(super) factor: Option<Factor>,
+    /// Last three accepted solutions, newest first, `hist_len` of them consecutive.
+    pub(super) hist: [Slots; 3],
+    /// Their residuals (zero to round-off unless least squares).
+    pub(super) hist_r: [SVector<f64, NR>; 3],
+    /// Residual of the current solution.
+    pub(super) last_r: SVector<f64, NR>,
+    pub(super) hist_len: usize,
+    /// Failed cycles since the last accepted one.
+    pub(super) gap: usize,
+    /// Inverse-iteration vector of the condition estimate (unit 2-norm, or zero: cold).
+    pub(super) cond_v: SVector<f64, NR>,
+    /// Last good estimate, held by [`LoopSensor::estimate_or_hold`].
+    pub(super) last_good: Option<LoopEstimate<K>>,
+}
+
+impl<const K: usize> LoopSensor<K> {
+    /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
+    /// `arrangement`. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
+    /// modes (A: `K` = 1; B: `K` ≤ 2; C: `K` = 1), [`LoopError::InvalidParameter`] for a length
+    /// mismatch or `K` > 2.
+    pub fn new(
+        geometry: DeltaGeometry,
+        shape: LinkShape<K>,
+        arrangement: Arrangement,
+    ) -> Result<Self, LoopError> {
+        if K == 0 || K > 2 {
+            return Err(LoopError::InvalidParameter {
+                parameter: "modes (1 or 2)",
+                value: K as f64,
+            });
+        }
+        let l = geometry.lower_arm();
+        if !(abs(shape.length - l) <= 1e-12 * l) {
+            return Err(LoopError::InvalidParameter {
+                parameter: "shape length (must equal the lower arm)",
+                value: shape.length,
+            });
+        }
+        let unknowns = arrangement.unknowns(K);
+        if arrangement == Arrangement::RootTangentSlope && K != 1 {
+            return Err(LoopError::Underdetermined {
+                modes: K,
+                unknowns,
+                reason: "one tip-slope reading per link fixes one mode; the second pinned-pinned \
+                         mode does not turn the tip relative to the root tangent (unknowns given)",
+            });
+        }
+        if unknowns > NR {
+            return Err(LoopError::Underdetermined {
+                modes: K,
+                unknowns,
+                reason: "more unknowns than the 18 loop-closure equations (unknowns given)",
+            });
+        }
+        let mut active = [false; NZ];
+        let mut scale = [1.0; NZ];
+        for s in 0..6 {
+            active[s] = true;
+        }
+        for s in 0..3 {
+            scale[s] = l;
+        }
+        for i in 0..3 {
+            for k in 0..4 {
+                active[leg_slot(i, k)] = true;
+            }
+            for k in 0..K {
+                active[leg_slot(i, 4 + k)] = arrangement != Arrangement::RootTangentSlope;
+                scale[leg_slot(i, 4 + k)] = l / PI;
+            }
+            match arrangement {
+                Arrangement::PlatformJoint => active[leg_slot(i, 3)] = false,
+                Arrangement::PlatformAndElbow => {
+                    active[leg_slot(i, 3)] = false;
+                    active[leg_slot(i, 0)] = false;
+                }
+                Arrangement::RootTangentSlope => {}
+            }
+        }
+        let mut act = [0usize; NR];
+        let mut n_active = 0;
+        for s in 0..NZ {
+            if active[s] {
+                act[n_active] = s;
+                n_active += 1;
+            }
+        }
+        debug_assert_eq!(n_active, unknowns);
+        let mut own = [0usize; 4];
+        let mut n_own = 0;
+        for k in 0..6 {
+            if active[leg_slot(0, k)] {
+                own[n_own] = k;
+                n_own += 1;
+            }
+        }
+        debug_assert_eq!(6 + 3 * n_own, n_active);
+        let rz = [
+            geometry.arm_frame(0)?,
+            geometry.arm_frame(1)?,
+            geometry.arm_frame(2)?,
+        ];
+        Ok(Self {
+            geometry,
+            shape,
+            arrangement,
+            options: LoopOptions::default(),
+            active,
+            scale,
+            act,
+            n_active,
+            own,
+            n_own,
+            rz,
+            z: [0.0; NZ],
+            warm: false,
+            factor: None,
+            hist: [[0.0; NZ]; 3],
+            hist_r: [SVector::zeros(); 3],
+            last_r: SVector::zeros(),
+            hist_len: 0,
+            gap: 0,
+            cond_v: SVector::zeros(),
+            last_good: None,
+        })
+    }
+
+    /// Replaces the Newton options. Errors: a tolerance or the condition limit not a positive
+    /// finite number, an innovation or jump tolerance not positive (infinity allowed: check
+    /// off), or `max_iterations` outside `1..=`[`MAX_LOOP_ITERATIONS`].
+    pub fn with_options(mut self, options: LoopOptions) -> Result<Self, LoopError> {
+        for (parameter, value) in [
+            ("position_tolerance", options.position_tolerance),
+            ("angle_tolerance", options.angle_tolerance),
+            ("condition_limit", options.condition_limit),
+        ] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(LoopError::InvalidParameter { parameter, value });
+            }
+        }
+        for (parameter, value) in [
+            ("innovation_tolerance", options.innovation_tolerance),
+            ("jump_tolerance", options.jump_tolerance),
+        ] {
+            if !(value > 0.0) {
+                return Err(LoopError::InvalidParameter { parameter, value });
+            }
+        }
+        if options.max_iterations == 0 || options.max_iterations > MAX_LOOP_ITERATIONS {
+            return Err(LoopError::InvalidParameter {
+                parameter: "max_iterations (1..=1000)",
+                value: options.max_iterations as f64,
+            });
+        }
+        self.options = options;
+        Ok(self)
+    }
+
+    /// The sensing arrangement.
+    pub fn arrangement(&self) -> Arrangement {
+        self.arrangement
+    }
+
+    /// The link model.
+    pub fn shape(&self) -> &LinkShape<K> {
+        &self.shape
+    }
+
+    /// Forgets the warm start, the prediction history and the last good estimate: the next
+    /// cycle starts from the rigid pose of its motor angles.
+    pub fn reset(&mut self) {
+        self.warm = false;
+        self.factor = None;
+        self.hist_len = 0;
+        self.gap = 0;
+        self.cond_v = SVector::zeros();
+        self.last_good = None;
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &LoopOptions {
+        &self.options
+    }
+
+    /// Number of unknowns of the loop-closure system (18 unless least squares).
+    pub fn unknowns(&self) -> usize {
+        self.arrangement.unknowns(K)
+    }
+
+    pub(super) fn amplitudes(z: &Slots, i: usize) -> [f64; K] {
+        let mut a = [0.0; K];
+        for k in 0..K {
+            a[k] = z[leg_slot(i, 4 + k)];
+        }
+        a
+    }
+
+    /// Adds the active-coordinate step `dx` (scaled) to `z`; returns its max-norm.
+    pub(super) fn step(&self, z: &mut Slots, dx: &SVector<f64, NR>) -> f64 {
+        let mut m = 0.0f64;
+        for c in 0..self.n_active {
+            let s = self.act[c];
+            z[s] += dx[c] * self.scale[s];
+            m = m.max(abs(dx[c]));
+        }
+        m
+    }
+
+    pub(super) fn check(values: &[f64; 3], argument: &'static str) -> Result<(), LoopError> {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LoopError::NonFinite { argument })
+        }
+    }
+
+    /// Writes the arrangement's inputs (value, rate or acceleration readings) into slots.
+    pub(super) fn inputs(
+        &self,
+        u: &JointReadings,
+        out: &mut Slots,
+        what: &'static str,
+    ) -> Result<(), LoopError> {
+        Self::check(&u.motor, what)?;
+        out[24..27].copy_from_slice(&u.motor);
+        match self.arrangement {
+            Arrangement::PlatformJoint => {
+                Self::check(&u.platform, what)?;
+                for i in 0..3 {
+                    out[leg_slot(i, 3)] = u.platform[i];
+                }
+            }
+            Arrangement::PlatformAndElbow => {
+                Self::check(&u.platform, what)?;
+                Self::check(&u.elbow, what)?;
+                for i in 0..3 {
+                    out[leg_slot(i, 3)] = u.platform[i];
+                    out[leg_slot(i, 0)] = u.elbow[i];
+                }
+            }
+            Arrangement::RootTangentSlope => {
+                Self::check(&u.tip_slope, what)?;
+                let per = self.shape.tip_psi[0];
+                for i in 0..3 {
+                    out[leg_slot(i, 4)] = u.tip_slope[i] / per;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Rigid start: the rigid pose of the motor angles, zero amplitudes, `φ = q_a + q_na`,
+    /// `ψ = −α`.
+    pub(super) fn rigid_start(&mut self, q: [f64; 3]) -> Result<(), LoopError> {
+        let g = &self.geometry;
+        let p = g.forward(q)?;
+        let pa = g.passive_angles(q, [0.0; 3], &p)?;
+        let mut z = [0.0; NZ];
+        z[0] = p.x;
+        z[1] = p.y;
+        z[2] = p.z;
+        for i in 0..3 {
+            z[leg_slot(i, 0)] = pa[i].q_na;
+            z[leg_slot(i, 1)] = pa[i].alpha;
+            z[leg_slot(i, 2)] = -pa[i].alpha;
+            z[leg_slot(i, 3)] = q[i] + pa[i].q_na;
+        }
+        self.z = z;
+        self.warm = true;
+        Ok(())
+    }
+
+    /// One control cycle: readings (rad), their rates (rad/s) and accelerations (rad/s²) →
+    /// [`LoopEstimate`]. The state moves to the new solution only on success.
+    ///
+    /// The cycle checks itself: Newton starts from the state the last three good cycles predict
+    /// (quadratic extrapolation; the previous solution before there are three), the innovation
+    /// (residual there with the new readings, minus the residual the history predicts — zero
+    /// for the square arrangements) must stay within [`LoopOptions::innovation_tolerance`], the
+    /// warm-started iteration falls back to full Newton before giving up, a residual at
+    /// [`RESIDUAL_FLOOR`] is accepted, and the solution must stay within
+    /// [`LoopOptions::jump_tolerance`] of the prediction. [`LoopEstimate::quality`] records how.
+    ///
+    /// Errors: [`LoopError::NonFinite`] for a used input that is NaN/inf,
+    /// [`LoopError::Inconsistent`], [`LoopError::NotConverged`], [`LoopError::BranchJump`],
+    /// [`LoopError::Singular`], [`LoopError::Kinematics`] (rigid start out of the workspace).
+    pub fn estimate(
+        &mut self,
+        reading: &JointReadings,
+        rate: &JointReadings,
+        acc: &JointReadings,
+    ) -> Result<LoopEstimate<K>, LoopError> {
+        let mut zin = [0.0; NZ];
+        self.inputs(reading, &mut zin, "reading")?;
+        let mut ud = [0.0; NZ];
+        self.inputs(rate, &mut ud, "rate")?;
+        let mut udd = [0.0; NZ];
+        self.inputs(acc, &mut udd, "acceleration")?;
+        let (saved, saved_factor, saved_warm) = (self.z, self.factor, self.warm);
+        // Cold start on the first cycle and when re-acquiring after more than COAST_SAMPLES
+        // failed ones: the stale warm start could lead Newton onto another solution branch; the
+        // rigid pose (zero amplitudes) leads it to the one of small deflections.
+        if !self.warm || self.gap > COAST_SAMPLES {
+            if let Err(e) = self.rigid_start(reading.motor) {
+                self.gap = self.gap.saturating_add(1);
+                return Err(e);
+            }
+            self.factor = None;
+            self.hist_len = 0;
+        }
+        let result = match self.options.solver {
+            LoopSolver::Structured => self.solve_structured(&zin, &ud, &udd),
+            LoopSolver::Dense => self.solve_dense(&zin, &ud, &udd),
+        };
+        match &result {
+            Ok(e) => {
+                if self.gap > 0 {
+                    self.hist_len = 0;
+                }
+                self.hist[2] = self.hist[1];
+                self.hist[1] = self.hist[0];
+                self.hist[0] = self.z;
+                self.hist_r[2] = self.hist_r[1];
+                self.hist_r[1] = self.hist_r[0];
+                self.hist_r[0] = self.last_r;
+                self.hist_len = (self.hist_len + 1).min(3);
+                self.gap = 0;
+                self.last_good = Some(*e);
+            }
+            Err(_) => {
+                self.z = saved;
+                self.factor = saved_factor;
+                self.warm = saved_warm;
+                self.gap = self.gap.saturating_add(1);
+            }
+        }
+        result
+    }
+
+    /// [`Self::estimate`] for a controller that must not stop: on failure the last good
+    /// estimate with [`SampleStatus::Held`] (the error inside), else the new one with its
+    /// status ([`Self::status`]). A later good sample recovers by itself (no [`Self::reset`]).
+    /// Errors: only when a cycle fails before any good one (nothing to hold).
+    pub fn estimate_or_hold(
+        &mut self,
+        reading: &JointReadings,
+        rate: &JointReadings,
+        acc: &JointReadings,
+    ) -> Result<(LoopEstimate<K>, SampleStatus), LoopError> {
+        match self.estimate(reading, rate, acc) {
+            Ok(e) => Ok((e, self.status(&e))),
+            Err(err) => match self.last_good {
+                Some(g) => Ok((g, SampleStatus::Held(err))),
+                None => Err(err),
+            },
+        }
+    }
+
+    /// The status of a successful cycle's estimate: [`SampleStatus::IllConditioned`] above
+    /// [`LoopOptions::condition_limit`], else [`SampleStatus::Unchecked`] without a prediction,
+    /// else [`SampleStatus::Ok`].
+    pub fn status(&self, e: &LoopEstimate<K>) -> SampleStatus {
+        if !(e.quality.condition <= self.options.condition_limit) {
+            SampleStatus::IllConditioned
+        } else if e.quality.innovation.is_none() {
+            SampleStatus::Unchecked
+        } else {
+            SampleStatus::Ok
+        }
+    }
+
+    /// The last good estimate (what [`Self::estimate_or_hold`] holds), if any since the last
+    /// [`Self::reset`].
+    pub fn last_good(&self) -> Option<&LoopEstimate<K>> {
+        self.last_good.as_ref()
+    }
+
+    /// The state and residual the last good cycles predict for this one: quadratic
+    /// extrapolation over uniformly spaced samples, coasting over `gap` failed ones (at most
+    /// [`COAST_SAMPLES`]); `None` with fewer than three consecutive good cycles.
+    pub(super) fn prediction(&self) -> Option<(Slots, SVector<f64, NR>)> {
+        if self.hist_len < 3 || self.gap > COAST_SAMPLES {
+            return None;
+        }
+        let s = (self.gap + 1) as f64;
+        let c = 0.5 * s * (s + 1.0);
+        let (z1, z2, z3) = (&self.hist[0], &self.hist[1], &self.hist[2]);
+        let mut p = [0.0; NZ];
+        for k in 0..NZ {
+            p[k] = z1[k] + s * (z1[k] - z2[k]) + c * (z1[k] - 2.0 * z2[k] + z3[k]);
+        }
+        let (r1, r2, r3) = (&self.hist_r[0], &self.hist_r[1], &self.hist_r[2]);
+        let r = r1 + (r1 - r2) * s + (r1 - r2 * 2.0 + r3) * c;
+        Some((p, r))
+    }
+
+    /// Whether every component of the active step `dx` (scaled) is within the physical
+    /// tolerances (lengths in m, angles in rad).
+    pub(super) fn small_step(&self, dx: &SVector<f64, NR>) -> bool {
+        (0..self.n_active).all(|c| {
+            let s = self.act[c];
+            let is_length = s < 3 || (6..24).contains(&s) && (s - 6) % 6 >= 4;
+            let tol = if is_length {
+                self.options.position_tolerance
+            } else {
+                self.options.angle_tolerance
+            };
+            abs(dx[c] * self.scale[s]) <= tol
+        })
+    }
+
+    /// The inconsistency error for the innovation `r` at state `z`: the measured channel whose
+    /// loop-closure column is most nearly parallel to `r`.
+    pub(super) fn inconsistent(&self, z: &Slots, r: &SVector<f64, NR>) -> LoopError {
+        let (_, d) = self.residual_and_derivatives(z);
+        let rn = r.norm();
+        let (mut best, mut fit) = (None, 0.0f64);
+        for s in 0..NZ {
+            if self.active[s] {
+                continue;
+            }
+            let channel = if s >= 24 {
+                Channel {
+                    reading: Reading::Motor,
+                    link: s - 24,
+                }
+            } else {
+                let (link, k) = ((s - 6) / 6, (s - 6) % 6);
+                let reading = match k {
+                    0 => Reading::Elbow,
+                    3 => Reading::Platform,
+                    4 => Reading::TipSlope,
+                    _ => continue,
+                };
+                Channel { reading, link }
+            };
+            let col = d.column(s);
+            let cn = col.norm();
+            if cn > 0.0 && rn > 0.0 {
+                let cos = abs(col.dot(r)) / (cn * rn);
+                if cos > fit {
+                    fit = cos;
+                    best = Some(channel);
+                }
+            }
+        }
+        let named = fit > 0.9;
+        LoopError::Inconsistent {
+            innovation: r.amax(),
+            channel: if named { best } else { None },
+            fit: if named { fit } else { 0.0 },
+        }
+    }
+
+    /// The estimate of a solved cycle from the state `z` and its rates and accelerations
+    /// (every slot, unscaled). Errors: [`LoopError::NonFinite`] on overflow.
+    pub(super) fn assemble(
+        &self,
+        z: &Slots,
+        zdot: &Slots,
+        zddot: &Slots,
+        iterations: usize,
+        residual: f64,
+        quality: LoopQuality,
+    ) -> Result<LoopEstimate<K>, LoopError> {
+        let finite = z.iter().chain(zdot).chain(zddot).all(|v| v.is_finite());
+        if !finite {
+            return Err(LoopError::NonFinite {
+                argument: "loop closure (overflow)",
+            });
+        }
+        let mut est = LoopEstimate {
+            deflection: [0.0; 3],
+            deflection_rate: [0.0; 3],
+            deflection_acc: [0.0; 3],
+            tip_slope: [0.0; 3],
+            amplitudes: [[0.0; K]; 3],
+            amplitude_rates: [[0.0; K]; 3],
+            amplitude_accs: [[0.0; K]; 3],
+            tcp: Vector3::new(z[0], z[1], z[2]),
+            tcp_rate: Vector3::new(zdot[0], zdot[1], zdot[2]),
+            tcp_acc: Vector3::new(zddot[0], zddot[1], zddot[2]),
+            platform_rotation: Vector3::new(z[3], z[4], z[5]),
+            joints: [[0.0; 4]; 3],
+            iterations,
+            residual,
+            quality,
+        };
+        let mut all_finite = true;
+        for i in 0..3 {
+            let a = Self::amplitudes(z, i);
+            let (ad, add) = (Self::amplitudes(zdot, i), Self::amplitudes(zddot, i));
+            let k = self.shape.tip_deflection_kinematics(&a, &ad, &add);
+            all_finite &= k.iter().all(|v| v.is_finite());
+            est.amplitude_rates[i] = ad;
+            est.amplitude_accs[i] = add;
+            est.deflection[i] = k[0];
+            est.deflection_rate[i] = k[1];
+            est.deflection_acc[i] = k[2];
+            est.tip_slope[i] = self.shape.tip(&a).slope;
+            est.amplitudes[i] = a;
+            for m in 0..4 {
+                est.joints[i][m] = z[leg_slot(i, m)];
+            }
+        }
+        // The tip kinematics multiply rates and accelerations: inputs near the f64 range (e.g.
+        // motor accelerations of 1e308 rad/s²) overflow there although the state stayed finite.
+        if !(all_finite && est.tip_slope.iter().all(|v| v.is_finite())) {
+            return Err(LoopError::NonFinite {
+                argument: "tip deflection kinematics (overflow: rates or accelerations too large)",
+            });
+        }
+        Ok(est)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The condition estimate against an independent SVD.
+    use super::*;
+    use crate::math::sqrt;
+
+    #[test]
+    fn condition_estimate_brackets_the_svd() {
+        // Independent truth: nalgebra's SVD of the same Jacobian. With `‖J‖_F ∈ [σ_max,
+        // √n σ_max]` and inverse iteration converging to `σ_min`, the estimate lies in
+        // `[κ₂, √n κ₂]` once the vector has converged (a few cycles at one pose).
+        let g = DeltaGeometry::paper();
+        for arr in [Arrangement::PlatformJoint, Arrangement::RootTangentSlope] {
+            let shape = LinkShape::<1>::pinned_pinned(g.lower_arm()).unwrap();
+            let mut s = LoopSensor::new(g, shape, arr).unwrap();
+            for q in [[0.3, -0.15, 0.42], [0.0, 0.0, 0.0], [-0.45, 0.5, 0.1]] {
+                let p = g.forward(q).unwrap();
+                let pa = g.passive_angles(q, [0.0; 3], &p).unwrap();
+                let r = JointReadings {
+                    motor: q,
+                    platform: [0, 1, 2].map(|i| q[i] + pa[i].q_na),
+                    elbow: [0, 1, 2].map(|i| pa[i].q_na),
+                    tip_slope: [0.0; 3],
+                };
+                s.reset();
+                let zero = JointReadings::default();
+                let mut e = s.estimate(&r, &zero, &zero).unwrap();
+                for _ in 0..30 {
+                    e = s.estimate(&r, &zero, &zero).unwrap();
+                }
+                let j = s.active_columns(&s.residual_and_derivatives(&s.z).1);
+                let sv = j.svd(false, false).singular_values;
+                let kappa = sv.max() / sv.min();
+                let est = e.quality.condition;
+                println!(
+                    "{arr:?} {q:?}: estimate {est:.4e}, SVD {kappa:.4e}, residual {:.2e}",
+                    e.residual
+                );
+                assert!(est >= kappa * (1.0 - 1e-6), "{est} < {kappa}");
+                assert!(
+                    est <= kappa * sqrt(NR as f64) * (1.0 + 1e-6),
+                    "{est} > √18 {kappa}"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,267 @@
+//! The deformation model of one lower link: mode shapes of the tangent angle, the tip by
+//! Gauss–Legendre quadrature.
+// `!(x > tol)` is deliberate: it is true for NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+use core::f64::consts::PI;
+
+use super::LoopError;
+use crate::math::{abs, sin_cos};
+
+/// Gauss–Legendre points per link for the tip integrals `X = ∫cos θ dx`, `Z = ∫sin θ dx`.
+pub const QUADRATURE_POINTS: usize = 8;
+
+const GL_X: [f64; 4] = [
+    0.183_434_642_495_649_8,
+    0.525_532_409_916_329,
+    0.796_666_477_413_626_7,
+    0.960_289_856_497_536_3,
+];
+const GL_W: [f64; 4] = [
+    0.362_683_783_378_362,
+    0.313_706_645_877_887_3,
+    0.222_381_034_453_374_5,
+    0.101_228_536_290_376_3,
+];
+
+/// Quadrature abscissae (m from the root) and weights (m) on `[0, L]`.
+pub(super) fn quadrature(length: f64) -> ([f64; QUADRATURE_POINTS], [f64; QUADRATURE_POINTS]) {
+    let mut x = [0.0; QUADRATURE_POINTS];
+    let mut w = [0.0; QUADRATURE_POINTS];
+    let h = 0.5 * length;
+    for k in 0..4 {
+        x[3 - k] = h * (1.0 - GL_X[k]);
+        x[4 + k] = h * (1.0 + GL_X[k]);
+        w[3 - k] = h * GL_W[k];
+        w[4 + k] = h * GL_W[k];
+    }
+    (x, w)
+}
+
+/// The deformation model of one lower link: `K` shapes of the tangent angle relative to the root
+/// tangent, `θ(x) = Σ_k a_k ψ_k(x)`, with amplitudes `a_k` (m).
+///
+/// [`LinkShape::pinned_pinned`] gives the exact pinned-pinned modes (docs/design.md §6: the elbow turns
+/// about the bending axis and the platform holds the tip; a tip mass on a pinned tip does not
+/// change them): in the chord frame `w_c = Σ a_k sin(kπx/L)`, so `a_k` is the chord-frame
+/// amplitude of mode `k` and, seen from the root tangent,
+/// `ψ_k(x) = (kπ/L)(cos(kπx/L) − 1)`. Mode 1 gives tip deflection / tip slope `L/2`, mid-span
+/// chord deflection / end chord slope `L/π`; mode 2 moves the tip without turning it relative to
+/// the root tangent (`θ_tip = 0`, `δ = −2π a₂`) — which is why one tip-slope reading can never see
+/// it. [`LinkShape::from_modal`] takes the shapes from the FEM instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkShape<const K: usize> {
+    pub(super) length: f64,
+    pub(super) weights: [f64; QUADRATURE_POINTS],
+    pub(super) psi: [[f64; QUADRATURE_POINTS]; K],
+    pub(super) tip_psi: [f64; K],
+}
+
+/// Tip of a deformed link in its root-tangent frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkTip {
+    /// Along the root tangent, m (`L` minus the foreshortening).
+    pub x: f64,
+    /// Tip deflection δ along the root-tangent frame's `+z`, m.
+    pub z: f64,
+    /// Tip slope θ: tip tangent angle from the root tangent toward `+z`, rad.
+    pub slope: f64,
+}
+
+/// `(sin t, cos t)`: Taylor polynomials for the small link angles (error < 1e-10 for |t| < 0.35),
+/// the library functions beyond.
+#[inline]
+pub(super) fn small_sin_cos(t: f64) -> (f64, f64) {
+    if abs(t) < 0.35 {
+        let t2 = t * t;
+        let s = t * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0))));
+        let c = 1.0 - t2 / 2.0 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0)));
+        (s, c)
+    } else {
+        sin_cos(t)
+    }
+}
+
+impl<const K: usize> LinkShape<K> {
+    /// The first `K` exact pinned-pinned modes of a link of `length` m (type docs).
+    /// Errors: non-finite or non-positive length, `K` = 0.
+    pub fn pinned_pinned(length: f64) -> Result<Self, LoopError> {
+        if !(length > 0.0 && length.is_finite()) {
+            return Err(LoopError::InvalidParameter {
+                parameter: "length",
+                value: length,
+            });
+        }
+        if K == 0 {
+            return Err(LoopError::InvalidParameter {
+                parameter: "modes",
+                value: 0.0,
+            });
+        }
+        let (x, weights) = quadrature(length);
+        let mut psi = [[0.0; QUADRATURE_POINTS]; K];
+        let mut tip_psi = [0.0; K];
+        for k in 0..K {
+            let kk = (k + 1) as f64 * PI / length;
+            for q in 0..QUADRATURE_POINTS {
+                psi[k][q] = kk * (sin_cos(kk * x[q]).1 - 1.0);
+            }
+            tip_psi[k] = kk * (sin_cos(kk * length).1 - 1.0);
+        }
+        Ok(Self {
+            length,
+            weights,
+            psi,
+            tip_psi,
+        })
+    }
+
+    /// Link length `L`, m.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Tip slope per unit amplitude of each mode, rad/m (pinned-pinned: `−2π/L`, 0).
+    pub fn tip_slope_per_amplitude(&self) -> [f64; K] {
+        self.tip_psi
+    }
+
+    /// Tangent angles relative to the root tangent at the quadrature points, rad.
+    pub(super) fn tangent_angles(&self, a: &[f64; K]) -> [f64; QUADRATURE_POINTS] {
+        let mut th = [0.0; QUADRATURE_POINTS];
+        for k in 0..K {
+            for q in 0..QUADRATURE_POINTS {
+                th[q] += a[k] * self.psi[k][q];
+            }
+        }
+        th
+    }
+
+    /// Tip position and slope for mode amplitudes `a` (m), root-tangent frame. Exact for the
+    /// inextensible link (`X = ∫cos θ`, `Z = ∫sin θ`, 8-point Gauss–Legendre).
+    pub fn tip(&self, a: &[f64; K]) -> LinkTip {
+        let th = self.tangent_angles(a);
+        let (mut x, mut z) = (0.0, 0.0);
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = small_sin_cos(th[q]);
+            x += self.weights[q] * c;
+            z += self.weights[q] * s;
+        }
+        let mut slope = 0.0;
+        for k in 0..K {
+            slope += a[k] * self.tip_psi[k];
+        }
+        LinkTip { x, z, slope }
+    }
+
+    /// [`Self::tip`] and its derivatives with respect to each amplitude: per mode `k`,
+    /// `[∂X/∂a_k, ∂Z/∂a_k, ∂θ_tip/∂a_k]` = `[−∫sin θ ψ_k, ∫cos θ ψ_k, ψ_k(L)]` (same quadrature).
+    pub(super) fn tip_and_derivatives(&self, a: &[f64; K]) -> (LinkTip, [[f64; 3]; K]) {
+        let th = self.tangent_angles(a);
+        let (mut x, mut z) = (0.0, 0.0);
+        let mut d = [[0.0; 3]; K];
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = small_sin_cos(th[q]);
+            let (ws, wc) = (self.weights[q] * s, self.weights[q] * c);
+            x += wc;
+            z += ws;
+            for k in 0..K {
+                d[k][0] -= ws * self.psi[k][q];
+                d[k][1] += wc * self.psi[k][q];
+            }
+        }
+        let mut slope = 0.0;
+        for k in 0..K {
+            slope += a[k] * self.tip_psi[k];
+            d[k][2] = self.tip_psi[k];
+        }
+        (LinkTip { x, z, slope }, d)
+    }
+
+    /// Tip deflection with its rate and acceleration from the amplitudes and their derivatives:
+    /// `δ̇ = ∫cos θ θ̇`, `δ̈ = ∫(cos θ θ̈ − sin θ θ̇²)`, in m, m/s, m/s².
+    pub fn tip_deflection_kinematics(
+        &self,
+        a: &[f64; K],
+        a_dot: &[f64; K],
+        a_ddot: &[f64; K],
+    ) -> [f64; 3] {
+        let th = self.tangent_angles(a);
+        let thd = self.tangent_angles(a_dot);
+        let thdd = self.tangent_angles(a_ddot);
+        let mut out = [0.0; 3];
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = small_sin_cos(th[q]);
+            out[0] += self.weights[q] * s;
+            out[1] += self.weights[q] * c * thd[q];
+            out[2] += self.weights[q] * (c * thdd[q] - s * thd[q] * thd[q]);
+        }
+        out
+    }
+}
+
+#[cfg(feature = "std")]
+impl<const K: usize> LinkShape<K> {
+    /// The first `K` flexible modes of an FEM model (`modal`, any boundary conditions; modes with
+    /// `ω = 0` are skipped), seen from the root tangent ([`crate::modal::ModalModel::relative_to`])
+    /// and interpolated with the Hermite shape functions of `link`. Each mode is scaled so that
+    /// its largest chord-frame deflection over the nodes is 1 m in magnitude per unit amplitude,
+    /// with a positive chord-frame slope at the root (for the
+    /// pinned-pinned model this is [`Self::pinned_pinned`] up to the FEM's discretisation error).
+    /// Errors: fewer than `K` flexible modes, a mode with no chord-frame deflection.
+    pub fn from_modal(
+        link: &crate::fem::Link,
+        modal: &crate::modal::ModalModel,
+    ) -> Result<Self, LoopError> {
+        use crate::modal::ReferenceLine;
+        let length = link.length();
+        let rt = modal.relative_to(ReferenceLine::RootTangent);
+        let chord = modal.relative_to(ReferenceLine::Chord);
+        let flexible: std::vec::Vec<usize> = (0..modal.n_modes())
+            .filter(|&k| modal.omega[k] > 0.0)
+            .take(K)
+            .collect();
+        if flexible.len() < K || K == 0 {
+            return Err(LoopError::Underdetermined {
+                modes: K,
+                unknowns: flexible.len(),
+                reason: "the modal model has fewer flexible modes (count given)",
+            });
+        }
+        let (x, weights) = quadrature(length);
+        let mut psi = [[0.0; QUADRATURE_POINTS]; K];
+        let mut tip_psi = [0.0; K];
+        let x0 = modal.node_x[0];
+        for (slot, &k) in flexible.iter().enumerate() {
+            let c = &chord.shapes[k];
+            let peak = (0..modal.n_nodes())
+                .map(|j| c[2 * j].abs())
+                .fold(0.0_f64, f64::max);
+            // Sign: positive chord-frame slope at the root (as sin(kπx/L)).
+            let scale = if c[1] < 0.0 { -peak } else { peak };
+            if !(scale.abs() > 0.0) {
+                return Err(LoopError::InvalidParameter {
+                    parameter: "mode without chord-frame deflection",
+                    value: k as f64,
+                });
+            }
+            let s = &rt.shapes[k];
+            for q in 0..QUADRATURE_POINTS {
+                let (_, slope, _) =
+                    link.interpolate(s, x0 + x[q])
+                        .map_err(|_| LoopError::InvalidParameter {
+                            parameter: "modal model does not match the link",
+                            value: x[q],
+                        })?;
+                psi[slot][q] = slope / scale;
+            }
+            tip_psi[slot] = s[2 * (modal.n_nodes() - 1) + 1] / scale;
+        }
+        Ok(Self {
+            length,
+            weights,
+            psi,
+            tip_psi,
+        })
+    }
+}
