@@ -20,7 +20,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use criterion::{Criterion, criterion_group};
-use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
+use flexkin::closed_loop::{
+    Arrangement, JointReadings, LinkShape, LoopOptions, LoopSensor, LoopSolver,
+};
 use flexkin::delta::DeltaGeometry;
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -68,14 +70,38 @@ fn trajectory() -> Vec<Cycle> {
     out
 }
 
-fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
+fn sensor<const K: usize>(arr: Arrangement, solver: LoopSolver) -> LoopSensor<K> {
     let g = DeltaGeometry::paper();
-    let mut s = LoopSensor::new(
+    let mut opts = LoopOptions::default();
+    opts.solver = solver;
+    LoopSensor::new(
         g,
         LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
         arr,
     )
-    .expect("sensor");
+    .and_then(|s| s.with_options(opts))
+    .expect("sensor")
+}
+
+/// The two solvers of each variant, interleaved in one run: structured (the default) and the
+/// dense reference.
+fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
+    for (solver, tag) in [
+        (LoopSolver::Structured, "structured"),
+        (LoopSolver::Dense, "dense reference"),
+    ] {
+        run_one::<K>(c, &format!("{name} [{tag}]"), arr, solver, traj);
+    }
+}
+
+fn run_one<const K: usize>(
+    c: &mut Criterion,
+    name: &str,
+    arr: Arrangement,
+    solver: LoopSolver,
+    traj: &[Cycle],
+) {
+    let mut s = sensor::<K>(arr, solver);
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
@@ -88,13 +114,7 @@ fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[
 
 /// `estimate_or_hold` with 1 % garbage samples (module docs).
 fn run_held<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
-    let g = DeltaGeometry::paper();
-    let mut s = LoopSensor::new(
-        g,
-        LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
-        arr,
-    )
-    .expect("sensor");
+    let mut s = sensor::<K>(arr, LoopSolver::Structured);
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
@@ -173,16 +193,22 @@ criterion_group! {
     targets = bench
 }
 
-/// `FLEXKIN_CALLGRIND=<variant>` (A1, B1, B2, C1): run that variant's 4000 cycles once inside
-/// [`counted`] and exit, for `valgrind --tool=callgrind --toggle-collect=*counted*`.
+/// `FLEXKIN_CALLGRIND=<variant>[,dense]` (A1, B1, B2, C1; `dense` for the reference solver):
+/// run that variant's 4000 cycles once inside [`counted`] and exit, for
+/// `valgrind --tool=callgrind --toggle-collect='*counted*'` (instructions per cycle = the
+/// collected count / 4000).
 fn main() {
     if let Ok(v) = std::env::var("FLEXKIN_CALLGRIND") {
         let traj = trajectory();
-        let n = match v.as_str() {
-            "A1" => counted::<1>(Arrangement::PlatformJoint, &traj),
-            "B1" => counted::<1>(Arrangement::PlatformAndElbow, &traj),
-            "B2" => counted::<2>(Arrangement::PlatformAndElbow, &traj),
-            "C1" => counted::<1>(Arrangement::RootTangentSlope, &traj),
+        let (variant, solver) = match v.split_once(',') {
+            Some((variant, "dense")) => (variant, LoopSolver::Dense),
+            _ => (v.as_str(), LoopSolver::Structured),
+        };
+        let n = match variant {
+            "A1" => counted::<1>(Arrangement::PlatformJoint, solver, &traj),
+            "B1" => counted::<1>(Arrangement::PlatformAndElbow, solver, &traj),
+            "B2" => counted::<2>(Arrangement::PlatformAndElbow, solver, &traj),
+            "C1" => counted::<1>(Arrangement::RootTangentSlope, solver, &traj),
             other => panic!("FLEXKIN_CALLGRIND: unknown variant {other}"),
         };
         println!("{v}: {n} cycles");
@@ -193,14 +219,8 @@ fn main() {
 }
 
 #[inline(never)]
-fn counted<const K: usize>(arr: Arrangement, traj: &[Cycle]) -> usize {
-    let g = DeltaGeometry::paper();
-    let mut s = LoopSensor::new(
-        g,
-        LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
-        arr,
-    )
-    .expect("sensor");
+fn counted<const K: usize>(arr: Arrangement, solver: LoopSolver, traj: &[Cycle]) -> usize {
+    let mut s = sensor::<K>(arr, solver);
     for (x, v, a) in traj {
         black_box(s.estimate(black_box(x), black_box(v), black_box(a))).expect("cycle");
     }

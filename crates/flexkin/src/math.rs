@@ -223,3 +223,81 @@ pub(crate) fn vee_skew(dm: &Matrix3<f64>) -> Vector3<f64> {
         0.5 * (dm[(1, 0)] - dm[(0, 1)]),
     )
 }
+
+/// `(sin x, cos x)` for the joint angles of a cycle: the fdlibm kernel polynomials (degree 13
+/// and 14 on `|r| ≤ π/4`, error below 1 ulp there) after a two-part Cody–Waite reduction by
+/// `π/2`, a third of the library call's instructions; the library call beyond `|x| > 1e5` (or
+/// for a non-finite `x`), where the short reduction would lose digits. Agrees with `sin_cos` to
+/// a few ulp.
+#[inline]
+pub(crate) fn sin_cos_fast(x: f64) -> (f64, f64) {
+    const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
+    // π/2 = PIO2_HI + PIO2_LO, PIO2_HI with 33 significant bits (exact products n · PIO2_HI).
+    const PIO2_HI: f64 = 1.570_796_326_734_125_6;
+    const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
+    if !(abs(x) <= 1e5) {
+        return sin_cos(x);
+    }
+    // Round to nearest by the 1.5 · 2⁵² shift (exact for |x · 2/π| < 2⁵¹; `round` is a
+    // software call on baseline x86-64).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let n = (x * FRAC_2_PI + SHIFT) - SHIFT;
+    let r = (x - n * PIO2_HI) - n * PIO2_LO;
+    let (s, c) = kernel_sin_cos(r);
+    match (n as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// fdlibm's `__kernel_sin` / `__kernel_cos` polynomials (no tail term) for `|r| ≤ π/4`.
+#[inline(always)]
+pub(crate) fn kernel_sin_cos(r: f64) -> (f64, f64) {
+    const S1: f64 = -1.666_666_666_666_663_2e-1;
+    const S2: f64 = 8.333_333_333_322_49e-3;
+    const S3: f64 = -1.984_126_982_985_795e-4;
+    const S4: f64 = 2.755_731_370_707_006_8e-6;
+    const S5: f64 = -2.505_076_025_340_686_3e-8;
+    const S6: f64 = 1.589_690_995_211_55e-10;
+    const C1: f64 = 4.166_666_666_666_66e-2;
+    const C2: f64 = -1.388_888_888_887_411e-3;
+    const C3: f64 = 2.480_158_728_947_673e-5;
+    const C4: f64 = -2.755_731_435_139_066_3e-7;
+    const C5: f64 = 2.087_572_321_298_175e-9;
+    const C6: f64 = -1.135_964_755_778_819_5e-11;
+    let z = r * r;
+    let w = z * z;
+    let ps = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let s = r + r * z * (S1 + z * ps);
+    let pc = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    let c = one_minus + (((1.0 - one_minus) - hz) + z * pc);
+    (s, c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_sin_cos_agrees_with_the_library() {
+        // Independent truth: the platform's libm. A few ulp over the joint-angle range and
+        // beyond, the library itself past the reduction's limit and for non-finite input.
+        let mut worst = 0.0f64;
+        for k in -200_000..=200_000 {
+            let x = k as f64 * 1.37e-4;
+            let (s, c) = sin_cos_fast(x);
+            let (s0, c0) = sin_cos(x);
+            worst = worst.max(abs(s - s0)).max(abs(c - c0));
+        }
+        assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
+        for x in [1e6, -3e7, f64::INFINITY, f64::NAN] {
+            let (s, c) = sin_cos_fast(x);
+            let (s0, c0) = sin_cos(x);
+            assert!(s.to_bits() == s0.to_bits() && c.to_bits() == c0.to_bits());
+        }
+    }
+}

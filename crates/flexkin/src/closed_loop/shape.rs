@@ -6,7 +6,7 @@
 use core::f64::consts::PI;
 
 use super::LoopError;
-use crate::math::{abs, sin_cos};
+use crate::math::{abs, kernel_sin_cos, sin_cos, sin_cos_fast};
 
 /// Gauss–Legendre points per link for the tip integrals `X = ∫cos θ dx`, `Z = ∫sin θ dx`.
 pub const QUADRATURE_POINTS: usize = 8;
@@ -176,6 +176,43 @@ impl<const K: usize> LinkShape<K> {
             d[k][2] = self.tip_psi[k];
         }
         (LinkTip { x, z, slope }, d)
+    }
+
+    /// [`Self::tip`] for the structured solver, with the derivatives of
+    /// [`Self::tip_and_derivatives`] written to `d` when given; the tangent angles' sines and
+    /// cosines from the fdlibm kernels ([`crate::math::sin_cos_fast`]) instead of the Taylor
+    /// polynomials (the same values to a few ulp).
+    #[inline]
+    pub(super) fn tip_fast(&self, a: &[f64; K], d: Option<&mut [[f64; 3]; K]>) -> LinkTip {
+        let th = self.tangent_angles(a);
+        let (mut x, mut z) = (0.0, 0.0);
+        let mut sc = [(0.0, 0.0); QUADRATURE_POINTS];
+        for q in 0..QUADRATURE_POINTS {
+            let t = th[q];
+            sc[q] = if abs(t) <= core::f64::consts::FRAC_PI_4 {
+                kernel_sin_cos(t)
+            } else {
+                sin_cos_fast(t)
+            };
+            x += self.weights[q] * sc[q].1;
+            z += self.weights[q] * sc[q].0;
+        }
+        let mut slope = 0.0;
+        for k in 0..K {
+            slope += a[k] * self.tip_psi[k];
+        }
+        if let Some(d) = d {
+            for k in 0..K {
+                let (mut dx, mut dz) = (0.0, 0.0);
+                for q in 0..QUADRATURE_POINTS {
+                    let wp = self.weights[q] * self.psi[k][q];
+                    dx -= wp * sc[q].0;
+                    dz += wp * sc[q].1;
+                }
+                d[k] = [dx, dz, self.tip_psi[k]];
+            }
+        }
+        LinkTip { x, z, slope }
     }
 
     /// Tip deflection with its rate and acceleration from the amplitudes and their derivatives:

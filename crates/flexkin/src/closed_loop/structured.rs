@@ -37,8 +37,6 @@ pub(super) struct Structured {
     /// Own unknowns per arm.
     n: usize,
     arms: [ArmQr; 3],
-    /// Rows of the Schur complement, `3 (6 − n)`.
-    ms: usize,
     sv: [[f64; 9]; 6],
     sbeta: [f64; 6],
     /// `R_s`, `rs[col][row]`.
@@ -84,6 +82,16 @@ impl Structured {
     /// Factorises the Jacobian whose arm blocks are `jac`, with the arms' own unknowns the slots
     /// `own[..n]` (indices into [`ArmJacobian::own`]). `None`: a zero pivot (singular).
     pub(super) fn new(jac: &[ArmJacobian; 3], own: &[usize; 4], n: usize) -> Option<Self> {
+        // Monomorphised for the two block sizes: fixed loop bounds unroll.
+        if n == 3 {
+            Self::new_n::<3>(jac, own)
+        } else {
+            Self::new_n::<4>(jac, own)
+        }
+    }
+
+    fn new_n<const N: usize>(jac: &[ArmJacobian; 3], own: &[usize; 4]) -> Option<Self> {
+        let n = N;
         let ms = 3 * (6 - n);
         let mut arms = [ArmQr {
             v: [[0.0; 6]; 4],
@@ -159,7 +167,6 @@ impl Structured {
         let f = Self {
             n,
             arms,
-            ms,
             sv,
             sbeta,
             rs,
@@ -179,7 +186,16 @@ impl Structured {
     /// `x = −J⁺ r` (Newton step, or the Gauss–Newton step for the tall system), in the
     /// reference's active ordering `[p, ρ, arm 1, arm 2, arm 3]`.
     pub(super) fn solve(&self, r: &SVector<f64, NR>) -> SVector<f64, NR> {
-        let n = self.n;
+        if self.n == 3 {
+            self.solve_n::<3>(r)
+        } else {
+            self.solve_n::<4>(r)
+        }
+    }
+
+    fn solve_n<const N: usize>(&self, r: &SVector<f64, NR>) -> SVector<f64, NR> {
+        let n = N;
+        let ms = 3 * (6 - n);
         let mut ys = [0.0; 9];
         let mut y1 = [[0.0; 4]; 3];
         for i in 0..3 {
@@ -197,7 +213,7 @@ impl Structured {
             }
         }
         for k in 0..6 {
-            reflect(&self.sv[k], self.sbeta[k], k, self.ms, &mut ys);
+            reflect(&self.sv[k], self.sbeta[k], k, ms, &mut ys);
         }
         let mut dp = [0.0; 6];
         for row in (0..6).rev() {
@@ -238,7 +254,15 @@ impl Structured {
 
     /// `(JᵀJ)⁻¹ v = Ũ⁻¹ Ũ⁻ᵀ v` (active ordering).
     pub(super) fn inverse_normal(&self, v: &SVector<f64, NR>) -> SVector<f64, NR> {
-        let n = self.n;
+        if self.n == 3 {
+            self.inverse_normal_n::<3>(v)
+        } else {
+            self.inverse_normal_n::<4>(v)
+        }
+    }
+
+    fn inverse_normal_n<const N: usize>(&self, v: &SVector<f64, NR>) -> SVector<f64, NR> {
+        let n = N;
         // Ũᵀ w = v: the arms' blocks first (Rᵢᵀ lower triangular), then the platform's.
         let mut w = [[0.0; 4]; 3];
         let mut wp = [0.0; 6];
