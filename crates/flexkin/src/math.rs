@@ -235,7 +235,8 @@ pub(crate) fn sin_cos_fast(x: f64) -> (f64, f64) {
     // π/2 = PIO2_HI + PIO2_LO, PIO2_HI with 33 significant bits (exact products n · PIO2_HI).
     const PIO2_HI: f64 = 1.570_796_326_734_125_6;
     const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
-    if !(abs(x) <= 1e5) {
+    // Also taken for NaN (the comparison is false).
+    if abs(x) > 1e5 || x.is_nan() {
         return sin_cos(x);
     }
     // Round to nearest by the 1.5 · 2⁵² shift (exact for |x · 2/π| < 2⁵¹; `round` is a
