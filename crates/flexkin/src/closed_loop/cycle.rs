@@ -29,8 +29,16 @@ const ZERO_ARM: ArmJacobian = ArmJacobian {
 };
 
 impl<const K: usize> LoopSensor<K> {
-    fn structured_factor(&self, jac: &[ArmJacobian; 3]) -> Result<Structured, LoopError> {
-        Structured::new(jac, &self.own, self.n_own).ok_or(LoopError::Singular)
+    fn structured_factor(
+        &self,
+        jac: &[ArmJacobian; 3],
+        f: &mut Structured,
+    ) -> Result<(), LoopError> {
+        if f.factorise(jac, &self.own, self.n_own) {
+            Ok(())
+        } else {
+            Err(LoopError::Singular)
+        }
     }
 
     fn structured_step(
@@ -129,7 +137,8 @@ impl<const K: usize> LoopSensor<K> {
                 return Err(self.inconsistent(&z, &inn));
             }
         }
-        let mut factor = self.structured_factor(&jac)?;
+        let mut factor = Structured::EMPTY;
+        self.structured_factor(&jac, &mut factor)?;
         let mut fresh = true;
         let (mut iterations, mut refreshes) = (0usize, 0usize);
         let (mut converged, mut at_floor) = (false, false);
@@ -137,7 +146,7 @@ impl<const K: usize> LoopSensor<K> {
         'phases: for phase in 0..2 {
             if phase == 1 && !fresh {
                 r = self.linearize(&z, Some(&mut jac));
-                factor = self.structured_factor(&jac)?;
+                self.structured_factor(&jac, &mut factor)?;
                 refreshes += 1;
             }
             let mut prev = f64::INFINITY;
@@ -156,7 +165,7 @@ impl<const K: usize> LoopSensor<K> {
                 }
                 if phase == 1 || last > 0.25 * prev {
                     r = self.linearize(&z, Some(&mut jac));
-                    factor = self.structured_factor(&jac)?;
+                    self.structured_factor(&jac, &mut factor)?;
                     refreshes += 1;
                     fresh = true;
                 } else {
@@ -174,7 +183,7 @@ impl<const K: usize> LoopSensor<K> {
         }
         // The Jacobian at the solution: the rates' matrix and the condition estimate's.
         let mut r = self.linearize(&z, Some(&mut jac));
-        let factor = self.structured_factor(&jac)?;
+        self.structured_factor(&jac, &mut factor)?;
         if !square {
             // Gauss–Newton: one step with the Jacobian at the solution (as the reference).
             let dx = Self::structured_step(&factor, &r)?;

@@ -339,7 +339,11 @@ impl<const K: usize> LoopSensor<K> {
         self.inputs(rate, &mut ud, "rate")?;
         let mut udd = [0.0; NZ];
         self.inputs(acc, &mut udd, "acceleration")?;
-        let (saved, saved_factor, saved_warm) = (self.z, self.factor, self.warm);
+        // The dense solver keeps its factor across cycles; the structured one refactors each
+        // cycle (saving the 5 kB dense factor would cost it a copy per cycle).
+        let dense = self.options.solver == LoopSolver::Dense;
+        let (saved, saved_warm) = (self.z, self.warm);
+        let saved_factor = if dense { self.factor } else { None };
         // Cold start on the first cycle and when re-acquiring after more than COAST_SAMPLES
         // failed ones: the stale warm start could lead Newton onto another solution branch; the
         // rigid pose (zero amplitudes) leads it to the one of small deflections.
@@ -372,7 +376,9 @@ impl<const K: usize> LoopSensor<K> {
             }
             Err(_) => {
                 self.z = saved;
-                self.factor = saved_factor;
+                if dense {
+                    self.factor = saved_factor;
+                }
                 self.warm = saved_warm;
                 self.gap = self.gap.saturating_add(1);
             }

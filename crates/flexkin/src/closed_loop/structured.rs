@@ -79,26 +79,38 @@ fn reflect<const M: usize>(v: &[f64; M], beta: f64, k: usize, m: usize, y: &mut 
 }
 
 impl Structured {
-    /// Factorises the Jacobian whose arm blocks are `jac`, with the arms' own unknowns the slots
-    /// `own[..n]` (indices into [`ArmJacobian::own`]). `None`: a zero pivot (singular).
-    pub(super) fn new(jac: &[ArmJacobian; 3], own: &[usize; 4], n: usize) -> Option<Self> {
-        // Monomorphised for the two block sizes: fixed loop bounds unroll.
-        if n == 3 {
-            Self::new_n::<3>(jac, own)
-        } else {
-            Self::new_n::<4>(jac, own)
-        }
-    }
-
-    fn new_n<const N: usize>(jac: &[ArmJacobian; 3], own: &[usize; 4]) -> Option<Self> {
-        let n = N;
-        let ms = 3 * (6 - n);
-        let mut arms = [ArmQr {
+    /// An empty factor (to be filled by [`Self::factorise`]).
+    pub(super) const EMPTY: Self = Self {
+        n: 4,
+        arms: [ArmQr {
             v: [[0.0; 6]; 4],
             beta: [0.0; 4],
             r: [[0.0; 4]; 4],
             t: [[0.0; 4]; 6],
-        }; 3];
+        }; 3],
+        sv: [[0.0; 9]; 6],
+        sbeta: [0.0; 6],
+        rs: [[0.0; 6]; 6],
+        frobenius: 0.0,
+    };
+
+    /// Factorises the Jacobian whose arm blocks are `jac`, in place (no 2 kB move), with the
+    /// arms' own unknowns the slots `own[..n]` (indices into [`ArmJacobian::own`]). `false`: a
+    /// zero pivot (singular); `self` is then unusable.
+    pub(super) fn factorise(&mut self, jac: &[ArmJacobian; 3], own: &[usize; 4], n: usize) -> bool {
+        // Monomorphised for the two block sizes: fixed loop bounds unroll.
+        if n == 3 {
+            self.factorise_n::<3>(jac, own)
+        } else {
+            self.factorise_n::<4>(jac, own)
+        }
+    }
+
+    fn factorise_n<const N: usize>(&mut self, jac: &[ArmJacobian; 3], own: &[usize; 4]) -> bool {
+        let n = N;
+        let ms = 3 * (6 - n);
+        self.n = n;
+        let arms = &mut self.arms;
         let mut s = [[0.0; 9]; 6];
         let mut frob = 0.0;
         for i in 0..3 {
@@ -119,7 +131,9 @@ impl Structured {
             }
             let arm = &mut arms[i];
             for k in 0..n {
-                let (v, beta, alpha) = reflector(&l[k], k, 6)?;
+                let Some((v, beta, alpha)) = reflector(&l[k], k, 6) else {
+                    return false;
+                };
                 l[k][k] = alpha;
                 for j in k + 1..6 {
                     l[k][j] = 0.0;
@@ -147,11 +161,11 @@ impl Structured {
                 }
             }
         }
-        let mut sv = [[0.0; 9]; 6];
-        let mut sbeta = [0.0; 6];
-        let mut rs = [[0.0; 6]; 6];
+        let (sv, sbeta, rs) = (&mut self.sv, &mut self.sbeta, &mut self.rs);
         for k in 0..6 {
-            let (v, beta, alpha) = reflector(&s[k], k, ms)?;
+            let Some((v, beta, alpha)) = reflector(&s[k], k, ms) else {
+                return false;
+            };
             s[k][k] = alpha;
             for c in k + 1..6 {
                 reflect(&v, beta, k, ms, &mut s[c]);
@@ -164,15 +178,8 @@ impl Structured {
                 rs[c][row] = s[c][row];
             }
         }
-        let f = Self {
-            n,
-            arms,
-            sv,
-            sbeta,
-            rs,
-            frobenius: sqrt(frob),
-        };
-        f.pivots_nonzero().then_some(f)
+        self.frobenius = sqrt(frob);
+        self.pivots_nonzero()
     }
 
     fn pivots_nonzero(&self) -> bool {
