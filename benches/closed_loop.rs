@@ -3,12 +3,16 @@
 //! platform tilt included) for each sensing arrangement and model, stepping through consecutive
 //! 1 kHz samples so the warm start is what a controller gets.
 //!
-//! Issue 17: every cycle now also predicts its state from the last three, checks the innovation
+//! Every cycle also predicts its state from the last three, checks the innovation
 //! and the distance from the prediction and estimates the loop Jacobian's condition (one
 //! inverse-iteration step); the refresh (full-Newton phase) runs only when the warm-started
 //! phase hits its cap. The "held" rows run `estimate_or_hold` on the same trajectory with a
 //! garbage platform/tip-slope reading on one link every 100th sample (1 % faults: refused,
 //! held, then the coast and re-acquisition) — the failure path's cost per cycle on average.
+//!
+//! Each variant runs twice in the same run: with the structured solver (the default,
+//! `LoopSolver::Structured`) and with the dense reference it replaced (`LoopSolver::Dense`).
+//! Instruction counts: see `main` (`FLEXKIN_CALLGRIND`).
 //!
 //! Run: `cargo bench --bench closed_loop`. The inputs are one period (4 s) of the paper's
 //! excitation (eq. 40 as read in docs/design.md §2) with a 43 Hz tip-slope oscillation of 30 mrad

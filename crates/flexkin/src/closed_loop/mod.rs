@@ -43,6 +43,17 @@
 //! through the tip quadrature) and checked against central differences to 2e-10; only the
 //! second-order term `D²R[(ż, u̇)]` of the accelerations is a central second difference.
 //!
+//! # Files
+//!
+//! | file | what |
+//! |---|---|
+//! | `shape.rs` | [`LinkShape`], [`LinkTip`]: mode shapes and the tip quadrature |
+//! | `readings.rs` | [`Arrangement`] (with its text names), [`JointReadings`], [`Channel`] |
+//! | `options.rs`, `estimate.rs`, `error.rs` | [`LoopOptions`] / [`LoopSolver`], [`LoopEstimate`] / [`LoopQuality`] / [`SampleStatus`], [`LoopError`] |
+//! | `sensor.rs` | [`LoopSensor`]: state, prediction, self-checks, the cycle's contract |
+//! | `linearize.rs`, `structured.rs`, `cycle.rs` | the default solver: closed-form arm blocks, the per-arm QR with the platform's Schur complement, the Newton cycle |
+//! | `closure.rs`, `reference.rs` | the reference: the full 18 × 27 derivatives and the dense LU cycle ([`LoopSolver::Dense`]) |
+//!
 //! # Frames, units and signs
 //!
 //! World frame as in [`crate::delta`]. Tip deflection `δ_i = Z` (m) along the link's root-tangent

@@ -144,3 +144,33 @@ impl fmt::Display for Channel {
         write!(f, "{name} channel of link {}", self.link + 1)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arrangement_names_round_trip_and_the_adapters_spellings_parse() {
+        for a in Arrangement::ALL {
+            let name = std::format!("{a}");
+            assert_eq!(name.parse::<Arrangement>(), Ok(a));
+            assert_eq!(a.letter().to_string().parse::<Arrangement>(), Ok(a));
+            assert_eq!(a.letter().to_ascii_lowercase().to_string().parse(), Ok(a));
+        }
+        assert_eq!(
+            " Platform_And Elbow ".parse(),
+            Ok(Arrangement::PlatformAndElbow)
+        );
+        assert_eq!(
+            "ROOT-TANGENT-SLOPE".parse(),
+            Ok(Arrangement::RootTangentSlope)
+        );
+        for bad in ["", "D", "platform", "a1", "platform-joint-x"] {
+            assert_eq!(
+                bad.parse::<Arrangement>(),
+                Err(UnknownArrangement),
+                "{bad:?}"
+            );
+        }
+    }
+}
