@@ -3,12 +3,16 @@
 //! platform tilt included) for each sensing arrangement and model, stepping through consecutive
 //! 1 kHz samples so the warm start is what a controller gets.
 //!
-//! Issue 17: every cycle now also predicts its state from the last three, checks the innovation
+//! Every cycle also predicts its state from the last three, checks the innovation
 //! and the distance from the prediction and estimates the loop Jacobian's condition (one
 //! inverse-iteration step); the refresh (full-Newton phase) runs only when the warm-started
 //! phase hits its cap. The "held" rows run `estimate_or_hold` on the same trajectory with a
 //! garbage platform/tip-slope reading on one link every 100th sample (1 % faults: refused,
 //! held, then the coast and re-acquisition) — the failure path's cost per cycle on average.
+//!
+//! Each variant runs twice in the same run: with the structured solver (the default,
+//! `LoopSolver::Structured`) and with the dense reference it replaced (`LoopSolver::Dense`).
+//! Instruction counts: see `main` (`FLEXKIN_CALLGRIND`).
 //!
 //! Run: `cargo bench --bench closed_loop`. The inputs are one period (4 s) of the paper's
 //! excitation (eq. 40 as read in docs/design.md §2) with a 43 Hz tip-slope oscillation of 30 mrad
@@ -19,8 +23,10 @@
 // Index loops read the parallel per-link arrays of the readings.
 #![allow(clippy::needless_range_loop)]
 
-use criterion::{Criterion, criterion_group, criterion_main};
-use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
+use criterion::{Criterion, criterion_group};
+use flexkin::closed_loop::{
+    Arrangement, JointReadings, LinkShape, LoopOptions, LoopSensor, LoopSolver,
+};
 use flexkin::delta::DeltaGeometry;
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -68,14 +74,38 @@ fn trajectory() -> Vec<Cycle> {
     out
 }
 
-fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
+fn sensor<const K: usize>(arr: Arrangement, solver: LoopSolver) -> LoopSensor<K> {
     let g = DeltaGeometry::paper();
-    let mut s = LoopSensor::new(
+    let mut opts = LoopOptions::default();
+    opts.solver = solver;
+    LoopSensor::new(
         g,
         LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
         arr,
     )
-    .expect("sensor");
+    .and_then(|s| s.with_options(opts))
+    .expect("sensor")
+}
+
+/// The two solvers of each variant, interleaved in one run: structured (the default) and the
+/// dense reference.
+fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
+    for (solver, tag) in [
+        (LoopSolver::Structured, "structured"),
+        (LoopSolver::Dense, "dense reference"),
+    ] {
+        run_one::<K>(c, &format!("{name} [{tag}]"), arr, solver, traj);
+    }
+}
+
+fn run_one<const K: usize>(
+    c: &mut Criterion,
+    name: &str,
+    arr: Arrangement,
+    solver: LoopSolver,
+    traj: &[Cycle],
+) {
+    let mut s = sensor::<K>(arr, solver);
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
@@ -88,13 +118,7 @@ fn run<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[
 
 /// `estimate_or_hold` with 1 % garbage samples (module docs).
 fn run_held<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
-    let g = DeltaGeometry::paper();
-    let mut s = LoopSensor::new(
-        g,
-        LinkShape::<K>::pinned_pinned(g.lower_arm()).expect("shape"),
-        arr,
-    )
-    .expect("sensor");
+    let mut s = sensor::<K>(arr, LoopSolver::Structured);
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
@@ -172,4 +196,37 @@ criterion_group! {
         .measurement_time(Duration::from_secs(3));
     targets = bench
 }
-criterion_main!(benches);
+
+/// `FLEXKIN_CALLGRIND=<variant>[,dense]` (A1, B1, B2, C1; `dense` for the reference solver):
+/// run that variant's 4000 cycles once inside [`counted`] and exit, for
+/// `valgrind --tool=callgrind --toggle-collect='*counted*'` (instructions per cycle = the
+/// collected count / 4000).
+fn main() {
+    if let Ok(v) = std::env::var("FLEXKIN_CALLGRIND") {
+        let traj = trajectory();
+        let (variant, solver) = match v.split_once(',') {
+            Some((variant, "dense")) => (variant, LoopSolver::Dense),
+            _ => (v.as_str(), LoopSolver::Structured),
+        };
+        let n = match variant {
+            "A1" => counted::<1>(Arrangement::PlatformJoint, solver, &traj),
+            "B1" => counted::<1>(Arrangement::PlatformAndElbow, solver, &traj),
+            "B2" => counted::<2>(Arrangement::PlatformAndElbow, solver, &traj),
+            "C1" => counted::<1>(Arrangement::RootTangentSlope, solver, &traj),
+            other => panic!("FLEXKIN_CALLGRIND: unknown variant {other}"),
+        };
+        println!("{v}: {n} cycles");
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
+
+#[inline(never)]
+fn counted<const K: usize>(arr: Arrangement, solver: LoopSolver, traj: &[Cycle]) -> usize {
+    let mut s = sensor::<K>(arr, solver);
+    for (x, v, a) in traj {
+        black_box(s.estimate(black_box(x), black_box(v), black_box(a))).expect("cycle");
+    }
+    traj.len()
+}
