@@ -4,15 +4,27 @@
 //! `Rz(β) Ry(q_a) Ry(q_na) Rz(α) Ry(Θ_N) Rz(ψ) = R_p Rz(β) Ry(φ)` (the tip cross, seen from the
 //! link and from the platform) and `e_i + R_r t_i = p + R_p d_i` (`R_r = Rz(β) Ry(q_a + q_na)
 //! Rz(α)` the link's root frame, `t_i` the link tip in it from the chain shape), 6 equations per
-//! arm; unknowns `q_na, α, ψ, φ` per arm and the platform pose `(p, R_p)`: 18 × 18. Newton's
-//! method with a forward-difference Jacobian, warm-started; the rotation residual is the rotation
-//! vector of `R_rhsᵀ R_lhs`.
+//! arm; unknowns `u = (q_na, α, ψ, φ)` per arm and the platform pose `(p, R_p)`: 18 × 18.
+//!
+//! The rotation residual is the world-frame rotation vector of `lhs · rhsᵀ`, so the Jacobian
+//! with respect to the unknowns (each joint angle turning about its world axis, the platform
+//! turned by a world rotation vector `R_p ← exp(δ) R_p`) is exactly the velocity-constraint
+//! matrix `A` of [`Closure::jacobian`]: `A u̇ = B η̇ + b q̇_a` at the solution. Newton's method
+//! with that analytic Jacobian, or chord iterations with the previous solution's factor.
 
-use rapier3d_f64::na::{DMatrix, DVector};
+use rapier3d_f64::na::{Const, LU, SMatrix, SVector};
 
 use crate::error::SimError;
 use crate::geometry::{DeltaKinematics, arm_angle};
 use crate::glam::{DQuat, DVec3};
+
+/// 18-vector of closure unknowns or residuals.
+pub(crate) type Vec18 = SVector<f64, 18>;
+/// The 18 × 18 closure Jacobian.
+pub(crate) type Mat18 = SMatrix<f64, 18, 18>;
+
+/// Closure convergence: Newton/chord step below this (rad or m).
+const TOL: f64 = 1e-13;
 
 /// The shape of one link for the closure: tip position in the root frame and tip-segment angle.
 #[derive(Clone, Copy, Debug, Default)]
@@ -34,6 +46,31 @@ pub(crate) struct LoopState {
     pub r_p: DQuat,
 }
 
+/// World-frame joint axes and lever arms of one arm at a closure state (module docs).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ArmAxes {
+    /// Link root frame `R_r`.
+    pub rr: DQuat,
+    /// Elbow point `e`, m.
+    pub e: DVec3,
+    /// `e − b`, the upper arm from its base joint to the elbow, m.
+    pub eb: DVec3,
+    /// Axis of `q_a` and `q_na` (`Rz(β) ŷ`, constant).
+    pub y_u: DVec3,
+    /// Axis of `α` (`R_r ẑ`).
+    pub z_r: DVec3,
+    /// Axis of the chain angles (`R_r ŷ`).
+    pub y_r: DVec3,
+    /// Axis of `ψ` (`R_r Ry(Θ_N) ẑ`).
+    pub z_t: DVec3,
+    /// Axis of `φ` (`R_p Rz(β) ŷ`).
+    pub y_p: DVec3,
+    /// Tip from the elbow, `R_r t`, m.
+    pub te: DVec3,
+    /// Tip from the platform centre, `R_p d`, m.
+    pub rho: DVec3,
+}
+
 /// Geometry the closure needs.
 #[derive(Clone, Debug)]
 pub(crate) struct Closure {
@@ -43,6 +80,17 @@ pub(crate) struct Closure {
 /// Rotation vector of `q` (full precision for tiny rotations, `crate::geometry::rotation_vector`).
 pub(crate) fn log(q: DQuat) -> DVec3 {
     crate::geometry::rotation_vector(q)
+}
+
+/// Writes `v` into rows `r..r + 3` of column `c`.
+fn put(a: &mut Mat18, r: usize, c: usize, v: DVec3) {
+    a[(r, c)] = v.x;
+    a[(r + 1, c)] = v.y;
+    a[(r + 2, c)] = v.z;
+}
+
+fn max_abs(v: &Vec18) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
 impl Closure {
@@ -75,109 +123,138 @@ impl Closure {
         self.kin.elbow(i, qa)
     }
 
+    /// Base joint point of arm `i`, world, m.
+    pub fn base(&self, i: usize) -> DVec3 {
+        crate::geometry::rot_z(arm_angle(i), DVec3::new(self.kin.base_radius, 0.0, 0.0))
+    }
+
     /// Platform anchor `d_i` in the platform frame, m.
     pub fn anchor(&self, i: usize) -> DVec3 {
         self.kin.platform_offset(i)
     }
 
-    fn residual(&self, qa: &[f64; 3], tips: &[LinkTip; 3], s: &LoopState, out: &mut [f64]) {
+    /// The two sides of arm `i`'s tip cross (link side, platform side) and its axes.
+    fn sides(&self, i: usize, qa: f64, tip: &LinkTip, s: &LoopState) -> (DQuat, DQuat, ArmAxes) {
+        let rb = DQuat::from_rotation_z(arm_angle(i));
+        let rr = Self::root_frame(i, qa, s.q_na[i], s.alpha[i]);
+        let rt = rr * DQuat::from_rotation_y(tip.theta);
+        let lhs = rt * DQuat::from_rotation_z(s.psi[i]);
+        let rhs = s.r_p * rb * DQuat::from_rotation_y(s.phi[i]);
+        let e = self.elbow(i, qa);
+        let axes = ArmAxes {
+            rr,
+            e,
+            eb: e - self.base(i),
+            y_u: rb * DVec3::Y,
+            z_r: rr * DVec3::Z,
+            y_r: rr * DVec3::Y,
+            z_t: rt * DVec3::Z,
+            y_p: s.r_p * (rb * DVec3::Y),
+            te: rr * tip.t,
+            rho: s.r_p * self.anchor(i),
+        };
+        (lhs, rhs, axes)
+    }
+
+    /// World-frame axes of arm `i` at `s`.
+    pub fn axes(&self, i: usize, qa: f64, tip: &LinkTip, s: &LoopState) -> ArmAxes {
+        self.sides(i, qa, tip, s).2
+    }
+
+    /// The closure residual for shapes `tips` at `s` (rotation rows: world rotation vector of
+    /// `lhs · rhsᵀ`; position rows: link tip minus platform anchor, m).
+    pub fn residual(&self, qa: &[f64; 3], tips: &[LinkTip; 3], s: &LoopState) -> Vec18 {
+        let mut r = Vec18::zeros();
         for i in 0..3 {
-            let rb = DQuat::from_rotation_z(arm_angle(i));
-            let rr = Self::root_frame(i, qa[i], s.q_na[i], s.alpha[i]);
-            let lhs = rr * DQuat::from_rotation_y(tips[i].theta) * DQuat::from_rotation_z(s.psi[i]);
-            let rhs = s.r_p * rb * DQuat::from_rotation_y(s.phi[i]);
-            let rot = log(rhs.inverse() * lhs);
-            let pos = self.elbow(i, qa[i]) + rr * tips[i].t - (s.p + s.r_p * self.anchor(i));
-            out[6 * i..6 * i + 3].copy_from_slice(&rot.to_array());
-            out[6 * i + 3..6 * i + 6].copy_from_slice(&pos.to_array());
-        }
-    }
-
-    fn perturbed(s: &LoopState, k: usize, h: f64) -> LoopState {
-        let mut t = *s;
-        match k {
-            0..=2 => t.q_na[k] += h,
-            3..=5 => t.alpha[k - 3] += h,
-            6..=8 => t.psi[k - 6] += h,
-            9..=11 => t.phi[k - 9] += h,
-            12..=14 => t.p[k - 12] += h,
-            _ => {
-                let mut d = DVec3::ZERO;
-                d[k - 15] = h;
-                t.r_p = DQuat::from_scaled_axis(d) * t.r_p;
+            let (lhs, rhs, ax) = self.sides(i, qa[i], &tips[i], s);
+            let rot = log(lhs * rhs.inverse());
+            let pos = ax.e + ax.te - (s.p + ax.rho);
+            for k in 0..3 {
+                r[6 * i + k] = rot[k];
+                r[6 * i + 3 + k] = pos[k];
             }
         }
-        t
-    }
-
-    /// The closure Jacobian `∂r/∂u` at `s` (forward differences, step 1e-7), LU-factored.
-    pub fn jacobian(
-        &self,
-        qa: &[f64; 3],
-        tips: &[LinkTip; 3],
-        s: &LoopState,
-    ) -> Result<Factor, SimError> {
-        let mut r = [0.0; 18];
-        let mut rp = [0.0; 18];
-        let h = 1e-7;
-        self.residual(qa, tips, s, &mut r);
-        let mut jac = DMatrix::zeros(18, 18);
-        for k in 0..18 {
-            self.residual(qa, tips, &Self::perturbed(s, k, h), &mut rp);
-            for row in 0..18 {
-                jac[(row, k)] = (rp[row] - r[row]) / h;
-            }
-        }
-        let lu = jac.lu();
-        if !lu.is_invertible() {
-            return Err(SimError::Unreachable(
-                "reduced Delta: singular loop-closure Jacobian".into(),
-            ));
-        }
-        Ok(Factor(lu))
-    }
-
-    /// `s` moved by the increment `du` (18 entries, the order of the unknowns).
-    pub fn step(s: &LoopState, du: &[f64]) -> LoopState {
-        let mut t = *s;
-        for (k, &d) in du.iter().enumerate() {
-            t = Self::perturbed(&t, k, d);
-        }
-        t
-    }
-
-    /// The closure residual for shapes `tips` at `s`.
-    pub fn residual_at(&self, qa: &[f64; 3], tips: &[LinkTip; 3], s: &LoopState) -> [f64; 18] {
-        let mut r = [0.0; 18];
-        self.residual(qa, tips, s, &mut r);
         r
     }
 
-    /// Solves the closure for motor angles `qa` and link shapes `tips`, starting from `guess`,
-    /// with the factor `jac` when given (chord iterations: linear convergence from a good
-    /// guess) or a fresh one each iteration (Newton). Converged when the step is below 1e-13
-    /// (rad or m); errors after 40 iterations.
-    pub fn solve_with(
+    /// The closure Jacobian `A = ∂r/∂u` at `s` from the joint axes (module docs), exact at a
+    /// solution; columns in the order of the unknowns `(q_na, α, ψ, φ, p, R_p)`.
+    pub fn jacobian_of(axes: &[ArmAxes; 3]) -> Mat18 {
+        let mut a = Mat18::zeros();
+        for (i, ax) in axes.iter().enumerate() {
+            let (ro, po) = (6 * i, 6 * i + 3);
+            put(&mut a, ro, i, ax.y_u);
+            put(&mut a, po, i, ax.y_u.cross(ax.te));
+            put(&mut a, ro, 3 + i, ax.z_r);
+            put(&mut a, po, 3 + i, ax.z_r.cross(ax.te));
+            put(&mut a, ro, 6 + i, ax.z_t);
+            put(&mut a, ro, 9 + i, -ax.y_p);
+            for c in 0..3 {
+                a[(po + c, 12 + c)] = -1.0;
+                a[(ro + c, 15 + c)] = -1.0;
+                let mut ec = DVec3::ZERO;
+                ec[c] = 1.0;
+                put(&mut a, po, 15 + c, ax.rho.cross(ec));
+            }
+        }
+        a
+    }
+
+    /// The closure Jacobian at `s`.
+    pub fn jacobian(&self, qa: &[f64; 3], tips: &[LinkTip; 3], s: &LoopState) -> Mat18 {
+        let axes = [0, 1, 2].map(|i| self.axes(i, qa[i], &tips[i], s));
+        Self::jacobian_of(&axes)
+    }
+
+    /// `s` moved by the increment `du` (the order of the unknowns; the platform rotation part
+    /// is a world rotation vector).
+    pub fn step(s: &LoopState, du: &Vec18) -> LoopState {
+        let mut t = *s;
+        for i in 0..3 {
+            t.q_na[i] += du[i];
+            t.alpha[i] += du[3 + i];
+            t.psi[i] += du[6 + i];
+            t.phi[i] += du[9 + i];
+            t.p[i] += du[12 + i];
+        }
+        let d = DVec3::new(du[15], du[16], du[17]);
+        t.r_p = (DQuat::from_scaled_axis(d) * t.r_p).normalize();
+        t
+    }
+
+    /// Solves the closure for motor angles `qa` and link shapes `tips` from `guess`: first
+    /// chord iterations with `chord` (the factor of a nearby solution) while they contract,
+    /// then Newton with a fresh analytic Jacobian each iteration. Converged when the step is
+    /// below 1e-13 (rad or m); errors after 40 Newton iterations.
+    pub fn solve(
         &self,
         qa: &[f64; 3],
         tips: &[LinkTip; 3],
         guess: &LoopState,
-        jac: Option<&Factor>,
+        chord: Option<&Factor>,
     ) -> Result<LoopState, SimError> {
+        if let Some(f) = chord {
+            let mut s = *guess;
+            let mut prev = f64::INFINITY;
+            for _ in 0..8 {
+                let du = f.solve(&-self.residual(qa, tips, &s));
+                let n = max_abs(&du);
+                if !(n < 0.25 * prev) {
+                    break;
+                }
+                s = Self::step(&s, &du);
+                if n < TOL {
+                    return Ok(s);
+                }
+                prev = n;
+            }
+        }
         let mut s = *guess;
         for _ in 0..40 {
-            let fresh;
-            let f = match jac {
-                Some(f) => f,
-                None => {
-                    fresh = self.jacobian(qa, tips, &s)?;
-                    &fresh
-                }
-            };
-            let r = self.residual_at(qa, tips, &s);
-            let step = f.solve(&r);
-            s = Self::step(&s, &step);
-            if step.iter().fold(0.0f64, |m, v| m.max(v.abs())) < 1e-13 {
+            let f = Factor::new(self.jacobian(qa, tips, &s))?;
+            let du = f.solve(&-self.residual(qa, tips, &s));
+            s = Self::step(&s, &du);
+            if max_abs(&du) < TOL {
                 return Ok(s);
             }
         }
@@ -188,28 +265,25 @@ impl Closure {
 }
 
 /// An LU-factored closure Jacobian.
-pub(crate) struct Factor(rapier3d_f64::na::LU<f64, rapier3d_f64::na::Dyn, rapier3d_f64::na::Dyn>);
+#[derive(Clone, Debug)]
+pub(crate) struct Factor(LU<f64, Const<18>, Const<18>>);
 
 impl Factor {
-    /// The Newton step `−J⁻¹ r`.
-    pub fn solve(&self, r: &[f64; 18]) -> [f64; 18] {
-        let rhs = -DVector::from_row_slice(r);
-        let x = self.0.solve(&rhs).unwrap_or_else(|| DVector::zeros(18));
-        let mut out = [0.0; 18];
-        out.copy_from_slice(x.as_slice());
-        out
+    /// Factors `a`; error if it is singular (a singular pose of the loop).
+    pub fn new(a: Mat18) -> Result<Self, SimError> {
+        let lu = a.lu();
+        if !lu.is_invertible() {
+            return Err(SimError::Unreachable(
+                "reduced Delta: singular loop-closure Jacobian".into(),
+            ));
+        }
+        Ok(Factor(lu))
     }
-}
 
-/// Tip point (root frame) and tip angle of a chain with segment angles `theta[j]` (j = 0..=N,
-/// `theta[0] = 0`) and segment lengths `len[j]`.
-pub(crate) fn chain_tip(theta: &[f64], len: &[f64]) -> LinkTip {
-    let mut t = DVec3::ZERO;
-    for (&th, &l) in theta.iter().zip(len) {
-        t += l * DVec3::new(th.cos(), 0.0, -th.sin());
-    }
-    LinkTip {
-        t,
-        theta: *theta.last().unwrap_or(&0.0),
+    /// `A⁻¹ b`.
+    pub fn solve(&self, b: &Vec18) -> Vec18 {
+        let mut x = *b;
+        self.0.solve_mut(&mut x);
+        x
     }
 }

@@ -1,51 +1,101 @@
-//! Lagrange's equations of the reduced Delta in its modal coordinates `η` (m per link, in m of
+//! Kane's equations of the reduced Delta in its modal coordinates `η` (m per link, in m of
 //! linearised tip deflection), with every other coordinate eliminated by the loop closure.
 //!
-//! Each rigid body `b` (upper arms, joint crosses, link segments, platform — the rapier
-//! reference's bodies and mass properties) has a pose `(c_b(η, t), R_b(η, t))` from the closure.
-//! With `J_b` its Jacobian in `η` and `a_b⁰`, `α_b⁰` its accelerations at `η̈ = 0` (the motors'
-//! prescribed acceleration and every velocity-product term), Kane's form of Lagrange's equations
-//! is
+//! Velocities: the closure's velocity constraint `A u̇ = B η̇ + b q̇_a` (`super::closure`) gives the
+//! passive rates and the platform twist `u̇ = G η̇ + g`, `G = A⁻¹ B`; differentiated once more,
+//! `A ü = B η̈ + h` with `h` the velocity-product terms of both sides of each tip cross, so
+//! `ü = G η̈ + ü₀`. All of it analytic (joint axes, lever arms, `ω × (ω × r)`), no differences.
 //!
-//! `Σ_b [J_vᵀ m (a⁰ + J_v η̈ − g) + J_ωᵀ (I (α⁰ + J_ω η̈) + ω × I ω)] + K η + C η̇ = 0`,
+//! Inertia: per arm, in the arm coordinates `ζ = (q_na, α, ψ, η_i)` and in the link's root frame
+//! (where the chain is planar: every chain joint turns about the root y), the mass matrix `M_ζ`
+//! from the link's composite inertia about the elbow and the chain's planar partial velocities,
+//! and the generalized inertia-and-gravity force `F_ζ` at `ζ̈ = 0` (motors' prescribed
+//! acceleration and every velocity product); the platform likewise in `(ṗ, ω_p)`. With
+//! `ζ̇ = T η̇ + …` (`T` from `G`), Kane's equations are
 //!
-//! with `K = k ΦᵀΦ`, `C = c ΦᵀΦ` the chain's springs and dampers in modal coordinates. `J` comes
-//! from central differences in `η` (step 1e-6 m), `a⁰`, `α⁰`, `ω` from second central differences
-//! along the line `(η + η̇ s, t + s)`, `s = ±τ` (τ = 1e-5 s: error `(ω τ)²/12`, ≈ 1e-6 at the 400 Hz
-//! of the stiffest retained mode), which is exactly `d²c/ds²` at `η̈ = 0`. The generalized mass
-//! matrix is factored by Cholesky and the system integrated by classical Runge–Kutta (RK4).
+//! `Σ Tᵀ (M_ζ (T η̈ + ζ̈₀) + F_ζ) + K η + C η̇ = 0`,
+//!
+//! `K = k ΦᵀΦ`, `C = c ΦᵀΦ` the chain's springs and dampers in modal coordinates; the upper arms
+//! are prescribed and do no virtual work. Integrated by classical Runge–Kutta (RK4).
 //!
 //! Left out against the rapier reference: the link's modes above the retained ones; rapier's
 //! numerical damping (`ζ ≈ ω h/2`); its loop-closure compliance (closed exactly here).
 
-use rapier3d_f64::na::{DMatrix, DVector};
+use rapier3d_f64::na::DMatrix;
 
-use super::closure::{Closure, Factor, LinkTip, LoopState, chain_tip, log};
+use super::closure::{ArmAxes, Closure, Factor, LinkTip, LoopState, Vec18, log};
 use super::modes::{ChainModes, chain_modes};
 use crate::chain::{ChainLayout, node_quantities, spring_energy};
-use crate::config::DeltaConfig;
+use crate::config::{DeltaConfig, MotorProfile};
 use crate::delta::{delta_columns, wrap};
 use crate::energy::GRAVITY;
 use crate::error::SimError;
-use crate::geometry::{DeltaKinematics, arm_angle};
-use crate::glam::{DQuat, DVec3};
+use crate::glam::DVec3;
 use crate::record::{Column, quantise, row_writer};
 use crate::runner::{Progress, Stepper, run_stepper};
 
-/// Mass properties of one body: mass, principal inertia in its frame, centre of mass in it.
-#[derive(Clone, Copy, Debug)]
-struct Body {
-    mass: f64,
-    inertia: DVec3,
-    com: DVec3,
+/// Angular acceleration of a motor profile at `t`, rad/s².
+fn motor_acc(p: &MotorProfile, t: f64) -> f64 {
+    match *p {
+        MotorProfile::Sine {
+            amplitude,
+            frequency_hz,
+            phase,
+            ..
+        } => {
+            let w = std::f64::consts::TAU * frequency_hz;
+            -amplitude * w * w * (w * t + phase).sin()
+        }
+        MotorProfile::Constant { .. } => 0.0,
+    }
 }
 
-/// Every body's world centre of mass and rotation, plus the closure state and chain angles.
-#[derive(Clone, Debug)]
-struct Poses {
-    com: Vec<DVec3>,
-    rot: Vec<DQuat>,
+/// `Ry(θ) v` with `(c, s) = (cos θ, sin θ)`.
+fn ry(c: f64, s: f64, v: DVec3) -> DVec3 {
+    DVec3::new(c * v.x + s * v.z, v.y, -s * v.x + c * v.z)
+}
+
+/// `Ry(θ)ᵀ v`.
+fn ry_t(c: f64, s: f64, v: DVec3) -> DVec3 {
+    DVec3::new(c * v.x - s * v.z, v.y, s * v.x + c * v.z)
+}
+
+/// Shape of one link: segment angles, their rates and the segment vectors in the root frame.
+#[derive(Clone, Debug, Default)]
+struct Shape {
+    /// `Θ_j`, j = 0..=N, rad.
+    th: Vec<f64>,
+    /// `Θ̇_j`, rad/s.
+    thd: Vec<f64>,
+    /// `(cos Θ_j, sin Θ_j)`.
+    cs: Vec<(f64, f64)>,
+    /// Segment vectors `l_j Ry(Θ_j) x̂`, root frame, m.
+    r: Vec<DVec3>,
+    /// `Σ_j P_jk r_j` per mode k: the tip's motion per unit modal rate (before `ŷ ×`), m.
+    wtip: Vec<DVec3>,
+    tip: LinkTip,
+}
+
+/// The closure and its velocity map at one `(t, η, η̇)`.
+struct Kin {
+    qa: [f64; 3],
+    qad: [f64; 3],
+    qadd: [f64; 3],
     state: LoopState,
+    axes: [ArmAxes; 3],
+    factor: Factor,
+    /// `G = A⁻¹ B`, one 18-column per modal coordinate.
+    g_eta: Vec<Vec18>,
+    /// `u̇ = G η̇ + g`.
+    ud: Vec18,
+}
+
+/// Where the next closure starts: the last solution, its time, rate and factor.
+struct Warm {
+    t: f64,
+    state: LoopState,
+    ud: Vec18,
+    factor: Option<Factor>,
 }
 
 /// The reduced model of one Delta config.
@@ -54,18 +104,21 @@ pub(crate) struct ReducedDelta {
     layout: ChainLayout,
     modes: ChainModes,
     closure: Closure,
+    m: usize,
+    /// Per segment j = 0..=N: length, mass, principal inertia (segment frame).
     seg_len: Vec<f64>,
-    bodies: Vec<Body>,
+    seg_mass: Vec<f64>,
+    seg_inertia: Vec<DVec3>,
+    /// `P = L Φ`, (N+1) × m row-major: `Θ_j = Σ_k P_jk η_k` (row 0 zero).
+    p_cum: Vec<f64>,
     /// Spring and damper matrices in the modal coordinates of one link (m × m).
     k_link: DMatrix<f64>,
     c_link: DMatrix<f64>,
-    /// Warm start of the closure.
-    guess: LoopState,
-}
-
-/// World inertia `R diag(I) Rᵀ` applied to `w`.
-fn inertia_times(r: DQuat, i: DVec3, w: DVec3) -> DVec3 {
-    r * (i * (r.inverse() * w))
+    shapes: [Shape; 3],
+    warm: Warm,
+    /// Scratch: the generalized mass matrix (n × n) and force.
+    mass: Vec<f64>,
+    force: Vec<f64>,
 }
 
 impl ReducedDelta {
@@ -73,303 +126,576 @@ impl ReducedDelta {
     pub fn new(cfg: &DeltaConfig) -> Result<Self, SimError> {
         let layout = ChainLayout::new(&cfg.link, cfg.segments, cfg.damping_ratio);
         let modes = chain_modes(&layout, cfg.reduced_modes)?;
-        let kin = DeltaKinematics::new(&cfg.geometry, cfg.link.length);
+        let m = modes.phi.ncols();
+        let kin = crate::geometry::DeltaKinematics::new(&cfg.geometry, cfg.link.length);
         let closure = Closure::new(kin);
         let q0 = [0, 1, 2].map(|i| cfg.motors[i].angle(0.0));
         let guess = closure.rigid(q0)?;
-        let seg_len: Vec<f64> = (0..=layout.n).map(|j| layout.seg_len(j)).collect();
-        let g = &cfg.geometry;
-        let mut bodies = vec![Body {
-            mass: g.platform_mass,
-            inertia: DVec3::from_array(g.platform_inertia),
-            com: DVec3::ZERO,
-        }];
-        let cross = Body {
-            mass: g.joint_cross_mass,
-            inertia: DVec3::splat(g.joint_cross_inertia),
-            com: DVec3::ZERO,
-        };
-        for _ in 0..3 {
-            bodies.push(Body {
-                mass: g.upper_arm_mass,
-                inertia: DVec3::from_array(g.upper_arm_inertia),
-                com: DVec3::new(0.5 * g.upper_arm_length, 0.0, 0.0),
-            });
-            bodies.push(cross);
-            for j in 0..=layout.n {
-                let mp = layout.seg_mass_props(j);
-                bodies.push(Body {
-                    mass: mp.mass(),
-                    inertia: mp.principal_inertia(),
-                    com: mp.local_com,
-                });
+        let nseg = layout.n + 1;
+        let mut p_cum = vec![0.0; nseg * m];
+        for j in 1..nseg {
+            for k in 0..m {
+                p_cum[j * m + k] = p_cum[(j - 1) * m + k] + modes.phi[(j - 1, k)];
             }
-            bodies.push(cross);
         }
         let ptp = modes.phi.transpose() * &modes.phi;
+        let shape = Shape {
+            th: vec![0.0; nseg],
+            thd: vec![0.0; nseg],
+            cs: vec![(1.0, 0.0); nseg],
+            r: vec![DVec3::ZERO; nseg],
+            wtip: vec![DVec3::ZERO; m],
+            tip: LinkTip::default(),
+        };
+        let n = 3 * m;
         Ok(ReducedDelta {
             cfg: cfg.clone(),
             k_link: &ptp * layout.k,
             c_link: &ptp * layout.c,
+            seg_len: (0..nseg).map(|j| layout.seg_len(j)).collect(),
+            seg_mass: (0..nseg).map(|j| layout.seg_mass_props(j).mass()).collect(),
+            seg_inertia: (0..nseg)
+                .map(|j| layout.seg_mass_props(j).principal_inertia())
+                .collect(),
             layout,
             modes,
             closure,
-            seg_len,
-            bodies,
-            guess,
+            m,
+            p_cum,
+            shapes: [shape.clone(), shape.clone(), shape],
+            warm: Warm {
+                t: 0.0,
+                state: guess,
+                ud: Vec18::zeros(),
+                factor: None,
+            },
+            mass: vec![0.0; n * n],
+            force: vec![0.0; n],
         })
     }
 
-    fn m(&self) -> usize {
-        self.modes.phi.ncols()
-    }
-
-    /// Spring angles `q = Φ η_i` of link `i`.
-    fn spring_angles(&self, eta: &[f64], i: usize) -> Vec<f64> {
-        let m = self.m();
-        let e = DVector::from_column_slice(&eta[i * m..(i + 1) * m]);
-        (&self.modes.phi * e).iter().copied().collect()
-    }
-
-    /// Segment angles `Θ_j`, j = 0..=N, of link `i`.
-    fn segment_angles(&self, eta: &[f64], i: usize) -> Vec<f64> {
-        let q = self.spring_angles(eta, i);
-        let mut th = Vec::with_capacity(q.len() + 1);
-        th.push(0.0);
-        let mut acc = 0.0;
-        for v in q {
-            acc += v;
-            th.push(acc);
-        }
-        th
-    }
-
-    /// Motor angles at `t`.
-    fn motors(&self, t: f64) -> [f64; 3] {
-        [0, 1, 2].map(|i| self.cfg.motors[i].angle(t))
-    }
-
-    /// Segment angles and the closure's link tips of the shapes `η`.
-    fn shapes(&self, eta: &[f64]) -> (Vec<Vec<f64>>, [LinkTip; 3]) {
-        let thetas: Vec<Vec<f64>> = (0..3).map(|i| self.segment_angles(eta, i)).collect();
-        let tips: [LinkTip; 3] = [0, 1, 2].map(|i| chain_tip(&thetas[i], &self.seg_len));
-        (thetas, tips)
-    }
-
-    /// Every body's pose at `(η, t)` for the closure state `s` (not solved here).
-    fn poses_from(&self, eta: &[f64], t: f64, s: &LoopState) -> Poses {
-        let qa = self.motors(t);
-        let (thetas, tips) = self.shapes(eta);
-        let nb = self.bodies.len();
-        let mut com = Vec::with_capacity(nb);
-        let mut rot = Vec::with_capacity(nb);
-        com.push(s.p);
-        rot.push(s.r_p);
-        let mut b = 1;
-        for i in 0..3 {
-            let rb = DQuat::from_rotation_z(arm_angle(i));
-            let ua = rb * DQuat::from_rotation_y(qa[i]);
-            let base = crate::geometry::rot_z(
-                arm_angle(i),
-                DVec3::new(self.cfg.geometry.base_radius, 0.0, 0.0),
-            );
-            com.push(base + ua * self.bodies[b].com);
-            rot.push(ua);
-            b += 1;
-            let e = self.closure.elbow(i, qa[i]);
-            com.push(e);
-            rot.push(ua * DQuat::from_rotation_y(s.q_na[i]));
-            b += 1;
-            let rr = Closure::root_frame(i, qa[i], s.q_na[i], s.alpha[i]);
-            let mut start = e;
-            for (j, &th) in thetas[i].iter().enumerate() {
-                let r = rr * DQuat::from_rotation_y(th);
-                com.push(start + r * self.bodies[b].com);
-                rot.push(r);
-                start += r * DVec3::new(self.seg_len[j], 0.0, 0.0);
-                b += 1;
-            }
-            com.push(start);
-            rot.push(rr * DQuat::from_rotation_y(tips[i].theta) * DQuat::from_rotation_z(s.psi[i]));
-            b += 1;
-        }
-        Poses {
-            com,
-            rot,
-            state: *s,
-        }
-    }
-
-    /// The closure solved at `(η, t)` from `guess` (Newton, or chord iterations with `jac`).
-    fn solve(
-        &self,
-        eta: &[f64],
-        t: f64,
-        guess: &LoopState,
-        jac: Option<&Factor>,
-    ) -> Result<LoopState, SimError> {
-        let (_, tips) = self.shapes(eta);
-        self.closure.solve_with(&self.motors(t), &tips, guess, jac)
-    }
-
-    /// The poses at the centre and on the line `(η ± η̇ τ, t ± τ)`, and the centre's factor.
-    fn path(
-        &self,
-        eta: &[f64],
-        etad: &[f64],
-        t: f64,
-        tau: f64,
-    ) -> Result<([Poses; 3], Factor), SimError> {
-        let sc = self.solve(eta, t, &self.guess, None)?;
-        let (_, tips) = self.shapes(eta);
-        let fac = self.closure.jacobian(&self.motors(t), &tips, &sc)?;
-        let shift = |sgn: f64| -> Vec<f64> {
-            eta.iter()
-                .zip(etad)
-                .map(|(e, d)| e + sgn * tau * d)
-                .collect()
-        };
-        let (ep, em) = (shift(1.0), shift(-1.0));
-        let sp = self.solve(&ep, t + tau, &sc, Some(&fac))?;
-        let sm = self.solve(&em, t - tau, &sc, Some(&fac))?;
-        Ok((
-            [
-                self.poses_from(&em, t - tau, &sm),
-                self.poses_from(eta, t, &sc),
-                self.poses_from(&ep, t + tau, &sp),
-            ],
-            fac,
-        ))
-    }
-
-    /// `η̈` at `(t, η, η̇)` (module docs).
-    fn acceleration(&self, t: f64, eta: &[f64], etad: &[f64]) -> Result<Vec<f64>, SimError> {
-        let n = eta.len();
-        let (h, tau) = (1e-6, 1e-5);
-        let ([pm, pc, pp], fac) = self.path(eta, etad, t, tau)?;
-        let nb = self.bodies.len();
-        let mut jv = vec![DMatrix::<f64>::zeros(3, n); nb];
-        let mut jw = vec![DMatrix::<f64>::zeros(3, n); nb];
-        let qa = self.motors(t);
-        for k in 0..n {
-            // du/dη_k = −J⁻¹ ∂r/∂η_k (implicit-function theorem), then the poses at
-            // (η ± h e_k, u ± h du/dη_k): central, so the linearised closure costs O(h²).
-            let mut e = eta.to_vec();
-            e[k] += h;
-            let (_, tp) = self.shapes(&e);
-            let rp = self.closure.residual_at(&qa, &tp, &pc.state);
-            let ep = e.clone();
-            e[k] -= 2.0 * h;
-            let (_, tm) = self.shapes(&e);
-            let rm = self.closure.residual_at(&qa, &tm, &pc.state);
-            let mut dr = [0.0; 18];
-            for r in 0..18 {
-                dr[r] = (rp[r] - rm[r]) / (2.0 * h);
-            }
-            let du = fac.solve(&dr);
-            let up: Vec<f64> = du.iter().map(|d| d * h).collect();
-            let um: Vec<f64> = du.iter().map(|d| -d * h).collect();
-            let plus = self.poses_from(&ep, t, &Closure::step(&pc.state, &up));
-            let minus = self.poses_from(&e, t, &Closure::step(&pc.state, &um));
-            for b in 0..nb {
-                let dv = (plus.com[b] - minus.com[b]) / (2.0 * h);
-                let dw = log(plus.rot[b] * minus.rot[b].inverse()) / (2.0 * h);
-                for r in 0..3 {
-                    jv[b][(r, k)] = dv[r];
-                    jw[b][(r, k)] = dw[r];
-                }
-            }
-        }
-        let g = if self.cfg.gravity {
+    fn gravity(&self) -> DVec3 {
+        if self.cfg.gravity {
             DVec3::new(0.0, 0.0, -GRAVITY)
         } else {
             DVec3::ZERO
-        };
-        let mut mass = DMatrix::<f64>::zeros(n, n);
-        let mut f = DVector::<f64>::zeros(n);
-        for (b, body) in self.bodies.iter().enumerate() {
-            let a0 = (pp.com[b] - 2.0 * pc.com[b] + pm.com[b]) / (tau * tau);
-            let w = log(pp.rot[b] * pm.rot[b].inverse()) / (2.0 * tau);
-            let al0 = (log(pp.rot[b] * pc.rot[b].inverse()) - log(pc.rot[b] * pm.rot[b].inverse()))
-                / (tau * tau);
-            let r = pc.rot[b];
-            let lin = body.mass * (a0 - g);
-            let ang =
-                inertia_times(r, body.inertia, al0) + w.cross(inertia_times(r, body.inertia, w));
-            let linv = DVector::from_column_slice(&lin.to_array());
-            let angv = DVector::from_column_slice(&ang.to_array());
-            f -= jv[b].transpose() * linv + jw[b].transpose() * angv;
-            // World inertia matrix of the body.
-            let mut iw = DMatrix::<f64>::zeros(3, 3);
-            for c in 0..3 {
-                let mut ec = DVec3::ZERO;
-                ec[c] = 1.0;
-                let col = inertia_times(r, body.inertia, ec);
-                for rr in 0..3 {
-                    iw[(rr, c)] = col[rr];
-                }
-            }
-            mass += jv[b].transpose() * &jv[b] * body.mass + jw[b].transpose() * iw * &jw[b];
         }
-        let m = self.m();
-        for i in 0..3 {
-            let e = DVector::from_column_slice(&eta[i * m..(i + 1) * m]);
-            let ed = DVector::from_column_slice(&etad[i * m..(i + 1) * m]);
-            let fi = &self.k_link * e + &self.c_link * ed;
-            for k in 0..m {
-                f[i * m + k] -= fi[k];
-            }
-        }
-        let chol = mass.cholesky().ok_or_else(|| SimError::Diverged {
-            t,
-            what: "reduced Delta: generalized mass matrix not positive definite".into(),
-        })?;
-        Ok(chol.solve(&f).iter().copied().collect())
     }
 
-    /// One recorded row (state columns; `Kind::Acc` slots left for [`fill_acc`]).
-    fn measure(&self, t: f64, eta: &[f64], etad: &[f64], row: &mut [f64]) -> Result<(), SimError> {
-        let tau = 1e-5;
-        let ([pm, pc, pp], _) = self.path(eta, etad, t, tau)?;
-        let rate = |a: f64, b: f64| (b - a) / (2.0 * tau);
-        let (sm, sc, sp) = (&pm.state, &pc.state, &pp.state);
+    /// Fills the three shapes from `η`, `η̇`.
+    fn set_shapes(&mut self, eta: &[f64], etad: &[f64]) {
+        let m = self.m;
+        for (i, sh) in self.shapes.iter_mut().enumerate() {
+            let (e, ed) = (&eta[i * m..(i + 1) * m], &etad[i * m..(i + 1) * m]);
+            for w in sh.wtip.iter_mut() {
+                *w = DVec3::ZERO;
+            }
+            let mut t = DVec3::ZERO;
+            for j in 0..self.seg_len.len() {
+                let p = &self.p_cum[j * m..(j + 1) * m];
+                let (mut th, mut thd) = (0.0, 0.0);
+                for k in 0..m {
+                    th += p[k] * e[k];
+                    thd += p[k] * ed[k];
+                }
+                let (s, c) = th.sin_cos();
+                let r = self.seg_len[j] * DVec3::new(c, 0.0, -s);
+                sh.th[j] = th;
+                sh.thd[j] = thd;
+                sh.cs[j] = (c, s);
+                sh.r[j] = r;
+                t += r;
+                for k in 0..m {
+                    sh.wtip[k] += p[k] * r;
+                }
+            }
+            sh.tip = LinkTip {
+                t,
+                theta: sh.th[self.seg_len.len() - 1],
+            };
+        }
+    }
+
+    fn tips(&self) -> [LinkTip; 3] {
+        [0, 1, 2].map(|i| self.shapes[i].tip)
+    }
+
+    /// The closure at `(t, η)` (shapes already set) and its velocity map at `η̇`; remembered as
+    /// the next closure's warm start.
+    fn kin(&mut self, t: f64, etad: &[f64]) -> Result<Kin, SimError> {
+        let motors = &self.cfg.motors;
+        let qa = [0, 1, 2].map(|i| motors[i].angle(t));
+        let qad = [0, 1, 2].map(|i| motors[i].rate(t));
+        let qadd = [0, 1, 2].map(|i| motor_acc(&motors[i], t));
+        let tips = self.tips();
+        // Predictor: the last solution moved along its rate (error O(Δt²)).
+        let guess = Closure::step(&self.warm.state, &(self.warm.ud * (t - self.warm.t)));
+        let state = self
+            .closure
+            .solve(&qa, &tips, &guess, self.warm.factor.as_ref())?;
+        let axes = [0, 1, 2].map(|i| self.closure.axes(i, qa[i], &tips[i], &state));
+        let factor = Factor::new(Closure::jacobian_of(&axes))?;
+        let m = self.m;
+        let mut g_eta = Vec::with_capacity(3 * m);
+        let mut b = Vec18::zeros();
+        for (i, ax) in axes.iter().enumerate() {
+            let sh = &self.shapes[i];
+            let nl = sh.th.len() - 1;
+            for k in 0..m {
+                // η̇_k turns every chain segment about y_r by P_jk: the tip cross by P_Nk, the
+                // tip point by y_r × R_r Σ_j P_jk r_j.
+                let rot = -self.p_cum[nl * m + k] * ax.y_r;
+                let pos = -ax.y_r.cross(ax.rr * sh.wtip[k]);
+                let mut col = Vec18::zeros();
+                for c in 0..3 {
+                    col[6 * i + c] = rot[c];
+                    col[6 * i + 3 + c] = pos[c];
+                }
+                g_eta.push(factor.solve(&col));
+            }
+            // The motor turns the whole arm about y_u through the base joint.
+            let rot = -qad[i] * ax.y_u;
+            let pos = -qad[i] * ax.y_u.cross(ax.eb + ax.te);
+            for c in 0..3 {
+                b[6 * i + c] = rot[c];
+                b[6 * i + 3 + c] = pos[c];
+            }
+        }
+        let mut ud = factor.solve(&b);
+        for (g, &v) in g_eta.iter().zip(etad) {
+            ud += g * v;
+        }
+        self.warm = Warm {
+            t,
+            state,
+            ud,
+            factor: Some(factor.clone()),
+        };
+        Ok(Kin {
+            qa,
+            qad,
+            qadd,
+            state,
+            axes,
+            factor,
+            g_eta,
+            ud,
+        })
+    }
+
+    /// Arm `i` in its coordinates `ζ = (q_na, α, ψ, η_i)`: writes the mass matrix `M_ζ`
+    /// ((m+3)², row-major) and the inertia-and-gravity force `F_ζ` at `ζ̈ = 0` (module docs), and
+    /// returns the tip cross's acceleration-constraint terms `h` (rotation, position rows).
+    fn arm_pass(&self, i: usize, kin: &Kin, mz: &mut [f64], fz: &mut [f64]) -> (DVec3, DVec3) {
+        let m = self.m;
+        let nz = m + 3;
+        let sh = &self.shapes[i];
+        let ax = &kin.axes[i];
+        let g_ = &self.cfg.geometry;
+        let (ic, mc) = (g_.joint_cross_inertia, g_.joint_cross_mass);
+        let rt = ax.rr.inverse();
+        let (qad, qadd) = (kin.qad[i], kin.qadd[i]);
+        let ud = &kin.ud;
+        let (qnad, alphad, psid, phid) = (ud[i], ud[3 + i], ud[6 + i], ud[9 + i]);
+        let wp = DVec3::new(ud[15], ud[16], ud[17]);
+        let (y, z) = (DVec3::Y, DVec3::Z);
+        // Root frame from here on: the chain is planar in its x–z plane.
+        let yu = rt * ax.y_u;
+        let wc = (qad + qnad) * yu;
+        let wr = wc + alphad * z;
+        let wr_dot0 = qadd * yu + alphad * wc.cross(z);
+        let yr_dot = wr.cross(y);
+        let edd = qadd * ax.y_u.cross(ax.eb) + qad * qad * ax.y_u.cross(ax.y_u.cross(ax.eb));
+        let mut a_s = rt * edd;
+        let g = rt * self.gravity();
+        mz.fill(0.0);
+        fz.fill(0.0);
+        // Composite inertia about the elbow: xx, yy, zz, xz (xy = yz = 0: planar chain).
+        let (mut ixx, mut iyy, mut izz, mut ixz) = (0.0, 0.0, 0.0, 0.0);
+        let mut point = |mass: f64, c: DVec3| {
+            ixx += mass * (c.y * c.y + c.z * c.z);
+            iyy += mass * (c.x * c.x + c.z * c.z);
+            izz += mass * (c.x * c.x + c.y * c.y);
+            ixz -= mass * c.x * c.z;
+        };
+        let mut rot_inertia = (0.0, 0.0, 0.0, 0.0);
+        let mut mo = DVec3::ZERO;
+        let mut s = DVec3::ZERO;
+        let mut cum = [DVec3::ZERO; MAX_MODES];
+        let mut wk = [DVec3::ZERO; MAX_MODES];
+        let mut hk = [0.0; MAX_MODES];
+        let nl = sh.th.len() - 1;
+        let body = |mass: f64,
+                    d_y: f64,
+                    c: DVec3,
+                    f: DVec3,
+                    tau: DVec3,
+                    p: &[f64],
+                    wk: &[DVec3],
+                    mz: &mut [f64],
+                    fz: &mut [f64],
+                    hk: &mut [f64]| {
+            for k in 0..m {
+                fz[3 + k] += wk[k].z * f.x - wk[k].x * f.z + p[k] * tau.y;
+                hk[k] += mass * c.dot(wk[k]) + d_y * p[k];
+                for l in 0..=k {
+                    mz[(3 + k) * nz + 3 + l] += mass * wk[k].dot(wk[l]) + d_y * p[k] * p[l];
+                }
+            }
+        };
+        for j in 0..=nl {
+            let p = &self.p_cum[j * m..(j + 1) * m];
+            let (c, sn) = sh.cs[j];
+            let r = sh.r[j];
+            let half = 0.5 * r;
+            let w = wr + sh.thd[j] * y;
+            let wd0 = wr_dot0 + sh.thd[j] * yr_dot;
+            let a_c = a_s + wd0.cross(half) + w.cross(w.cross(half));
+            let mass = self.seg_mass[j];
+            let d = self.seg_inertia[j];
+            let f = mass * (a_c - g);
+            let cc = s + half;
+            let iw = |v: DVec3| ry(c, sn, d * ry_t(c, sn, v));
+            let tau = iw(wd0) + w.cross(iw(w));
+            mo += cc.cross(f) + tau;
+            point(mass, cc);
+            rot_inertia.0 += c * c * d.x + sn * sn * d.z;
+            rot_inertia.1 += d.y;
+            rot_inertia.2 += sn * sn * d.x + c * c * d.z;
+            rot_inertia.3 += c * sn * (d.z - d.x);
+            for k in 0..m {
+                wk[k] = cum[k] + p[k] * half;
+            }
+            body(mass, d.y, cc, f, tau, p, &wk, mz, fz, &mut hk);
+            a_s += wd0.cross(r) + w.cross(w.cross(r));
+            s += r;
+            for k in 0..m {
+                cum[k] += p[k] * r;
+            }
+        }
+        // The tip cross (isotropic, at the tip), turned further by ψ about z_t.
+        let p = &self.p_cum[nl * m..(nl + 1) * m];
+        let (cn, sn) = sh.cs[nl];
+        let zt = DVec3::new(sn, 0.0, cn);
+        let wn = wr + sh.thd[nl] * y;
+        let wdn0 = wr_dot0 + sh.thd[nl] * yr_dot;
+        let wd_tc0 = wdn0 + psid * wn.cross(zt);
+        let f_tc = mc * (a_s - g);
+        let tau_tc = ic * wd_tc0;
+        mo += s.cross(f_tc) + tau_tc;
+        point(mc, s);
+        body(mc, ic, s, f_tc, tau_tc, p, &cum, mz, fz, &mut hk);
+        let ixx = ixx + rot_inertia.0 + ic;
+        let iyy = iyy + rot_inertia.1 + ic;
+        let izz = izz + rot_inertia.2 + ic;
+        let ixz = ixz + rot_inertia.3;
+        let ie = |v: DVec3| DVec3::new(ixx * v.x + ixz * v.z, iyy * v.y, ixz * v.x + izz * v.z);
+        // The elbow cross turns with q_a + q_na only.
+        fz[0] = yu.dot(mo) + ic * qadd;
+        fz[1] = mo.z;
+        fz[2] = zt.dot(tau_tc);
+        mz[0] = yu.dot(ie(yu)) + ic;
+        mz[1] = yu.dot(ie(z));
+        mz[nz + 1] = izz;
+        mz[2] = ic * zt.dot(yu);
+        mz[nz + 2] = ic * zt.z;
+        mz[2 * nz + 2] = ic;
+        for k in 0..m {
+            mz[3 + k] = yu.y * hk[k];
+        }
+        // Symmetric fill: rows 0..3 were written above the diagonal, the η block below it.
+        for a in 0..nz {
+            for b in (a + 1)..nz {
+                if a < 3 {
+                    mz[b * nz + a] = mz[a * nz + b];
+                } else {
+                    mz[a * nz + b] = mz[b * nz + a];
+                }
+            }
+        }
+        let rot = -(ax.rr * wd_tc0) + phid * wp.cross(ax.y_p);
+        let pos = -(ax.rr * a_s) + wp.cross(wp.cross(ax.rho));
+        (rot, pos)
+    }
+}
+
+/// Most modes per link the fixed-size scratch of [`ReducedDelta::arm_pass`] holds.
+const MAX_MODES: usize = 16;
+
+/// Solves `a x = b` in place for the symmetric positive definite `a` (n × n, row-major; its
+/// lower triangle is overwritten by the Cholesky factor). `false` if `a` is not positive definite.
+fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in (j + 1)..n {
+            let mut v = a[i * n + j];
+            for k in 0..j {
+                v -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = v / d;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= a[i * n + k] * b[k];
+        }
+        b[i] = v / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in (i + 1)..n {
+            v -= a[k * n + i] * b[k];
+        }
+        b[i] = v / a[i * n + i];
+    }
+    true
+}
+
+impl ReducedDelta {
+    /// `η̈` at `(t, η, η̇)` into `out` (module docs).
+    fn acceleration(
+        &mut self,
+        t: f64,
+        eta: &[f64],
+        etad: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), SimError> {
+        self.set_shapes(eta, etad);
+        let kin = self.kin(t, etad)?;
+        let m = self.m;
+        let n = 3 * m;
+        let nz = m + 3;
+        let mut mz = [0.0; (MAX_MODES + 3) * (MAX_MODES + 3)];
+        let mut mzs = [[0.0; (MAX_MODES + 3) * (MAX_MODES + 3)]; 3];
+        let mut fzs = [[0.0; MAX_MODES + 3]; 3];
+        let mut h = Vec18::zeros();
+        for i in 0..3 {
+            let (rot, pos) = self.arm_pass(i, &kin, &mut mz[..nz * nz], &mut fzs[i][..nz]);
+            mzs[i][..nz * nz].copy_from_slice(&mz[..nz * nz]);
+            for c in 0..3 {
+                h[6 * i + c] = rot[c];
+                h[6 * i + 3 + c] = pos[c];
+            }
+        }
+        let u0 = kin.factor.solve(&h);
+        let gm = &kin.g_eta;
+        let grav = self.gravity();
+        let mass = &mut self.mass;
+        let force = &mut self.force;
+        mass.fill(0.0);
+        force.fill(0.0);
+        let mut x = [0.0; (MAX_MODES + 3) * 3 * MAX_MODES];
+        for i in 0..3 {
+            let (mz, fz) = (&mzs[i], &fzs[i]);
+            // ζ̇ = T η̇ + …: rows q_na, α, ψ from G; the η_i rows pick arm i's block.
+            let rows = [i, 3 + i, 6 + i];
+            let t_at = |a: usize, d: usize| -> f64 {
+                if a < 3 {
+                    gm[d][rows[a]]
+                } else if d == i * m + a - 3 {
+                    1.0
+                } else {
+                    0.0
+                }
+            };
+            // r = M_ζ ζ̈₀ + F_ζ, ζ̈₀ = (ü₀ of q_na, α, ψ; 0).
+            let mut r = [0.0; MAX_MODES + 3];
+            for a in 0..nz {
+                let mut v = fz[a];
+                for (b, &row) in rows.iter().enumerate() {
+                    v += mz[a * nz + b] * u0[row];
+                }
+                r[a] = v;
+            }
+            // X = M_ζ T.
+            for a in 0..nz {
+                for d in 0..n {
+                    let mut v = 0.0;
+                    for b in 0..3 {
+                        v += mz[a * nz + b] * gm[d][rows[b]];
+                    }
+                    if d >= i * m && d < (i + 1) * m {
+                        v += mz[a * nz + 3 + d - i * m];
+                    }
+                    x[a * n + d] = v;
+                }
+            }
+            for c in 0..n {
+                let mut fv = 0.0;
+                for a in 0..nz {
+                    fv += t_at(a, c) * r[a];
+                }
+                force[c] -= fv;
+                for d in 0..=c {
+                    let mut v = 0.0;
+                    for a in 0..3 {
+                        v += gm[c][rows[a]] * x[a * n + d];
+                    }
+                    if c >= i * m && c < (i + 1) * m {
+                        v += x[(3 + c - i * m) * n + d];
+                    }
+                    mass[c * n + d] += v;
+                }
+            }
+        }
+        // The platform in (ṗ, ω_p): rows 12..18 of u̇.
+        let g = &self.cfg.geometry;
+        let mp = g.platform_mass;
+        let ip = DVec3::from_array(g.platform_inertia);
+        let rp = kin.state.r_p;
+        let ipw = |v: DVec3| rp * (ip * (rp.inverse() * v));
+        let wp = DVec3::new(kin.ud[15], kin.ud[16], kin.ud[17]);
+        let a0 = DVec3::new(u0[12], u0[13], u0[14]);
+        let al0 = DVec3::new(u0[15], u0[16], u0[17]);
+        let rl = mp * (a0 - grav);
+        let ra = ipw(al0) + wp.cross(ipw(wp));
+        let pv: Vec<(DVec3, DVec3)> = gm
+            .iter()
+            .map(|c| {
+                (
+                    DVec3::new(c[12], c[13], c[14]),
+                    DVec3::new(c[15], c[16], c[17]),
+                )
+            })
+            .collect();
+        for c in 0..n {
+            force[c] -= pv[c].0.dot(rl) + pv[c].1.dot(ra);
+            let iw = ipw(pv[c].1);
+            for d in 0..=c {
+                mass[c * n + d] += mp * pv[c].0.dot(pv[d].0) + iw.dot(pv[d].1);
+            }
+        }
+        for i in 0..3 {
+            for k in 0..m {
+                let mut v = 0.0;
+                for l in 0..m {
+                    v += self.k_link[(k, l)] * eta[i * m + l]
+                        + self.c_link[(k, l)] * etad[i * m + l];
+                }
+                force[i * m + k] -= v;
+            }
+        }
+        out.copy_from_slice(force);
+        if !cholesky_solve(mass, out, n) {
+            return Err(SimError::Diverged {
+                t,
+                what: "reduced Delta: generalized mass matrix not positive definite".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Kinetic and gravitational energy of every body at `kin` (shapes set), J.
+    fn energies(&self, kin: &Kin) -> (f64, f64) {
+        let g_ = &self.cfg.geometry;
+        let (ic, mc) = (g_.joint_cross_inertia, g_.joint_cross_mass);
+        let gz = if self.cfg.gravity { GRAVITY } else { 0.0 };
+        let ud = &kin.ud;
+        let (mut ke, mut ge) = (0.0, 0.0);
+        let ua = DVec3::from_array(g_.upper_arm_inertia);
+        for i in 0..3 {
+            let ax = &kin.axes[i];
+            let sh = &self.shapes[i];
+            let qad = kin.qad[i];
+            // Upper arm: turns about y_u through its base joint, centre of mass at mid length.
+            let half_u = 0.5 * g_.upper_arm_length;
+            ke += 0.5 * qad * qad * (g_.upper_arm_mass * half_u * half_u + ua.y);
+            ge += g_.upper_arm_mass * gz * (ax.e - 0.5 * ax.eb).z;
+            let ve = qad * ax.y_u.cross(ax.eb);
+            let wc = (qad + ud[i]) * ax.y_u;
+            ke += 0.5 * mc * ve.length_squared() + 0.5 * ic * wc.length_squared();
+            ge += mc * gz * ax.e.z;
+            let rt = ax.rr.inverse();
+            let wr = rt * (wc + ud[3 + i] * ax.z_r);
+            let mut vs = rt * ve;
+            let mut s = DVec3::ZERO;
+            for j in 0..sh.th.len() {
+                let (c, sn) = sh.cs[j];
+                let r = sh.r[j];
+                let w = wr + sh.thd[j] * DVec3::Y;
+                let vc = vs + w.cross(0.5 * r);
+                let d = self.seg_inertia[j];
+                let wl = ry_t(c, sn, w);
+                ke += 0.5 * self.seg_mass[j] * vc.length_squared() + 0.5 * wl.dot(d * wl);
+                ge += self.seg_mass[j] * gz * (ax.e + ax.rr * (s + 0.5 * r)).z;
+                vs += w.cross(r);
+                s += r;
+            }
+            let nl = sh.th.len() - 1;
+            let (cn, sn) = sh.cs[nl];
+            let w_tc = wr + sh.thd[nl] * DVec3::Y + ud[6 + i] * DVec3::new(sn, 0.0, cn);
+            ke += 0.5 * mc * vs.length_squared() + 0.5 * ic * w_tc.length_squared();
+            ge += mc * gz * (ax.e + ax.te).z;
+        }
+        let rp = kin.state.r_p;
+        let ip = DVec3::from_array(g_.platform_inertia);
+        let v = DVec3::new(ud[12], ud[13], ud[14]);
+        let wl = rp.inverse() * DVec3::new(ud[15], ud[16], ud[17]);
+        ke += 0.5 * g_.platform_mass * v.length_squared() + 0.5 * wl.dot(ip * wl);
+        ge += g_.platform_mass * gz * kin.state.p.z;
+        (ke, ge)
+    }
+
+    /// Spring angles `q = Φ x_i` of link `i` for modal values `x`.
+    fn spring_angles(&self, x: &[f64], i: usize) -> Vec<f64> {
+        let m = self.m;
+        (0..self.layout.n)
+            .map(|j| (0..m).map(|k| self.modes.phi[(j, k)] * x[i * m + k]).sum())
+            .collect()
+    }
+
+    /// One recorded row (state columns; `Kind::Acc` slots left for the runner).
+    fn measure(
+        &mut self,
+        t: f64,
+        eta: &[f64],
+        etad: &[f64],
+        row: &mut [f64],
+    ) -> Result<(), SimError> {
+        self.set_shapes(eta, etad);
+        let kin = self.kin(t, etad)?;
+        let (sc, ud) = (&kin.state, &kin.ud);
         let n = self.cfg.nodes;
         let mut put = row_writer(row);
         put(t, false);
         for k in 0..3 {
             put(sc.p[k], false);
-            put(rate(sm.p[k], sp.p[k]), true);
+            put(ud[12 + k], true);
         }
         let rv = log(sc.r_p);
         put(rv.x, false);
         put(rv.y, false);
         put(rv.z, false);
         put(rv.length(), false);
-        let m = self.m();
         let mut spring = 0.0;
         for arm in 0..3 {
             let q = self.spring_angles(eta, arm);
-            let qd: Vec<f64> = {
-                let e = DVector::from_column_slice(&etad[arm * m..(arm + 1) * m]);
-                (&self.modes.phi * e).iter().copied().collect()
-            };
+            let qd = self.spring_angles(etad, arm);
             spring += spring_energy(&self.layout, &q);
             let nq = node_quantities(&self.layout, &q, &qd, n);
             nq.record_row(n, &mut put);
-            let qa = |tt: f64| self.cfg.motors[arm].angle(tt);
-            put(qa(t), false);
-            put(self.cfg.motors[arm].rate(t), true);
-            for (c, mm, pp) in [
-                (sc.q_na[arm], sm.q_na[arm], sp.q_na[arm]),
-                (sc.alpha[arm], sm.alpha[arm], sp.alpha[arm]),
-                (sc.psi[arm], sm.psi[arm], sp.psi[arm]),
+            put(kin.qa[arm], false);
+            put(kin.qad[arm], true);
+            for (c, r) in [
+                (sc.q_na[arm], ud[arm]),
+                (sc.alpha[arm], ud[3 + arm]),
+                (sc.psi[arm], ud[6 + arm]),
             ] {
                 put(c, false);
-                put(rate(mm, pp), true);
+                put(r, true);
             }
             let phi = wrap(sc.phi[arm]);
             put(phi, false);
-            put(rate(sm.phi[arm], sp.phi[arm]), true);
+            put(ud[9 + arm], true);
             put(phi, false);
             put(quantise(phi, self.cfg.encoder_counts_per_rev), false);
             // The closure is solved to 1e-13: no loop error to speak of.
@@ -377,17 +703,7 @@ impl ReducedDelta {
             put(0.0, false);
         }
         put(0.0, false);
-        let mut ke = 0.0;
-        let mut ge = 0.0;
-        for (b, body) in self.bodies.iter().enumerate() {
-            let v = (pp.com[b] - pm.com[b]) / (2.0 * tau);
-            let w = log(pp.rot[b] * pm.rot[b].inverse()) / (2.0 * tau);
-            ke += 0.5 * body.mass * v.length_squared()
-                + 0.5 * w.dot(inertia_times(pc.rot[b], body.inertia, w));
-            if self.cfg.gravity {
-                ge += body.mass * GRAVITY * pc.com[b].z;
-            }
-        }
+        let (ke, ge) = self.energies(&kin);
         put(ke, false);
         put(spring, false);
         put(ge, false);
@@ -401,6 +717,10 @@ struct State {
     model: ReducedDelta,
     eta: Vec<f64>,
     etad: Vec<f64>,
+    /// RK4 scratch: stage states and accelerations.
+    e: Vec<f64>,
+    ed: Vec<f64>,
+    k: [Vec<f64>; 4],
 }
 
 impl Stepper for State {
@@ -410,30 +730,33 @@ impl Stepper for State {
 
     /// One classical RK4 step on `(η, η̇)`.
     fn advance(&mut self, t: f64, dt: f64) -> Result<(), SimError> {
-        let m = &self.model;
-        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
-            a.iter().zip(b).map(|(x, y)| x + s * y).collect()
-        };
-        let (eta, etad) = (&self.eta, &self.etad);
-        let k1v = etad.clone();
-        let k1a = m.acceleration(t, eta, etad)?;
-        let e2 = add(eta, &k1v, 0.5 * dt);
-        let k2v = add(etad, &k1a, 0.5 * dt);
-        let k2a = m.acceleration(t + 0.5 * dt, &e2, &k2v)?;
-        let e3 = add(eta, &k2v, 0.5 * dt);
-        let k3v = add(etad, &k2a, 0.5 * dt);
-        let k3a = m.acceleration(t + 0.5 * dt, &e3, &k3v)?;
-        let e4 = add(eta, &k3v, dt);
-        let k4v = add(etad, &k3a, dt);
-        let k4a = m.acceleration(t + dt, &e4, &k4v)?;
-        for j in 0..self.eta.len() {
-            self.eta[j] += dt / 6.0 * (k1v[j] + 2.0 * k2v[j] + 2.0 * k3v[j] + k4v[j]);
-            self.etad[j] += dt / 6.0 * (k1a[j] + 2.0 * k2a[j] + 2.0 * k3a[j] + k4a[j]);
+        let n = self.eta.len();
+        let [k1, k2, k3, k4] = &mut self.k;
+        self.model.acceleration(t, &self.eta, &self.etad, k1)?;
+        for j in 0..n {
+            self.e[j] = self.eta[j] + 0.5 * dt * self.etad[j];
+            self.ed[j] = self.etad[j] + 0.5 * dt * k1[j];
         }
-        // Warm start of the next step's closures.
-        self.model.guess = self
-            .model
-            .solve(&self.eta, t + dt, &self.model.guess, None)?;
+        self.model
+            .acceleration(t + 0.5 * dt, &self.e, &self.ed, k2)?;
+        let v2: Vec<f64> = self.ed.clone();
+        for j in 0..n {
+            self.e[j] = self.eta[j] + 0.5 * dt * v2[j];
+            self.ed[j] = self.etad[j] + 0.5 * dt * k2[j];
+        }
+        self.model
+            .acceleration(t + 0.5 * dt, &self.e, &self.ed, k3)?;
+        let v3: Vec<f64> = self.ed.clone();
+        for j in 0..n {
+            self.e[j] = self.eta[j] + dt * v3[j];
+            self.ed[j] = self.etad[j] + dt * k3[j];
+        }
+        self.model.acceleration(t + dt, &self.e, &self.ed, k4)?;
+        for j in 0..n {
+            let v4 = self.ed[j];
+            self.eta[j] += dt / 6.0 * (self.etad[j] + 2.0 * v2[j] + 2.0 * v3[j] + v4);
+            self.etad[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
         Ok(())
     }
 }
@@ -445,6 +768,15 @@ pub(crate) fn simulate(
     cfg: &DeltaConfig,
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<(Vec<Column>, f64, Vec<f64>), SimError> {
+    if cfg.reduced_modes > MAX_MODES {
+        return Err(SimError::invalid(
+            "reduced_modes",
+            format!(
+                "at most {MAX_MODES} modes per link (got {})",
+                cfg.reduced_modes
+            ),
+        ));
+    }
     let model = ReducedDelta::new(cfg)?;
     let freqs = model
         .modes
@@ -452,11 +784,14 @@ pub(crate) fn simulate(
         .iter()
         .map(|w| w / std::f64::consts::TAU)
         .collect();
-    let n = 3 * model.m();
+    let n = 3 * model.m;
     let mut state = State {
         model,
         eta: vec![0.0; n],
         etad: vec![0.0; n],
+        e: vec![0.0; n],
+        ed: vec![0.0; n],
+        k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
     };
     let every = (1.0 / (cfg.reduced_dt * cfg.sample_rate)).round() as u64;
     let (cols, wall) = run_stepper(
