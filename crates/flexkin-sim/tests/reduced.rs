@@ -175,3 +175,29 @@ fn reduced_settings_out_of_range_are_refused_naming_the_field() {
         "reduced_dt"
     );
 }
+
+#[test]
+fn reduced_half_millisecond_step_is_converged_in_time() {
+    // RK4 at 5e-4 s (the largest step dividing the 1 ms sample period inside the stability limit
+    // of the stiffest retained loop mode, unit test in reduced/dynamics.rs) against 1e-4 s.
+    let cfg = DeltaConfig {
+        duration: 0.3,
+        ..Default::default()
+    };
+    let step = |dt: f64| {
+        simulate(&Config::Delta(DeltaConfig {
+            backend: DeltaBackend::Reduced,
+            reduced_dt: dt,
+            ..cfg.clone()
+        }))
+        .unwrap()
+    };
+    let (coarse, fine) = (step(5e-4), step(1e-4));
+    for i in 1..=3 {
+        let col = format!("l{i}_tip_deflection");
+        let (d, s) = rms_diff(&coarse, &fine, &col);
+        eprintln!("{col}: 5e-4 s vs 1e-4 s {:.2e} of the rms", d / s);
+        assert!(s > 1e-4, "{col}: no signal ({s:e} m)");
+        assert!(d < 1e-3 * s, "{col}: {d:e} against rms {s:e}");
+    }
+}

@@ -71,6 +71,23 @@ pub(crate) struct ArmAxes {
     pub rho: DVec3,
 }
 
+/// Arm quantities fixed during one closure solve (module docs).
+#[derive(Clone, Copy, Debug)]
+struct Fixed {
+    /// `Rz(β)`.
+    rb: DQuat,
+    /// `Rz(β) Ry(q_a)`.
+    ua: DQuat,
+    e: DVec3,
+    eb: DVec3,
+    /// `Ry(Θ_N)`.
+    tip_rot: DQuat,
+    /// Tip in the root frame, m.
+    t: DVec3,
+    /// Platform anchor in the platform frame, m.
+    d: DVec3,
+}
+
 /// Geometry the closure needs.
 #[derive(Clone, Debug)]
 pub(crate) struct Closure {
@@ -111,13 +128,6 @@ impl Closure {
         })
     }
 
-    /// Root frame rotation `Rz(β) Ry(q_a + q_na) Rz(α)` of arm `i`.
-    pub fn root_frame(i: usize, qa: f64, qna: f64, alpha: f64) -> DQuat {
-        DQuat::from_rotation_z(arm_angle(i))
-            * DQuat::from_rotation_y(qa + qna)
-            * DQuat::from_rotation_z(alpha)
-    }
-
     /// Elbow point of arm `i` at motor angle `qa`, world, m.
     pub fn elbow(&self, i: usize, qa: f64) -> DVec3 {
         self.kin.elbow(i, qa)
@@ -133,40 +143,59 @@ impl Closure {
         self.kin.platform_offset(i)
     }
 
-    /// The two sides of arm `i`'s tip cross (link side, platform side) and its axes.
-    fn sides(&self, i: usize, qa: f64, tip: &LinkTip, s: &LoopState) -> (DQuat, DQuat, ArmAxes) {
+    /// What of arm `i` stays fixed while the closure iterates: the motor angle's upper-arm
+    /// frame and elbow, the link's tip shape.
+    fn fixed(&self, i: usize, qa: f64, tip: &LinkTip) -> Fixed {
         let rb = DQuat::from_rotation_z(arm_angle(i));
-        let rr = Self::root_frame(i, qa, s.q_na[i], s.alpha[i]);
-        let rt = rr * DQuat::from_rotation_y(tip.theta);
-        let lhs = rt * DQuat::from_rotation_z(s.psi[i]);
-        let rhs = s.r_p * rb * DQuat::from_rotation_y(s.phi[i]);
         let e = self.elbow(i, qa);
-        let axes = ArmAxes {
-            rr,
+        Fixed {
+            rb,
+            ua: rb * DQuat::from_rotation_y(qa),
             e,
             eb: e - self.base(i),
-            y_u: rb * DVec3::Y,
+            tip_rot: DQuat::from_rotation_y(tip.theta),
+            t: tip.t,
+            d: self.anchor(i),
+        }
+    }
+
+    /// The two sides of arm `i`'s tip cross (link side, platform side) and its axes.
+    fn sides(f: &Fixed, i: usize, s: &LoopState) -> (DQuat, DQuat, ArmAxes) {
+        let rr = f.ua * DQuat::from_rotation_y(s.q_na[i]) * DQuat::from_rotation_z(s.alpha[i]);
+        let rt = rr * f.tip_rot;
+        let lhs = rt * DQuat::from_rotation_z(s.psi[i]);
+        let rhs = s.r_p * f.rb * DQuat::from_rotation_y(s.phi[i]);
+        let y_u = f.rb * DVec3::Y;
+        let axes = ArmAxes {
+            rr,
+            e: f.e,
+            eb: f.eb,
+            y_u,
             z_r: rr * DVec3::Z,
             y_r: rr * DVec3::Y,
             z_t: rt * DVec3::Z,
-            y_p: s.r_p * (rb * DVec3::Y),
-            te: rr * tip.t,
-            rho: s.r_p * self.anchor(i),
+            y_p: s.r_p * y_u,
+            te: rr * f.t,
+            rho: s.r_p * f.d,
         };
         (lhs, rhs, axes)
     }
 
     /// World-frame axes of arm `i` at `s`.
     pub fn axes(&self, i: usize, qa: f64, tip: &LinkTip, s: &LoopState) -> ArmAxes {
-        self.sides(i, qa, tip, s).2
+        Self::sides(&self.fixed(i, qa, tip), i, s).2
     }
 
-    /// The closure residual for shapes `tips` at `s` (rotation rows: world rotation vector of
-    /// `lhs · rhsᵀ`; position rows: link tip minus platform anchor, m).
-    pub fn residual(&self, qa: &[f64; 3], tips: &[LinkTip; 3], s: &LoopState) -> Vec18 {
+    fn fixed_all(&self, qa: &[f64; 3], tips: &[LinkTip; 3]) -> [Fixed; 3] {
+        [0, 1, 2].map(|i| self.fixed(i, qa[i], &tips[i]))
+    }
+
+    /// The closure residual at `s` (rotation rows: world rotation vector of `lhs · rhsᵀ`;
+    /// position rows: link tip minus platform anchor, m).
+    fn residual_fixed(f: &[Fixed; 3], s: &LoopState) -> Vec18 {
         let mut r = Vec18::zeros();
-        for i in 0..3 {
-            let (lhs, rhs, ax) = self.sides(i, qa[i], &tips[i], s);
+        for (i, fi) in f.iter().enumerate() {
+            let (lhs, rhs, ax) = Self::sides(fi, i, s);
             let rot = log(lhs * rhs.inverse());
             let pos = ax.e + ax.te - (s.p + ax.rho);
             for k in 0..3 {
@@ -200,9 +229,8 @@ impl Closure {
         a
     }
 
-    /// The closure Jacobian at `s`.
-    pub fn jacobian(&self, qa: &[f64; 3], tips: &[LinkTip; 3], s: &LoopState) -> Mat18 {
-        let axes = [0, 1, 2].map(|i| self.axes(i, qa[i], &tips[i], s));
+    fn jacobian_fixed(f: &[Fixed; 3], s: &LoopState) -> Mat18 {
+        let axes = [0, 1, 2].map(|i| Self::sides(&f[i], i, s).2);
         Self::jacobian_of(&axes)
     }
 
@@ -233,13 +261,14 @@ impl Closure {
         guess: &LoopState,
         chord: Option<&Factor>,
     ) -> Result<LoopState, SimError> {
+        let fx = self.fixed_all(qa, tips);
         if let Some(f) = chord {
             let mut s = *guess;
             let mut prev = f64::INFINITY;
             for _ in 0..8 {
-                let du = f.solve(&-self.residual(qa, tips, &s));
+                let du = f.solve(&-Self::residual_fixed(&fx, &s));
                 let n = max_abs(&du);
-                if !(n < 0.25 * prev) {
+                if n.is_nan() || n >= 0.25 * prev {
                     break;
                 }
                 s = Self::step(&s, &du);
@@ -251,8 +280,8 @@ impl Closure {
         }
         let mut s = *guess;
         for _ in 0..40 {
-            let f = Factor::new(self.jacobian(qa, tips, &s))?;
-            let du = f.solve(&-self.residual(qa, tips, &s));
+            let f = Factor::new(Self::jacobian_fixed(&fx, &s))?;
+            let du = f.solve(&-Self::residual_fixed(&fx, &s));
             s = Self::step(&s, &du);
             if max_abs(&du) < TOL {
                 return Ok(s);

@@ -21,6 +21,9 @@
 //! Left out against the rapier reference: the link's modes above the retained ones; rapier's
 //! numerical damping (`ζ ≈ ω h/2`); its loop-closure compliance (closed exactly here).
 
+// Index loops mirror the equations' indices (segment j, mode k, coordinate a).
+#![allow(clippy::needless_range_loop)]
+
 use rapier3d_f64::na::DMatrix;
 
 use super::closure::{ArmAxes, Closure, Factor, LinkTip, LoopState, Vec18, log};
@@ -83,7 +86,6 @@ struct Kin {
     qadd: [f64; 3],
     state: LoopState,
     axes: [ArmAxes; 3],
-    factor: Factor,
     /// `G = A⁻¹ B`, one 18-column per modal coordinate.
     g_eta: Vec<Vec18>,
     /// `u̇ = G η̇ + g`.
@@ -119,6 +121,16 @@ pub(crate) struct ReducedDelta {
     /// Scratch: the generalized mass matrix (n × n) and force.
     mass: Vec<f64>,
     force: Vec<f64>,
+    scratch: Scratch,
+}
+
+/// Scratch of [`ReducedDelta::acceleration`]: the arms' `M_ζ` (3 × (m+3)², row-major), `F_ζ`
+/// (3 × (m+3)) and `M_ζ T` ((m+3) × 3m).
+#[derive(Default)]
+struct Scratch {
+    mz: Vec<f64>,
+    fz: Vec<f64>,
+    x: Vec<f64>,
 }
 
 impl ReducedDelta {
@@ -171,6 +183,11 @@ impl ReducedDelta {
             },
             mass: vec![0.0; n * n],
             force: vec![0.0; n],
+            scratch: Scratch {
+                mz: vec![0.0; 3 * (m + 3) * (m + 3)],
+                fz: vec![0.0; 3 * (m + 3)],
+                x: vec![0.0; (m + 3) * n],
+            },
         })
     }
 
@@ -269,7 +286,7 @@ impl ReducedDelta {
             t,
             state,
             ud,
-            factor: Some(factor.clone()),
+            factor: Some(factor),
         };
         Ok(Kin {
             qa,
@@ -277,7 +294,6 @@ impl ReducedDelta {
             qadd,
             state,
             axes,
-            factor,
             g_eta,
             ud,
         })
@@ -430,7 +446,7 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
         for k in 0..j {
             d -= a[j * n + k] * a[j * n + k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();
@@ -468,34 +484,45 @@ impl ReducedDelta {
         eta: &[f64],
         etad: &[f64],
         out: &mut [f64],
-    ) -> Result<(), SimError> {
+    ) -> Result<Kin, SimError> {
         self.set_shapes(eta, etad);
         let kin = self.kin(t, etad)?;
         let m = self.m;
         let n = 3 * m;
         let nz = m + 3;
-        let mut mz = [0.0; (MAX_MODES + 3) * (MAX_MODES + 3)];
-        let mut mzs = [[0.0; (MAX_MODES + 3) * (MAX_MODES + 3)]; 3];
-        let mut fzs = [[0.0; MAX_MODES + 3]; 3];
+        let mut sc = std::mem::take(&mut self.scratch);
         let mut h = Vec18::zeros();
         for i in 0..3 {
-            let (rot, pos) = self.arm_pass(i, &kin, &mut mz[..nz * nz], &mut fzs[i][..nz]);
-            mzs[i][..nz * nz].copy_from_slice(&mz[..nz * nz]);
+            let (rot, pos) = self.arm_pass(
+                i,
+                &kin,
+                &mut sc.mz[i * nz * nz..(i + 1) * nz * nz],
+                &mut sc.fz[i * nz..(i + 1) * nz],
+            );
             for c in 0..3 {
                 h[6 * i + c] = rot[c];
                 h[6 * i + 3 + c] = pos[c];
             }
         }
-        let u0 = kin.factor.solve(&h);
+        // `kin` left the factor of this solution as the next warm start.
+        let u0 = self
+            .warm
+            .factor
+            .as_ref()
+            .ok_or_else(|| SimError::Unreachable("reduced Delta: no closure factor".into()))?
+            .solve(&h);
         let gm = &kin.g_eta;
         let grav = self.gravity();
         let mass = &mut self.mass;
         let force = &mut self.force;
         mass.fill(0.0);
         force.fill(0.0);
-        let mut x = [0.0; (MAX_MODES + 3) * 3 * MAX_MODES];
+        let x = &mut sc.x;
         for i in 0..3 {
-            let (mz, fz) = (&mzs[i], &fzs[i]);
+            let (mz, fz) = (
+                &sc.mz[i * nz * nz..(i + 1) * nz * nz],
+                &sc.fz[i * nz..(i + 1) * nz],
+            );
             // ζ̇ = T η̇ + …: rows q_na, α, ψ from G; the η_i rows pick arm i's block.
             let rows = [i, 3 + i, 6 + i];
             let t_at = |a: usize, d: usize| -> f64 {
@@ -585,13 +612,14 @@ impl ReducedDelta {
             }
         }
         out.copy_from_slice(force);
-        if !cholesky_solve(mass, out, n) {
+        self.scratch = sc;
+        if !cholesky_solve(&mut self.mass, out, n) {
             return Err(SimError::Diverged {
                 t,
                 what: "reduced Delta: generalized mass matrix not positive definite".into(),
             });
         }
-        Ok(())
+        Ok(kin)
     }
 
     /// Kinetic and gravitational energy of every body at `kin` (shapes set), J.
@@ -653,16 +681,16 @@ impl ReducedDelta {
             .collect()
     }
 
-    /// One recorded row (state columns; `Kind::Acc` slots left for the runner).
+    /// One recorded row (state columns; `Kind::Acc` slots left for the runner) at the state of
+    /// `kin` (shapes set for `η`, `η̇`).
     fn measure(
-        &mut self,
+        &self,
         t: f64,
+        kin: &Kin,
         eta: &[f64],
         etad: &[f64],
         row: &mut [f64],
     ) -> Result<(), SimError> {
-        self.set_shapes(eta, etad);
-        let kin = self.kin(t, etad)?;
         let (sc, ud) = (&kin.state, &kin.ud);
         let n = self.cfg.nodes;
         let mut put = row_writer(row);
@@ -703,7 +731,7 @@ impl ReducedDelta {
             put(0.0, false);
         }
         put(0.0, false);
-        let (ke, ge) = self.energies(&kin);
+        let (ke, ge) = self.energies(kin);
         put(ke, false);
         put(spring, false);
         put(ge, false);
@@ -721,18 +749,29 @@ struct State {
     e: Vec<f64>,
     ed: Vec<f64>,
     k: [Vec<f64>; 4],
+    /// `k[0]` already holds `η̈` at this time and the current state (computed by a sample).
+    k1_at: Option<f64>,
 }
 
 impl Stepper for State {
+    /// Records the state; the closure and `η̈` computed on the way serve the next step's first
+    /// stage.
     fn sample(&mut self, t: f64, row: &mut [f64]) -> Result<(), SimError> {
-        self.model.measure(t, &self.eta, &self.etad, row)
+        let kin = self
+            .model
+            .acceleration(t, &self.eta, &self.etad, &mut self.k[0])?;
+        self.k1_at = Some(t);
+        self.model.measure(t, &kin, &self.eta, &self.etad, row)
     }
 
     /// One classical RK4 step on `(η, η̇)`.
     fn advance(&mut self, t: f64, dt: f64) -> Result<(), SimError> {
         let n = self.eta.len();
         let [k1, k2, k3, k4] = &mut self.k;
-        self.model.acceleration(t, &self.eta, &self.etad, k1)?;
+        if self.k1_at != Some(t) {
+            self.model.acceleration(t, &self.eta, &self.etad, k1)?;
+        }
+        self.k1_at = None;
         for j in 0..n {
             self.e[j] = self.eta[j] + 0.5 * dt * self.etad[j];
             self.ed[j] = self.etad[j] + 0.5 * dt * k1[j];
@@ -792,6 +831,7 @@ pub(crate) fn simulate(
         e: vec![0.0; n],
         ed: vec![0.0; n],
         k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+        k1_at: None,
     };
     let every = (1.0 / (cfg.reduced_dt * cfg.sample_rate)).round() as u64;
     let (cols, wall) = run_stepper(
@@ -803,4 +843,78 @@ pub(crate) fn simulate(
         progress,
     )?;
     Ok((cols, wall, freqs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rapier3d_f64::na::DMatrix;
+
+    /// Lowest and highest angular frequency (rad/s) of the reduced loop linearised about
+    /// straight links at rest: `ω² = −λ` for the eigenvalues `λ` of `∂η̈/∂η` (central differences
+    /// of the model's acceleration; gravity off, motors held), the extreme ones by power
+    /// iteration on the matrix and on its inverse (the three arms' modes are repeated
+    /// eigenvalues, which power iteration does not mind).
+    fn loop_omega_range(modes: usize) -> (f64, f64) {
+        let cfg = DeltaConfig {
+            motors: [0.0; 3].map(|angle| MotorProfile::Constant { angle }),
+            gravity: false,
+            damping_ratio: 0.0,
+            reduced_modes: modes,
+            ..Default::default()
+        };
+        let mut model = ReducedDelta::new(&cfg).unwrap();
+        let n = 3 * modes;
+        let h = 1e-7;
+        let zero = vec![0.0; n];
+        let mut jac = DMatrix::zeros(n, n);
+        let (mut ap, mut am) = (vec![0.0; n], vec![0.0; n]);
+        for k in 0..n {
+            let mut e = zero.clone();
+            e[k] = h;
+            model.acceleration(0.0, &e, &zero, &mut ap).unwrap();
+            e[k] = -h;
+            model.acceleration(0.0, &e, &zero, &mut am).unwrap();
+            for r in 0..n {
+                jac[(r, k)] = (ap[r] - am[r]) / (2.0 * h);
+            }
+        }
+        let spectral_radius = |a: &DMatrix<f64>| {
+            let mut v = DMatrix::from_fn(n, 1, |r, _| 1.0 + 0.1 * r as f64);
+            let mut lam = 0.0;
+            for _ in 0..2000 {
+                let w = a * &v;
+                lam = w.norm() / v.norm();
+                v = &w / w.norm();
+            }
+            lam
+        };
+        let top = spectral_radius(&jac).sqrt();
+        let inv = jac
+            .try_inverse()
+            .expect("the loop has no stiffness-free mode");
+        let bottom = 1.0 / spectral_radius(&inv).sqrt();
+        (bottom, top)
+    }
+
+    #[test]
+    fn rk4_at_half_a_millisecond_is_inside_the_stability_limit_of_the_stiffest_loop_mode() {
+        // Classical RK4 is stable for an undamped mode while ω dt < 2√2 ≈ 2.83 (2.78 leaves a
+        // margin for the light damping); 5e-4 s is the largest step dividing the 1 ms sample
+        // period of the paper preset.
+        for modes in [2usize, 3, 4] {
+            let (low, top) = loop_omega_range(modes);
+            eprintln!(
+                "{modes} modes: loop frequencies {:.1} … {:.1} Hz; ω_max dt at 5e-4 s = {:.2}, at 1e-3 s = {:.2}",
+                low / std::f64::consts::TAU,
+                top / std::f64::consts::TAU,
+                top * 5e-4,
+                top * 1e-3
+            );
+            assert!(low > 0.0 && low < top, "{modes} modes: {low} … {top} rad/s");
+            if modes <= 3 {
+                assert!(top * 5e-4 < 2.78, "{modes} modes: ω_max = {top} rad/s");
+            }
+        }
+    }
 }
