@@ -94,6 +94,12 @@ pub fn delta_config(
     c.duration = duration;
     c.gravity = gravity;
     c.backend = opts.backend;
+    if opts.backend == DeltaBackend::Reduced {
+        // The largest step dividing the 1 ms sample period that RK4 integrates stably and
+        // converged (0.003 % against 1e-4 s; BENCHMARKS.md (h)); the simulator refuses a step
+        // outside RK4's stability region.
+        c.reduced_dt = 5e-4;
+    }
     if let Some(m) = motors {
         c.motors = m;
     }

@@ -407,7 +407,9 @@ pub struct DeltaConfig {
     pub backend: DeltaBackend,
     /// Reduced backend only: modes per link (1 ≤ m ≤ `segments`).
     pub reduced_modes: usize,
-    /// Reduced backend only: the RK4 step in s (`1/(reduced_dt · sample_rate)` must be whole).
+    /// Reduced backend only: the RK4 step in s (`1/(reduced_dt · sample_rate)` must be whole;
+    /// default 5e-4 s, inside RK4's stability limit for up to 4 modes and converged to 0.003 %,
+    /// crates/flexkin-sim/README.md; a step beyond the limit is refused).
     pub reduced_dt: f64,
     /// Start with the rigid-kinematics velocities of the prescribed motion (true) or at rest
     /// (false; the motors then jerk to their initial rate).

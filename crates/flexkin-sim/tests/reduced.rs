@@ -201,3 +201,29 @@ fn reduced_half_millisecond_step_is_converged_in_time() {
         assert!(d < 1e-3 * s, "{col}: {d:e} against rms {s:e}");
     }
 }
+
+/// RK4 is stable for an undamped mode only while `ω dt < 2√2`; a step beyond it for the stiffest
+/// mode of the linearised loop (≈ 505 Hz with three modes: ω · 1 ms ≈ 3.2) is refused before it
+/// records a diverging run, naming `reduced_dt`; the default step is inside the limit.
+#[test]
+fn a_step_beyond_rk4_stability_is_refused_naming_reduced_dt() {
+    let cfg = DeltaConfig {
+        backend: DeltaBackend::Reduced,
+        reduced_modes: 3,
+        reduced_dt: 1e-3,
+        duration: 0.01,
+        ..Default::default()
+    };
+    match flexkin_sim::simulate(&Config::Delta(cfg.clone())) {
+        Err(flexkin_sim::SimError::InvalidConfig { field, reason }) => {
+            assert_eq!(field, "reduced_dt", "{reason}");
+            assert!(reason.contains("stability"), "{reason}");
+        }
+        other => panic!("expected reduced_dt refused, got {:?}", other.map(|_| ())),
+    }
+    let ok = DeltaConfig {
+        reduced_dt: DeltaConfig::default().reduced_dt,
+        ..cfg
+    };
+    assert!(flexkin_sim::simulate(&Config::Delta(ok)).is_ok());
+}

@@ -816,6 +816,20 @@ pub(crate) fn simulate(
             ),
         ));
     }
+    // RK4 diverges outside its stability region; refuse such a step instead of recording garbage.
+    let (growth, stiffest) = rk4_growth(cfg)?;
+    if growth.is_nan() || growth > 1.0 + RK4_GROWTH_TOLERANCE {
+        return Err(SimError::invalid(
+            "reduced_dt",
+            format!(
+                "{} s is outside RK4's stability region for the reduced loop (stiffest eigenvalue \
+                 |λ| = {stiffest:.0} 1/s, amplification {growth:.3} per step > 1); use at most \
+                 {:.2e} s, fewer reduced_modes or less damping",
+                cfg.reduced_dt,
+                RK4_LIMIT / stiffest
+            ),
+        ));
+    }
     let model = ReducedDelta::new(cfg)?;
     let freqs = model
         .modes
@@ -845,56 +859,113 @@ pub(crate) fn simulate(
     Ok((cols, wall, freqs))
 }
 
+/// RK4's stability limit on the imaginary axis, `ω dt < 2√2` (an undamped mode).
+const RK4_LIMIT: f64 = 2.828;
+
+/// Growth per step above 1 tolerated in [`rk4_growth`]: the eigenvalues come from central
+/// differences, so a marginal undamped mode may show 1 + round-off.
+const RK4_GROWTH_TOLERANCE: f64 = 1e-4;
+
+/// The largest RK4 amplification `|1 + z + z²/2 + z³/6 + z⁴/24|`, `z = λ dt`, over the
+/// eigenvalues `λ` of the reduced loop of `user` (its modes, link and damping) linearised about
+/// straight links at rest (central differences of the acceleration in `η` and `η̇`; gravity
+/// off, motors held), and the largest `|λ|`. Above 1 the integration diverges.
+fn rk4_growth(user: &DeltaConfig) -> Result<(f64, f64), SimError> {
+    let cfg = DeltaConfig {
+        motors: [0.0; 3].map(|angle| MotorProfile::Constant { angle }),
+        gravity: false,
+        ..user.clone()
+    };
+    let mut model = ReducedDelta::new(&cfg)?;
+    let n = 3 * model.m;
+    let h = 1e-7;
+    let zero = vec![0.0; n];
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    let (mut ap, mut am) = (vec![0.0; n], vec![0.0; n]);
+    for k in 0..n {
+        a[(k, n + k)] = 1.0;
+        for (col, velocity) in [(k, false), (n + k, true)] {
+            let mut e = zero.clone();
+            for (sign, out) in [(1.0, &mut ap), (-1.0, &mut am)] {
+                e[k] = sign * h;
+                let (eta, etad) = if velocity { (&zero, &e) } else { (&e, &zero) };
+                model.acceleration(0.0, eta, etad, out)?;
+            }
+            for r in 0..n {
+                a[(n + r, col)] = (ap[r] - am[r]) / (2.0 * h);
+            }
+        }
+    }
+    let dt = user.reduced_dt;
+    let (mut growth, mut stiffest) = (0.0f64, 0.0f64);
+    for l in a.complex_eigenvalues().iter() {
+        let z = *l * dt;
+        let r = z * (z * (z * (z / 24.0 + 1.0 / 6.0) + 0.5) + 1.0) + 1.0;
+        growth = growth.max(r.norm());
+        stiffest = stiffest.max(l.norm());
+    }
+    Ok((growth, stiffest))
+}
+
+/// Lowest and highest angular frequency (rad/s) of the reduced loop of `user`'s robot and modes
+/// linearised about
+/// straight links at rest: `ω² = −λ` for the eigenvalues `λ` of `∂η̈/∂η` (central differences
+/// of the model's acceleration; gravity off, motors held), the extreme ones by power
+/// iteration on the matrix and on its inverse (the three arms' modes are repeated
+/// eigenvalues, which power iteration does not mind).
+#[cfg(test)]
+fn loop_omega_range_of(user: &DeltaConfig) -> Result<(f64, f64), SimError> {
+    let cfg = DeltaConfig {
+        motors: [0.0; 3].map(|angle| MotorProfile::Constant { angle }),
+        gravity: false,
+        damping_ratio: 0.0,
+        ..user.clone()
+    };
+    let mut model = ReducedDelta::new(&cfg)?;
+    let modes = model.m;
+    let n = 3 * modes;
+    let h = 1e-7;
+    let zero = vec![0.0; n];
+    let mut jac = DMatrix::zeros(n, n);
+    let (mut ap, mut am) = (vec![0.0; n], vec![0.0; n]);
+    for k in 0..n {
+        let mut e = zero.clone();
+        e[k] = h;
+        model.acceleration(0.0, &e, &zero, &mut ap)?;
+        e[k] = -h;
+        model.acceleration(0.0, &e, &zero, &mut am)?;
+        for r in 0..n {
+            jac[(r, k)] = (ap[r] - am[r]) / (2.0 * h);
+        }
+    }
+    let spectral_radius = |a: &DMatrix<f64>| {
+        let mut v = DMatrix::from_fn(n, 1, |r, _| 1.0 + 0.1 * r as f64);
+        let mut lam = 0.0;
+        for _ in 0..2000 {
+            let w = a * &v;
+            lam = w.norm() / v.norm();
+            v = &w / w.norm();
+        }
+        lam
+    };
+    let top = spectral_radius(&jac).sqrt();
+    let inv = jac.try_inverse().ok_or_else(|| {
+        SimError::invalid("link", "the linearised loop has a mode without stiffness")
+    })?;
+    let bottom = 1.0 / spectral_radius(&inv).sqrt();
+    Ok((bottom, top))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rapier3d_f64::na::DMatrix;
 
-    /// Lowest and highest angular frequency (rad/s) of the reduced loop linearised about
-    /// straight links at rest: `ω² = −λ` for the eigenvalues `λ` of `∂η̈/∂η` (central differences
-    /// of the model's acceleration; gravity off, motors held), the extreme ones by power
-    /// iteration on the matrix and on its inverse (the three arms' modes are repeated
-    /// eigenvalues, which power iteration does not mind).
     fn loop_omega_range(modes: usize) -> (f64, f64) {
         let cfg = DeltaConfig {
-            motors: [0.0; 3].map(|angle| MotorProfile::Constant { angle }),
-            gravity: false,
-            damping_ratio: 0.0,
             reduced_modes: modes,
             ..Default::default()
         };
-        let mut model = ReducedDelta::new(&cfg).unwrap();
-        let n = 3 * modes;
-        let h = 1e-7;
-        let zero = vec![0.0; n];
-        let mut jac = DMatrix::zeros(n, n);
-        let (mut ap, mut am) = (vec![0.0; n], vec![0.0; n]);
-        for k in 0..n {
-            let mut e = zero.clone();
-            e[k] = h;
-            model.acceleration(0.0, &e, &zero, &mut ap).unwrap();
-            e[k] = -h;
-            model.acceleration(0.0, &e, &zero, &mut am).unwrap();
-            for r in 0..n {
-                jac[(r, k)] = (ap[r] - am[r]) / (2.0 * h);
-            }
-        }
-        let spectral_radius = |a: &DMatrix<f64>| {
-            let mut v = DMatrix::from_fn(n, 1, |r, _| 1.0 + 0.1 * r as f64);
-            let mut lam = 0.0;
-            for _ in 0..2000 {
-                let w = a * &v;
-                lam = w.norm() / v.norm();
-                v = &w / w.norm();
-            }
-            lam
-        };
-        let top = spectral_radius(&jac).sqrt();
-        let inv = jac
-            .try_inverse()
-            .expect("the loop has no stiffness-free mode");
-        let bottom = 1.0 / spectral_radius(&inv).sqrt();
-        (bottom, top)
+        loop_omega_range_of(&cfg).unwrap()
     }
 
     #[test]
