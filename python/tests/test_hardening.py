@@ -154,7 +154,7 @@ def test_differentiator_overflow_is_refused() -> None:
         fk.Encoder(65536, 1000.0, noise_counts=1e300)
 
 
-# 8 is the CLI's (crates/flexkin-cli/tests/hardening_cli.rs).
+# 8 is the CLI's (crates/flexkin-cli/tests/cli/hardening_cli.rs).
 
 
 # 9. Builtin exceptions instead of the package's, the argument in the message.

@@ -31,7 +31,7 @@
 //! [`SavitzkyGolay::response_error`]) is separate and does not shrink with resolution.
 //!
 //! # Differentiator accuracy
-//! Measured by the test `tests/encoder_accuracy.rs` on the tip slope
+//! Measured by the test `tests/flexkin/encoder_accuracy.rs` on the tip slope
 //! `θ(t) = 1e-2 sin(2π·15.4 t) + 1e-3 sin(2π·96.6 t + 0.7)` rad (the platen's f1, f2; docs/design.md
 //! §2), 1 s, quantised by rounding, noiseless encoder. Errors are against the analytic derivatives
 //! at the estimate's time stamp (newest sample minus [`SavitzkyGolay::delay`]), so they measure
@@ -65,7 +65,7 @@
 //! 5 rad/s² on this signal: online use needs either the delay or a model-based observer.
 //!
 //! **The model-based observer** [`ModalKalman`] (two oscillators, `σ_a = 0.1` rad·s^-3/2 each,
-//! same signal, errors at the newest sample — no delay; measured by `tests/encoder_kalman.rs`
+//! same signal, errors at the newest sample — no delay; measured by `tests/flexkin/encoder_kalman.rs`
 //! after its settling time, with the same kind of derived bound, here from the observer's
 //! impulse response). "FEM 3-el" uses the 3-element model's f1, f2 (+0.1%, +0.35% off the
 //! signal's): the resulting bias, not resolution, limits acceleration at 2^20 and finer.

@@ -1,5 +1,4 @@
 //! Hub-driven link: config keys, derivative consistency (acceptance 5), determinism, output.
-mod common;
 
 use flexkin_sim::{Config, simulate};
 

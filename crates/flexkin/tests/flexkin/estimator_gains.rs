@@ -1,9 +1,8 @@
-//! Issue 3 acceptance 1–4: gains of the virtual sensor on the platen (docs/design.md §3), against
+//! Gains of the virtual sensor on the platen (docs/design.md §3), against
 //! independent truth (analytic beam, exact modal superpositions, analytic curvature).
 // Index loops over DOFs and samples mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod estimator_support;
+use crate::estimator_support;
 
 use estimator_support::*;
 use flexkin::estimator::{

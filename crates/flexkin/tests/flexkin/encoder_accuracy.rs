@@ -1,4 +1,4 @@
-//! Issue 3 acceptance 5: the Savitzky–Golay differentiator on quantised encoder signals of a
+//! The Savitzky–Golay differentiator on quantised encoder signals of a
 //! known two-tone signal (platen f1 = 15.4 Hz, f2 = 96.6 Hz; 1e-2 and 1e-3 rad), errors against
 //! the analytic derivatives, bounded by tolerances derived from the resolution (`(q/2)‖c‖₁`) and
 //! the filter's analytic frequency response (bias) — nothing fitted to the output.
@@ -7,8 +7,7 @@
 //! README quote.
 // Index loops over DOFs and samples mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod encoder_support;
+use crate::encoder_support;
 
 use encoder_support::*;
 use flexkin::encoder::SavitzkyGolay;

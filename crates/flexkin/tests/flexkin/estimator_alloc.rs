@@ -1,10 +1,9 @@
-//! Issue 3 acceptance 6: the online estimator step, the tip sensor, the encoder read and the
+//! The online estimator step, the tip sensor, the encoder read and the
 //! differentiator allocate nothing (counting global allocator, per thread so that the test
 //! harness's own threads do not interfere).
 // Index loops over DOFs and samples mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod estimator_support;
+use crate::estimator_support;
 
 use flexkin::encoder::{Encoder, ModalKalman, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, tip_slope_gains};
@@ -85,7 +84,7 @@ fn online_path_allocates_nothing() {
     assert_eq!(used, 0, "online path allocated {used} times");
 }
 
-/// Issue 9: the closed-loop sensor's cycle (Newton, Jacobian, factorisation, rates) runs on the
+/// The closed-loop sensor's cycle (Newton, Jacobian, factorisation, rates) runs on the
 /// stack too.
 #[test]
 fn closed_loop_cycle_allocates_nothing() {

@@ -2,8 +2,7 @@
 //! the `Differentiator` trait and `Online` convention, the encoder channel against the pipeline
 //! written out by hand, the slice and batch forms of the gain product against the allocating one,
 //! and the text names of the enums a user types.
-
-mod estimator_support;
+use crate::estimator_support;
 
 use estimator_support::platen;
 use flexkin::delta::IkBranch;

@@ -1,5 +1,5 @@
 //! the clamped cantilever against Euler–Bernoulli theory.
-mod common;
+use crate::common;
 
 use flexkin_sim::{CantileverConfig, Config, simulate};
 

@@ -1,9 +1,8 @@
-//! Issue 3 acceptance 7: non-finite inputs and ill-conditioned or invalid sensor sets give typed
+//! Non-finite inputs and ill-conditioned or invalid sensor sets give typed
 //! errors, the estimator state is unchanged by a rejected sample, and no input panics.
 // Index loops over DOFs and samples mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod estimator_support;
+use crate::estimator_support;
 
 use estimator_support::*;
 use flexkin::encoder::{Encoder, EncoderError, SavitzkyGolay, SplitMix64};

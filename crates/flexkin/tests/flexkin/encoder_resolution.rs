@@ -4,8 +4,7 @@
 //! fails.
 // Index loops over DOFs and samples mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod encoder_support;
+use crate::encoder_support;
 
 use encoder_support::*;
 use flexkin::encoder::{

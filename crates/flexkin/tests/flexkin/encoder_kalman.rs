@@ -4,9 +4,8 @@
 //! mode separation from one sensor, fixing the paper's sensor's mode-2 error.
 // Index loops over samples mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod encoder_support;
-mod estimator_support;
+use crate::encoder_support;
+use crate::estimator_support;
 
 use encoder_support::{A1, A2, F1, F2, theta};
 use flexkin::encoder::{

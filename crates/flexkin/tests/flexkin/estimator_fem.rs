@@ -2,8 +2,7 @@
 //! against the independent dense nalgebra solve of the tests and against analytic values.
 // Index loops over DOFs mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod estimator_support;
+use crate::estimator_support;
 
 use estimator_support::*;
 use flexkin::estimator::{Measurement, design_gains, tip_slope_gains};

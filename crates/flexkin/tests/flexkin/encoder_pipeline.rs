@@ -6,8 +6,7 @@
 //! quantisation bounds times the gain.
 // Index loops over DOFs and samples mirror the maths.
 #![allow(clippy::needless_range_loop)]
-
-mod estimator_support;
+use crate::estimator_support;
 
 use estimator_support::platen;
 use flexkin::encoder::{Encoder, NoiseCriterion, SavitzkyGolay};
