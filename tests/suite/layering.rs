@@ -1,7 +1,7 @@
 //! The house's layering rules, read from the sources: no module of any crate imports a module
 //! that imports it back (directly or through others), and no file of the core holds more than
 //! 800 lines outside its unit tests. A module's references to its own descendants (the `mod` and
-//! `pub use` lines of a `mod.rs`) are structure, not imports.
+//! `pub use` lines of a `mod.rs`) are structure, not imports; nor are the links of doc comments.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -36,6 +36,14 @@ fn module_of(src: &Path, file: &Path) -> Module {
 fn without_unit_tests(text: &str) -> &str {
     text.find("#[cfg(test)]\nmod tests")
         .map_or(text, |i| &text[..i])
+}
+
+/// `text` without its comments (`//` to the end of a line): a doc link is not an import.
+fn code_only(text: &str) -> String {
+    text.lines()
+        .map(|l| l.find("//").map_or(l, |i| &l[..i]))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// Every `crate::a::b…` path in `text`, as its segments (braces expanded one level).
@@ -108,7 +116,7 @@ fn no_module_imports_one_that_imports_it_back() {
             let m = module_of(&src, f);
             let text = std::fs::read_to_string(f).unwrap();
             let targets = edges.entry(m.clone()).or_default();
-            for p in crate_paths(without_unit_tests(&text)) {
+            for p in crate_paths(&code_only(without_unit_tests(&text))) {
                 let Some(t) = (1..=p.len())
                     .rev()
                     .map(|k| p[..k].to_vec())
