@@ -637,10 +637,9 @@ mod properties {
                 if warm {
                     s.estimate(&r, &zero, &zero).map_err(|e| TestCaseError::fail(format!("{e}")))?;
                 }
-                let started = std::time::Instant::now();
+                // Bounded by the iteration cap, asserted below (two phases of at most 12
+                // iterations each), not by a clock that a busy machine would make flaky.
                 let out = s.estimate(&bad, &zero, &zero);
-                // Bounded: two phases of at most 12 iterations each (≈ 0.1 ms); 50 ms is a hang.
-                prop_assert!(started.elapsed().as_secs_f64() < 0.05);
                 let refused = out.is_err();
                 match out {
                     Ok(e) => {
