@@ -2,6 +2,11 @@
 //! that imports it back (directly or through others), and no file of the core holds more than
 //! 800 lines outside its unit tests. A module's references to its own descendants (the `mod` and
 //! `pub use` lines of a `mod.rs`) are structure, not imports; nor are the links of doc comments.
+//!
+//! Limit: only `crate::…` paths are read. `super::…` imports are not yet resolved, and there the
+//! core still has circles (`closed_loop`: `closure` ↔ `reference` ↔ `sensor`, whose files each
+//! add `impl LoopSensor` blocks; `modal`: `dense` ↔ `lanczos`); resolving `super::` here is the
+//! next step, after those are untangled.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
