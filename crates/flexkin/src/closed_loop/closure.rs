@@ -2,28 +2,12 @@
 //! residual of each arm and its exact derivatives with respect to every slot.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SVector, Vector3};
 
-use super::reference::Jac;
-use super::sensor::LoopSensor;
 use super::shape::LinkTip;
+use super::slots::{Derivatives, Jac, NR, NZ, Slots, leg_slot};
+use super::state::LoopSensor;
 use crate::math::{hat, left_jacobian, rotation, ry, rz, sin_cos, vee_skew};
-
-/// Unknown/input slots: `[p(3), ρ(3), per link (q_na, α, ψ, φ, a₁, a₂), q_a(3)]`.
-pub(super) const NZ: usize = 27;
-/// Loop-closure residuals (six per arm).
-pub(super) const NR: usize = 18;
-/// Values (or rates) of every slot.
-pub(super) type Slots = [f64; NZ];
-
-/// Slot of quantity `k` (`q_na, α, ψ, φ, a₁, a₂`) of link `i`.
-pub(super) const fn leg_slot(i: usize, k: usize) -> usize {
-    6 + 6 * i + k
-}
-
-/// Derivatives of the 18 scaled residuals with respect to all 27 scaled slots (measured and
-/// fixed ones included: their columns carry the input rates into the rate equations).
-pub(super) type Derivatives = SMatrix<f64, NR, NZ>;
 
 /// One link's loop closure at a state ([`LoopSensor::leg_pose`]).
 pub(super) struct LegPose {

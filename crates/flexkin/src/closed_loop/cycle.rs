@@ -13,12 +13,12 @@
 
 use nalgebra::SVector;
 
-use super::LoopError;
-use super::closure::{NR, NZ, Slots};
+use super::error::LoopError;
 use super::estimate::{LoopEstimate, LoopQuality};
 use super::linearize::ArmJacobian;
 use super::options::RESIDUAL_FLOOR;
-use super::sensor::LoopSensor;
+use super::slots::{NR, NZ, Slots};
+use super::state::LoopSensor;
 use super::structured::Structured;
 use crate::math::{abs, sqrt};
 

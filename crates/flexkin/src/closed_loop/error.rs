@@ -2,7 +2,7 @@
 
 use core::fmt;
 
-use super::Channel;
+use super::readings::Channel;
 use crate::delta::DeltaError;
 
 /// Errors of the closed-loop sensor. Never a NaN instead. A failed cycle leaves the sensor's

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 
-use super::LoopError;
+use super::error::LoopError;
 
 /// How one cycle converged and how well the state is determined, for a controller to decide.
 #[derive(Clone, Copy, Debug, PartialEq)]

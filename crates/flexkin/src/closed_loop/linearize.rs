@@ -10,8 +10,8 @@
 
 use nalgebra::{Matrix3, SVector, Vector3};
 
-use super::closure::{NR, Slots, leg_slot};
-use super::sensor::LoopSensor;
+use super::slots::{NR, Slots, leg_slot};
+use super::state::LoopSensor;
 use crate::math::{left_jacobian, rotation, sin_cos_fast};
 
 /// One arm's Jacobian blocks, scaled like the reference's (position rows divided by `l_T`,
@@ -159,8 +159,8 @@ mod tests {
     //! The closed-form blocks against the reference's hand-derived derivatives (themselves
     //! checked against central differences in `closure`), at states that are not solutions.
     use super::*;
-    use crate::closed_loop::closure::NZ;
     use crate::closed_loop::closure::tests::state;
+    use crate::closed_loop::slots::NZ;
     use crate::closed_loop::{Arrangement, LinkShape};
     use crate::delta::DeltaGeometry;
 

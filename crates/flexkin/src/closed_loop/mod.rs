@@ -47,12 +47,22 @@
 //!
 //! | file | what |
 //! |---|---|
+//! | `readings.rs`, `options.rs` | [`Arrangement`] (with its text names), [`JointReadings`], [`Channel`]; [`LoopOptions`] / [`LoopSolver`] |
+//! | `error.rs`, `estimate.rs` | [`LoopError`]; [`LoopEstimate`] / [`LoopQuality`] / [`SampleStatus`] |
 //! | `shape.rs` | [`LinkShape`], [`LinkTip`]: mode shapes and the tip quadrature |
-//! | `readings.rs` | [`Arrangement`] (with its text names), [`JointReadings`], [`Channel`] |
-//! | `options.rs`, `estimate.rs`, `error.rs` | [`LoopOptions`] / [`LoopSolver`], [`LoopEstimate`] / [`LoopQuality`] / [`SampleStatus`], [`LoopError`] |
-//! | `sensor.rs` | [`LoopSensor`]: state, prediction, self-checks, the cycle's contract |
+//! | `slots.rs` | the layout of the problem: the 27 slots (unknowns and inputs), the 18 residuals |
+//! | `factor.rs` | the dense factor of the linearised loop closure and its solves |
+//! | `state.rs` | [`LoopSensor`]'s fields (model and memory of the last cycles) and the small operations every solver uses |
+//! | `closure.rs` | the loop-closure residuals and their exact 18 × 27 derivatives |
+//! | `assemble.rs` | a solved cycle's estimate, or the inconsistency error naming the channel |
+//! | `reference.rs` | the reference solver: the dense LU cycle ([`LoopSolver::Dense`]) |
 //! | `linearize.rs`, `structured.rs`, `cycle.rs` | the default solver: closed-form arm blocks, the per-arm QR with the platform's Schur complement, the Newton cycle |
-//! | `closure.rs`, `reference.rs` | the reference: the full 18 × 27 derivatives and the dense LU cycle ([`LoopSolver::Dense`]) |
+//! | `sensor.rs` | the public face: construction, options, the cycle's contract ([`LoopSensor::estimate`]) |
+//!
+//! The rows are in import order: a file imports only files of its own row or the rows above
+//! (the layering test in `tests/suite/layering.rs` checks there is no circle). `LoopSensor`'s
+//! methods live beside what they compute (`impl LoopSensor` in `closure.rs`, `cycle.rs`, …);
+//! each calls only methods of its own row or the rows above.
 //!
 //! # Frames, units and signs
 //!
@@ -62,21 +72,25 @@
 //! `l{i}_tip_deflection` and `l{i}_tip_slope`. TCP `p` (m) is the platform centre; `ρ` (rad) the
 //! platform's rotation vector in the world frame (zero for a rigid robot).
 
+mod assemble;
 mod closure;
 mod cycle;
 mod error;
 mod estimate;
+mod factor;
 mod linearize;
 mod options;
 mod readings;
 mod reference;
 mod sensor;
 mod shape;
+mod slots;
+mod state;
 mod structured;
 
 pub use error::LoopError;
 pub use estimate::{LoopEstimate, LoopQuality, SampleStatus};
 pub use options::{COAST_SAMPLES, LoopOptions, LoopSolver, MAX_LOOP_ITERATIONS, RESIDUAL_FLOOR};
 pub use readings::{Arrangement, Channel, JointReadings, Reading, UnknownArrangement};
-pub use sensor::LoopSensor;
 pub use shape::{LinkShape, LinkTip, QUADRATURE_POINTS};
+pub use state::LoopSensor;

@@ -3,25 +3,15 @@
 //! kept as the baseline the structured solver is checked and benchmarked against.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
-use nalgebra::{Cholesky, Const, LU, SMatrix, SVector};
+use nalgebra::SVector;
 
-use super::LoopError;
-use super::closure::{NR, NZ, Slots};
+use super::error::LoopError;
 use super::estimate::{LoopEstimate, LoopQuality};
+use super::factor::Factor;
 use super::options::RESIDUAL_FLOOR;
-use super::sensor::LoopSensor;
+use super::slots::{Jac, NR, NZ, Slots};
+use super::state::LoopSensor;
 use crate::math::{abs, sqrt};
-
-/// Compressed Jacobian: 18 residuals × at most 18 unknowns.
-pub(super) type Jac = SMatrix<f64, NR, NR>;
-
-// Both variants live on the stack of a no_std controller; boxing is not an option there.
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone, Copy, Debug)]
-pub(super) enum Factor {
-    Square(LU<f64, Const<NR>, Const<NR>>),
-    LeastSquares(Cholesky<f64, Const<NR>>, Jac),
-}
 
 impl<const K: usize> LoopSensor<K> {
     /// Factorises the linearised loop closure: LU of `J` for the square arrangements, Cholesky
@@ -43,38 +33,6 @@ impl<const K: usize> LoopSensor<K> {
         }
     }
 
-    /// `x = −J⁺ rhs` in active (scaled) coordinates.
-    pub(super) fn apply(f: &Factor, rhs: &SVector<f64, NR>) -> Result<SVector<f64, NR>, LoopError> {
-        let x = match f {
-            Factor::Square(lu) => lu.solve(&(-rhs)).ok_or(LoopError::Singular)?,
-            Factor::LeastSquares(chol, j) => chol.solve(&(-(j.transpose() * rhs))),
-        };
-        if x.iter().all(|v| v.is_finite()) {
-            Ok(x)
-        } else {
-            Err(LoopError::Singular)
-        }
-    }
-
-    /// `(JᵀJ)⁻¹ x` with the factor of `J`.
-    pub(super) fn inverse_normal(f: &Factor, x: &SVector<f64, NR>) -> Option<SVector<f64, NR>> {
-        match f {
-            Factor::Square(lu) => {
-                // P J = L U, so Jᵀ y = x is Uᵀ Lᵀ (P y) = x.
-                let mut b = *x;
-                if !lu.u().tr_solve_upper_triangular_mut(&mut b) {
-                    return None;
-                }
-                if !lu.l().tr_solve_lower_triangular_mut(&mut b) {
-                    return None;
-                }
-                lu.p().inv_permute_rows(&mut b);
-                lu.solve(&b)
-            }
-            Factor::LeastSquares(chol, _) => Some(chol.solve(x)),
-        }
-    }
-
     /// Condition estimate `‖J‖_F / σ_min` ([`LoopQuality::condition`]) and the next
     /// inverse-iteration vector; infinity when the solves fail.
     pub(super) fn condition(&self, f: &Factor, j: &Jac) -> (f64, SVector<f64, NR>) {
@@ -90,7 +48,7 @@ impl<const K: usize> LoopSensor<K> {
         };
         let mut lam = 0.0;
         for _ in 0..steps {
-            let Some(y) = Self::inverse_normal(f, &v) else {
+            let Some(y) = f.inverse_normal(&v) else {
                 return (f64::INFINITY, SVector::zeros());
             };
             lam = y.norm();
@@ -165,7 +123,7 @@ impl<const K: usize> LoopSensor<K> {
                     at_floor = true;
                     break 'phases;
                 }
-                let dx = Self::apply(&factor, &r)?;
+                let dx = factor.apply(&r)?;
                 last = self.step(&mut z, &dx);
                 iterations += 1;
                 if self.small_step(&dx) {
@@ -190,7 +148,7 @@ impl<const K: usize> LoopSensor<K> {
         if self.n_active < NR {
             // Gauss–Newton: one step with the Jacobian at the solution, so that Jᵀr = 0 holds
             // for this Jacobian and not the previous cycle's.
-            let dx = Self::apply(&factor, &r)?;
+            let dx = factor.apply(&r)?;
             self.step(&mut z, &dx);
             r = self.residual(&z);
         }
@@ -252,7 +210,7 @@ impl<const K: usize> LoopSensor<K> {
         };
         let du = dir_u(ud);
         let mut zdot = du;
-        let x = Self::apply(&factor, &self.along_inputs(&dr, &du))?;
+        let x = factor.apply(&self.along_inputs(&dr, &du))?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zdot[s] = x[c] * self.scale[s];
@@ -268,7 +226,7 @@ impl<const K: usize> LoopSensor<K> {
         };
         let duu = dir_u(udd);
         let mut zddot = duu;
-        let x = Self::apply(&factor, &(self.along_inputs(&dr, &duu) + second))?;
+        let x = factor.apply(&(self.along_inputs(&dr, &duu) + second))?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zddot[s] = x[c] * self.scale[s];

@@ -1,60 +1,21 @@
-//! The closed-loop virtual sensor: state, self-checks and the cycle.
+//! The closed-loop virtual sensor's public face: construction, options, and the cycle's
+//! contract ([`LoopSensor::estimate`], [`LoopSensor::estimate_or_hold`]); the state is in
+//! `state.rs`, the solvers it dispatches to in `cycle.rs` and `reference.rs`.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 use core::f64::consts::PI;
 
-use nalgebra::{Matrix3, SVector};
+use nalgebra::SVector;
 
-use super::closure::{NR, NZ, Slots, leg_slot};
-use nalgebra::Vector3;
-
-use super::LoopError;
-use super::estimate::{LoopEstimate, LoopQuality, SampleStatus};
+use super::error::LoopError;
+use super::estimate::{LoopEstimate, SampleStatus};
 use super::options::{COAST_SAMPLES, LoopOptions, LoopSolver, MAX_LOOP_ITERATIONS};
-use super::readings::{Arrangement, Channel, JointReadings, Reading};
-use super::reference::Factor;
+use super::readings::{Arrangement, JointReadings};
 use super::shape::LinkShape;
+use super::slots::{NR, NZ, Slots, leg_slot};
+use super::state::LoopSensor;
 use crate::delta::DeltaGeometry;
 use crate::math::abs;
-
-/// The closed-loop virtual sensor (module docs): state (the warm start) plus the model.
-#[derive(Clone, Copy, Debug)]
-pub struct LoopSensor<const K: usize> {
-    pub(super) geometry: DeltaGeometry,
-    pub(super) shape: LinkShape<K>,
-    pub(super) arrangement: Arrangement,
-    pub(super) options: LoopOptions,
-    /// Unknown slots (true) vs measured / fixed (false).
-    pub(super) active: [bool; NZ],
-    /// Slot scales: 1 for angles, `l_T` for lengths.
-    pub(super) scale: Slots,
-    /// Active slots in order, `n_active` of them.
-    pub(super) act: [usize; NR],
-    pub(super) n_active: usize,
-    /// Each arm's own unknowns (indices `k` of its slots `q_na, α, ψ, φ, a₁, a₂`), `n_own` of
-    /// them (3 or 4): the structured solver's per-arm blocks.
-    pub(super) own: [usize; 4],
-    pub(super) n_own: usize,
-    pub(super) rz: [Matrix3<f64>; 3],
-    pub(super) z: Slots,
-    pub(super) warm: bool,
-    /// Factor of the linearised loop closure at the last solution (the next cycle's Newton
-    /// matrix).
-    pub(super) factor: Option<Factor>,
-    /// Last three accepted solutions, newest first, `hist_len` of them consecutive.
-    pub(super) hist: [Slots; 3],
-    /// Their residuals (zero to round-off unless least squares).
-    pub(super) hist_r: [SVector<f64, NR>; 3],
-    /// Residual of the current solution.
-    pub(super) last_r: SVector<f64, NR>,
-    pub(super) hist_len: usize,
-    /// Failed cycles since the last accepted one.
-    pub(super) gap: usize,
-    /// Inverse-iteration vector of the condition estimate (unit 2-norm, or zero: cold).
-    pub(super) cond_v: SVector<f64, NR>,
-    /// Last good estimate, held by [`LoopSensor::estimate_or_hold`].
-    pub(super) last_good: Option<LoopEstimate<K>>,
-}
 
 impl<const K: usize> LoopSensor<K> {
     /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
@@ -230,33 +191,6 @@ impl<const K: usize> LoopSensor<K> {
         self.arrangement.unknowns(K)
     }
 
-    pub(super) fn amplitudes(z: &Slots, i: usize) -> [f64; K] {
-        let mut a = [0.0; K];
-        for k in 0..K {
-            a[k] = z[leg_slot(i, 4 + k)];
-        }
-        a
-    }
-
-    /// Adds the active-coordinate step `dx` (scaled) to `z`; returns its max-norm.
-    pub(super) fn step(&self, z: &mut Slots, dx: &SVector<f64, NR>) -> f64 {
-        let mut m = 0.0f64;
-        for c in 0..self.n_active {
-            let s = self.act[c];
-            z[s] += dx[c] * self.scale[s];
-            m = m.max(abs(dx[c]));
-        }
-        m
-    }
-
-    pub(super) fn check(values: &[f64; 3], argument: &'static str) -> Result<(), LoopError> {
-        if values.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(LoopError::NonFinite { argument })
-        }
-    }
-
     /// Writes the arrangement's inputs (value, rate or acceleration readings) into slots.
     pub(super) fn inputs(
         &self,
@@ -422,144 +356,6 @@ impl<const K: usize> LoopSensor<K> {
     /// [`Self::reset`].
     pub fn last_good(&self) -> Option<&LoopEstimate<K>> {
         self.last_good.as_ref()
-    }
-
-    /// The state and residual the last good cycles predict for this one: quadratic
-    /// extrapolation over uniformly spaced samples, coasting over `gap` failed ones (at most
-    /// [`COAST_SAMPLES`]); `None` with fewer than three consecutive good cycles.
-    pub(super) fn prediction(&self) -> Option<(Slots, SVector<f64, NR>)> {
-        if self.hist_len < 3 || self.gap > COAST_SAMPLES {
-            return None;
-        }
-        let s = (self.gap + 1) as f64;
-        let c = 0.5 * s * (s + 1.0);
-        let (z1, z2, z3) = (&self.hist[0], &self.hist[1], &self.hist[2]);
-        let mut p = [0.0; NZ];
-        for k in 0..NZ {
-            p[k] = z1[k] + s * (z1[k] - z2[k]) + c * (z1[k] - 2.0 * z2[k] + z3[k]);
-        }
-        let (r1, r2, r3) = (&self.hist_r[0], &self.hist_r[1], &self.hist_r[2]);
-        let r = r1 + (r1 - r2) * s + (r1 - r2 * 2.0 + r3) * c;
-        Some((p, r))
-    }
-
-    /// Whether every component of the active step `dx` (scaled) is within the physical
-    /// tolerances (lengths in m, angles in rad).
-    pub(super) fn small_step(&self, dx: &SVector<f64, NR>) -> bool {
-        (0..self.n_active).all(|c| {
-            let s = self.act[c];
-            let is_length = s < 3 || (6..24).contains(&s) && (s - 6) % 6 >= 4;
-            let tol = if is_length {
-                self.options.position_tolerance
-            } else {
-                self.options.angle_tolerance
-            };
-            abs(dx[c] * self.scale[s]) <= tol
-        })
-    }
-
-    /// The inconsistency error for the innovation `r` at state `z`: the measured channel whose
-    /// loop-closure column is most nearly parallel to `r`.
-    pub(super) fn inconsistent(&self, z: &Slots, r: &SVector<f64, NR>) -> LoopError {
-        let (_, d) = self.residual_and_derivatives(z);
-        let rn = r.norm();
-        let (mut best, mut fit) = (None, 0.0f64);
-        for s in 0..NZ {
-            if self.active[s] {
-                continue;
-            }
-            let channel = if s >= 24 {
-                Channel {
-                    reading: Reading::Motor,
-                    link: s - 24,
-                }
-            } else {
-                let (link, k) = ((s - 6) / 6, (s - 6) % 6);
-                let reading = match k {
-                    0 => Reading::Elbow,
-                    3 => Reading::Platform,
-                    4 => Reading::TipSlope,
-                    _ => continue,
-                };
-                Channel { reading, link }
-            };
-            let col = d.column(s);
-            let cn = col.norm();
-            if cn > 0.0 && rn > 0.0 {
-                let cos = abs(col.dot(r)) / (cn * rn);
-                if cos > fit {
-                    fit = cos;
-                    best = Some(channel);
-                }
-            }
-        }
-        let named = fit > 0.9;
-        LoopError::Inconsistent {
-            innovation: r.amax(),
-            channel: if named { best } else { None },
-            fit: if named { fit } else { 0.0 },
-        }
-    }
-
-    /// The estimate of a solved cycle from the state `z` and its rates and accelerations
-    /// (every slot, unscaled). Errors: [`LoopError::NonFinite`] on overflow.
-    pub(super) fn assemble(
-        &self,
-        z: &Slots,
-        zdot: &Slots,
-        zddot: &Slots,
-        iterations: usize,
-        residual: f64,
-        quality: LoopQuality,
-    ) -> Result<LoopEstimate<K>, LoopError> {
-        let finite = z.iter().chain(zdot).chain(zddot).all(|v| v.is_finite());
-        if !finite {
-            return Err(LoopError::NonFinite {
-                argument: "loop closure (overflow)",
-            });
-        }
-        let mut est = LoopEstimate {
-            deflection: [0.0; 3],
-            deflection_rate: [0.0; 3],
-            deflection_acc: [0.0; 3],
-            tip_slope: [0.0; 3],
-            amplitudes: [[0.0; K]; 3],
-            amplitude_rates: [[0.0; K]; 3],
-            amplitude_accs: [[0.0; K]; 3],
-            tcp: Vector3::new(z[0], z[1], z[2]),
-            tcp_rate: Vector3::new(zdot[0], zdot[1], zdot[2]),
-            tcp_acc: Vector3::new(zddot[0], zddot[1], zddot[2]),
-            platform_rotation: Vector3::new(z[3], z[4], z[5]),
-            joints: [[0.0; 4]; 3],
-            iterations,
-            residual,
-            quality,
-        };
-        let mut all_finite = true;
-        for i in 0..3 {
-            let a = Self::amplitudes(z, i);
-            let (ad, add) = (Self::amplitudes(zdot, i), Self::amplitudes(zddot, i));
-            let k = self.shape.tip_deflection_kinematics(&a, &ad, &add);
-            all_finite &= k.iter().all(|v| v.is_finite());
-            est.amplitude_rates[i] = ad;
-            est.amplitude_accs[i] = add;
-            est.deflection[i] = k[0];
-            est.deflection_rate[i] = k[1];
-            est.deflection_acc[i] = k[2];
-            est.tip_slope[i] = self.shape.tip(&a).slope;
-            est.amplitudes[i] = a;
-            for m in 0..4 {
-                est.joints[i][m] = z[leg_slot(i, m)];
-            }
-        }
-        // The tip kinematics multiply rates and accelerations: inputs near the f64 range (e.g.
-        // motor accelerations of 1e308 rad/s²) overflow there although the state stayed finite.
-        if !(all_finite && est.tip_slope.iter().all(|v| v.is_finite())) {
-            return Err(LoopError::NonFinite {
-                argument: "tip deflection kinematics (overflow: rates or accelerations too large)",
-            });
-        }
-        Ok(est)
     }
 }
 

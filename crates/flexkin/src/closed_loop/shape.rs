@@ -5,7 +5,7 @@
 
 use core::f64::consts::PI;
 
-use super::LoopError;
+use super::error::LoopError;
 use crate::math::{abs, kernel_sin_cos, sin_cos, sin_cos_fast};
 
 /// Gauss–Legendre points per link for the tip integrals `X = ∫cos θ dx`, `Z = ∫sin θ dx`.

@@ -16,8 +16,8 @@
 
 use nalgebra::SVector;
 
-use super::closure::NR;
 use super::linearize::ArmJacobian;
+use super::slots::NR;
 use crate::math::sqrt;
 
 /// One arm's QR: Householder vectors (rows `k..6` of `v[k]`) and factors, column-major.
