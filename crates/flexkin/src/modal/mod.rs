@@ -49,17 +49,20 @@
 //! pinned-free at n = 10 000, measured) and its frequencies carry no factor round-off.
 
 mod band;
+mod banded;
 mod dense;
 mod error;
+mod krylov;
 mod lanczos;
 mod model;
 mod nested;
 mod prepare;
 mod rayleigh_ritz;
+mod sym_eig;
 #[cfg(test)]
 mod tests;
 
+pub use banded::solve_banded;
 pub use dense::solve_dense;
 pub use error::ModalError;
-pub use lanczos::solve_banded;
 pub use model::{ModalModel, ReferenceLine};

@@ -30,7 +30,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use super::ModalError;
-use super::lanczos::solve_banded;
+use super::lanczos::solve_single_mesh;
 use super::prepare::{Prepared, base_shift, fix_sign, positive, prepare_with};
 use super::rayleigh_ritz::ritz_coefficients;
 use crate::fem::{Boundary, Element, Link, NodeExtras, hermite_shape};
@@ -69,7 +69,7 @@ pub(super) fn solve(link: &Link, k: usize) -> Result<Option<Vec<Mode>>, ModalErr
     let Some((coarse, nodes)) = coarse_link(link) else {
         return Ok(None);
     };
-    let Ok(cm) = solve_banded(&coarse, b) else {
+    let Ok(cm) = solve_single_mesh(&coarse, b) else {
         return Ok(None);
     };
     if cm.n_modes() < b {
@@ -579,6 +579,7 @@ fn finish<const B: usize>(
 mod tests {
     use super::*;
     use crate::modal::prepare::prepare;
+    use crate::modal::solve_banded;
     use crate::modal::tests::featured_link;
 
     /// The coarse link is the Galerkin projection of the fine one (module docs): every coarse

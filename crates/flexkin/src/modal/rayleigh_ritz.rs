@@ -3,8 +3,8 @@
 //! element-deformation form.
 
 use super::ModalError;
-use super::dense::sym_eig;
 use super::prepare::{Prepared, dot, positive};
+use super::sym_eig::sym_eig;
 use crate::fem::Link;
 use std::vec::Vec;
 

@@ -1,6 +1,7 @@
 //! Unit tests of the solvers' internal kernels (equalities between fast and plain forms).
 
 use super::band::*;
+use super::krylov::*;
 use super::lanczos::*;
 use super::nested;
 use super::prepare::*;
