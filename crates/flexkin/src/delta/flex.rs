@@ -9,8 +9,10 @@ use nalgebra::Vector3;
 
 use crate::math::{acos, atan2, sin_cos, sqrt};
 
+use super::error::DeltaError;
+use super::geometry::{DeltaGeometry, IkBranch};
 use super::geometry::{check_finite, measure, wrap};
-use super::*;
+use super::pose::DeltaPose;
 
 impl DeltaGeometry {
     /// Flexible forward kinematics, closed form of eq. 42: motor angles `q` (rad) and tip

@@ -9,8 +9,10 @@ use nalgebra::Vector3;
 
 use crate::math::{abs, sin_cos};
 
+use super::error::DeltaError;
+use super::geometry::DeltaGeometry;
 use super::geometry::{check_finite, wrap};
-use super::*;
+use super::pose::PassiveAngles;
 
 impl DeltaGeometry {
     /// Flexible forward kinematics by Newton's method on the nine loop-closure equations eq. 41,

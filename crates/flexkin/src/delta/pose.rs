@@ -7,8 +7,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::error::DeltaError;
+use super::geometry::DeltaGeometry;
 use super::geometry::{check_finite, measure};
-use super::*;
 
 /// Passive joint angles of one arm (rad): `q_na` about the elbow axis (link frame y), `α` about
 /// the link frame z (eq. 34).

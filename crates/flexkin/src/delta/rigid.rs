@@ -8,8 +8,10 @@ use nalgebra::Vector3;
 
 use crate::math::{abs, asin, atan2, sqrt};
 
+use super::error::DeltaError;
+use super::geometry::{DeltaGeometry, IkBranch, LOOP_CLOSURE_TOLERANCE};
 use super::geometry::{check_finite, wrap};
-use super::*;
+use super::pose::{LinkChords, PassiveAngles};
 
 impl DeltaGeometry {
     /// Rigid forward kinematics: TCP `p` (m, world) for motor angles `q` (rad). The lower of the

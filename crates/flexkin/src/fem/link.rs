@@ -3,8 +3,11 @@
 
 use std::vec::Vec;
 
+use super::band::{HALF_BANDWIDTH, SymBand};
+use super::boundary::Boundary;
+use super::element::{Section, element_mass, element_stiffness, hermite_shape};
+use super::error::FemError;
 use super::error::{check_element_count, non_negative, positive};
-use super::*;
 
 /// One beam element of a link.
 #[derive(Clone, Copy, Debug, PartialEq)]
