@@ -228,7 +228,7 @@ pub fn motor_angles(rec: &Record) -> Result<[Vec<f64>; 3], StudyError> {
 
 /// The core crate's kinematics for the simulator's geometry (lower-arm length from the link).
 pub fn kinematics_for(
-    geometry: &flexkin_sim::DeltaGeometry,
+    geometry: &flexkin_sim::DeltaSpec,
     link: &LinkSpec,
 ) -> Result<Kinematics, StudyError> {
     let tau = std::f64::consts::TAU;

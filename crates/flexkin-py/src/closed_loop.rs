@@ -102,7 +102,7 @@ enum Inner {
 /// serialises their calls (each waits for the lock with the GIL released) instead of failing
 /// with pyo3's "Already borrowed".
 #[pyclass(module = "flexkin", name = "LoopSensor", frozen)]
-pub struct LoopSensor {
+pub struct PyLoopSensor {
     inner: std::sync::Mutex<Inner>,
     /// Of `inner`, fixed at construction (read without the lock).
     k: usize,
@@ -343,7 +343,7 @@ fn parse_on_failure(v: &str) -> PyResult<bool> {
     }
 }
 
-impl LoopSensor {
+impl PyLoopSensor {
     /// The core sensor, waiting with the GIL released while another thread uses it (a thread
     /// blocked on the mutex while holding the GIL would deadlock with one that needs the GIL back
     /// to finish its call).
@@ -443,7 +443,7 @@ impl LoopSensor {
 }
 
 #[pymethods]
-impl LoopSensor {
+impl PyLoopSensor {
     /// A sensor for an arrangement and number of modes; see the stub.
     #[new]
     #[pyo3(signature = (arrangement, modes = 1, delta = None, *, link = None, max_iterations = None, position_tolerance = None, angle_tolerance = None, condition_limit = None, innovation_tolerance = None, jump_tolerance = None))]

@@ -26,7 +26,7 @@ fn enc_err(context: &str, e: &EncoderError) -> PyErr {
 
 /// An incremental encoder (see the stub).
 #[pyclass(module = "flexkin", name = "Encoder", frozen)]
-pub struct Encoder {
+pub struct PyEncoder {
     enc: CoreEncoder,
     noise_counts: f64,
     seed: u64,
@@ -47,7 +47,7 @@ fn series_shape(shape: &[usize], what: &str, name: &str) -> PyResult<(usize, usi
 }
 
 #[pymethods]
-impl Encoder {
+impl PyEncoder {
     #[new]
     #[pyo3(signature = (counts_per_rev, sample_rate, noise_counts = 0.0, seed = 0))]
     fn new(
@@ -190,7 +190,7 @@ fn int_counts<'py>(obj: &Bound<'py, PyAny>) -> PyResult<numpy::PyReadonlyArrayDy
 
 /// A Savitzky–Golay differentiator (see the stub).
 #[pyclass(module = "flexkin", name = "Differentiator", frozen)]
-pub struct Differentiator {
+pub struct PyDifferentiator {
     sg: SavitzkyGolayRuntime,
 }
 
@@ -200,7 +200,7 @@ fn build_sg(
     sample_rate: f64,
     order: usize,
     lag: Option<usize>,
-) -> PyResult<Differentiator> {
+) -> PyResult<PyDifferentiator> {
     let lag = lag.unwrap_or(window.saturating_sub(1) / 2);
     let sg =
         SavitzkyGolayRuntime::new(window, quantum, sample_rate, order, lag).map_err(
@@ -212,11 +212,11 @@ fn build_sg(
                 e => enc_err("Differentiator", &e),
             },
         )?;
-    Ok(Differentiator { sg })
+    Ok(PyDifferentiator { sg })
 }
 
 #[pymethods]
-impl Differentiator {
+impl PyDifferentiator {
     #[new]
     #[pyo3(signature = (quantum, sample_rate, window = 9, order = 4, lag = None))]
     fn new(
@@ -233,7 +233,7 @@ impl Differentiator {
     #[staticmethod]
     #[pyo3(signature = (encoder, window = 9, order = 4, lag = None))]
     fn for_encoder(
-        encoder: &Encoder,
+        encoder: &PyEncoder,
         #[pyo3(from_py_with = crate::arrays::uint)] window: usize,
         #[pyo3(from_py_with = crate::arrays::uint)] order: usize,
         #[pyo3(from_py_with = crate::arrays::opt_uint)] lag: Option<usize>,
@@ -549,7 +549,7 @@ impl ModalObserver {
     #[pyo3(signature = (encoder, frequencies_hz, *, accel_noise, damping = None))]
     fn for_encoder(
         py: Python<'_>,
-        encoder: &Encoder,
+        encoder: &PyEncoder,
         #[pyo3(from_py_with = crate::arrays::float_vec)] frequencies_hz: Vec<f64>,
         accel_noise: &Bound<'_, PyAny>,
         damping: Option<&Bound<'_, PyAny>>,
@@ -674,7 +674,7 @@ pub fn required_resolution<'py>(
     #[pyo3(from_py_with = crate::arrays::string)] criterion: String,
 ) -> PyResult<Bound<'py, PyDict>> {
     let c = parse_criterion(&criterion)?;
-    let noise = if let Ok(d) = differentiator.cast::<Differentiator>() {
+    let noise = if let Ok(d) = differentiator.cast::<PyDifferentiator>() {
         d.get().sg.noise_gains(c)
     } else if let Ok(o) = differentiator.cast::<ModalObserver>() {
         kf_each!(&o.get().kf, k => k.noise_gains(c))

@@ -22,9 +22,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<delta::Delta>()?;
     m.add_class::<link::LinkModel>()?;
     m.add_class::<sensor::VirtualSensor>()?;
-    m.add_class::<closed_loop::LoopSensor>()?;
-    m.add_class::<encoder::Encoder>()?;
-    m.add_class::<encoder::Differentiator>()?;
+    m.add_class::<closed_loop::PyLoopSensor>()?;
+    m.add_class::<encoder::PyEncoder>()?;
+    m.add_class::<encoder::PyDifferentiator>()?;
     m.add_class::<encoder::ModalObserver>()?;
     m.add_function(wrap_pyfunction!(encoder::required_resolution, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_preset_json, m)?)?;

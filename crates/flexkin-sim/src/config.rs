@@ -318,7 +318,7 @@ impl MotorProfile {
 /// Geometry and rigid-body inertia of the Delta (docs/design.md §3, paper Table 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct DeltaGeometry {
+pub struct DeltaSpec {
     /// `|a_i|`: base radius in m (motor axis distance from the base centre).
     pub base_radius: f64,
     /// `L_i`: upper arm length in m.
@@ -341,11 +341,11 @@ pub struct DeltaGeometry {
     pub joint_cross_inertia: f64,
 }
 
-impl Default for DeltaGeometry {
+impl Default for DeltaSpec {
     /// Omron Mini Delta (paper Table 1); joint crosses of 1 g, 1e-6 kg m² (smaller cross inertias
     /// add a fast spurious mode that does not converge in dt).
     fn default() -> Self {
-        DeltaGeometry {
+        DeltaSpec {
             base_radius: 0.100,
             upper_arm_length: 0.150,
             platform_radius: 0.040,
@@ -363,7 +363,7 @@ impl Default for DeltaGeometry {
 // geometry only; the validation below needs the kinematics for reachability).
 impl DeltaKinematics {
     /// The rigid kinematics of the config geometry `g` with the lower link length `l_T` in m.
-    pub fn new(g: &DeltaGeometry, lower_arm_length: f64) -> Self {
+    pub fn new(g: &DeltaSpec, lower_arm_length: f64) -> Self {
         DeltaKinematics {
             base_radius: g.base_radius,
             upper_arm_length: g.upper_arm_length,
@@ -382,7 +382,7 @@ impl DeltaKinematics {
 #[serde(default, deny_unknown_fields)]
 pub struct DeltaConfig {
     /// Geometry and rigid-body inertias.
-    pub geometry: DeltaGeometry,
+    pub geometry: DeltaSpec,
     /// The equivalent lower link (same for all three arms).
     pub link: LinkSpec,
     /// Prescribed motor angles, one per arm.
@@ -452,7 +452,7 @@ pub fn paper_motors() -> [MotorProfile; 3] {
 impl Default for DeltaConfig {
     fn default() -> Self {
         DeltaConfig {
-            geometry: DeltaGeometry::default(),
+            geometry: DeltaSpec::default(),
             link: LinkSpec::default(),
             motors: paper_motors(),
             segments: 12,

@@ -39,8 +39,8 @@ mod single;
 pub mod validation;
 
 pub use config::{
-    CantileverConfig, Config, DeltaBackend, DeltaConfig, DeltaGeometry, HubConfig, HubDrive,
-    LinkSpec, MotorProfile, Numerics,
+    CantileverConfig, Config, DeltaBackend, DeltaConfig, DeltaSpec, HubConfig, HubDrive, LinkSpec,
+    MotorProfile, Numerics,
 };
 pub use energy::GRAVITY;
 pub use error::SimError;
