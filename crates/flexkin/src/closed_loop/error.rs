@@ -35,7 +35,7 @@ pub enum LoopError {
     },
     /// Newton's method did not converge, the refreshed (full Newton) phase included (reading
     /// inconsistent with the model, or a jump larger than the warm start can follow;
-    /// [`LoopSensor::reset`] restarts from the rigid pose).
+    /// [`LoopSensor::reset`](crate::closed_loop::LoopSensor::reset) restarts from the rigid pose).
     NotConverged {
         /// Iterations taken (both phases).
         iterations: usize,
@@ -44,7 +44,7 @@ pub enum LoopError {
     },
     /// The readings do not fit the state the last three cycles predict: the loop residual at the
     /// predicted state with the new readings (the *innovation*, scaled max-norm: position gap /
-    /// `l_T`, orientation in rad) exceeds [`LoopOptions::innovation_tolerance`] — an encoder
+    /// `l_T`, orientation in rad) exceeds [`LoopOptions::innovation_tolerance`](crate::closed_loop::LoopOptions::innovation_tolerance) — an encoder
     /// fault (stuck channel, count jump, stale or garbage value) or a motion the model cannot
     /// follow. `channel` is the measured channel whose loop-closure column best explains the
     /// innovation (its direction cosine with the innovation, 1 = fully explained), when one does.
@@ -57,7 +57,7 @@ pub enum LoopError {
         fit: f64,
     },
     /// The Newton solution is further from the predicted state than
-    /// [`LoopOptions::jump_tolerance`] while the readings fit the prediction: the iteration
+    /// [`LoopOptions::jump_tolerance`](crate::closed_loop::LoopOptions::jump_tolerance) while the readings fit the prediction: the iteration
     /// jumped to another solution branch of the loop closure. The solution is not passed on.
     BranchJump {
         /// Scaled max-norm distance between the solution and the prediction.

@@ -24,23 +24,23 @@ pub struct LoopQuality {
     pub condition: f64,
     /// Innovation (residual at the predicted state with the new readings, scaled max-norm), or
     /// `None` without a prediction (fewer than three consecutive good cycles, or a coast longer
-    /// than [`COAST_SAMPLES`]).
+    /// than [`COAST_SAMPLES`](crate::closed_loop::COAST_SAMPLES)).
     pub innovation: Option<f64>,
     /// Scaled max-norm distance of the solution from the prediction, or `None` without one.
     pub prediction_distance: Option<f64>,
 }
 
-/// The per-sample status of [`LoopSensor::estimate_or_hold`].
+/// The per-sample status of [`LoopSensor::estimate_or_hold`](crate::closed_loop::LoopSensor::estimate_or_hold).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum SampleStatus {
     /// Solved, checked against the prediction, well conditioned.
     Ok,
     /// Solved and well conditioned, but without a prediction to check it against (the first
-    /// cycles of a run, or re-acquisition after more than [`COAST_SAMPLES`] failed ones).
+    /// cycles of a run, or re-acquisition after more than [`COAST_SAMPLES`](crate::closed_loop::COAST_SAMPLES) failed ones).
     Unchecked,
     /// Solved, but the loop Jacobian's condition estimate exceeds
-    /// [`LoopOptions::condition_limit`]: the estimate may be poorly determined.
+    /// [`LoopOptions::condition_limit`](crate::closed_loop::LoopOptions::condition_limit): the estimate may be poorly determined.
     IllConditioned,
     /// The cycle failed with this error; the estimate returned is the last good one.
     Held(LoopError),
@@ -59,7 +59,7 @@ impl SampleStatus {
     }
 }
 
-/// What one cycle of [`LoopSensor`] estimates.
+/// What one cycle of [`LoopSensor`](crate::closed_loop::LoopSensor) estimates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopEstimate<const K: usize> {
     /// Tip deflection δ_i (m), root-tangent frame `+z`.

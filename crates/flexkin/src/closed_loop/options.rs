@@ -12,14 +12,14 @@
 pub const RESIDUAL_FLOOR: f64 = 512.0 * f64::EPSILON;
 
 /// Samples a prediction may coast over failed cycles before the sensor re-acquires without
-/// one ([`SampleStatus::Unchecked`]).
+/// one ([`SampleStatus::Unchecked`](crate::closed_loop::SampleStatus::Unchecked)).
 pub const COAST_SAMPLES: usize = 4;
 
 /// Largest [`LoopOptions::max_iterations`] accepted: 1000 (the warm-started Newton iteration
 /// converges in 1–3 per phase, a cold start in under 10; more only burns time on an inconsistent reading).
 pub const MAX_LOOP_ITERATIONS: usize = 1000;
 
-/// Newton options and the thresholds of the self-checks of [`LoopSensor`].
+/// Newton options and the thresholds of the self-checks of [`LoopSensor`](crate::closed_loop::LoopSensor).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct LoopOptions {
@@ -32,14 +32,14 @@ pub struct LoopOptions {
     /// ... and every angle step (passive angles, platform rotation) at or below this, rad
     /// (or the residual is at [`RESIDUAL_FLOOR`]).
     pub angle_tolerance: f64,
-    /// A cycle whose loop-Jacobian condition estimate ([`LoopQuality::condition`]) exceeds this
-    /// is flagged [`SampleStatus::IllConditioned`] (dimensionless, scaled variables).
+    /// A cycle whose loop-Jacobian condition estimate ([`LoopQuality::condition`](crate::closed_loop::LoopQuality::condition)) exceeds this
+    /// is flagged [`SampleStatus::IllConditioned`](crate::closed_loop::SampleStatus::IllConditioned) (dimensionless, scaled variables).
     pub condition_limit: f64,
     /// Innovation above which the readings are refused as inconsistent
-    /// ([`LoopError::Inconsistent`]), scaled max-norm; `f64::INFINITY` turns the check off.
+    /// ([`LoopError::Inconsistent`](crate::closed_loop::LoopError::Inconsistent)), scaled max-norm; `f64::INFINITY` turns the check off.
     pub innovation_tolerance: f64,
     /// Distance of the solution from the prediction above which it is refused as a branch jump
-    /// ([`LoopError::BranchJump`]), scaled max-norm; `f64::INFINITY` turns the check off.
+    /// ([`LoopError::BranchJump`](crate::closed_loop::LoopError::BranchJump)), scaled max-norm; `f64::INFINITY` turns the check off.
     pub jump_tolerance: f64,
     /// How each cycle solves the loop closure (both reach the same solution to within the
     /// tolerances above).

@@ -255,7 +255,7 @@ impl<const K: usize> LoopSensor<K> {
     /// (residual there with the new readings, minus the residual the history predicts — zero
     /// for the square arrangements) must stay within [`LoopOptions::innovation_tolerance`], the
     /// warm-started iteration falls back to full Newton before giving up, a residual at
-    /// [`RESIDUAL_FLOOR`] is accepted, and the solution must stay within
+    /// [`RESIDUAL_FLOOR`](crate::closed_loop::RESIDUAL_FLOOR) is accepted, and the solution must stay within
     /// [`LoopOptions::jump_tolerance`] of the prediction. [`LoopEstimate::quality`] records how.
     ///
     /// Errors: [`LoopError::NonFinite`] for a used input that is NaN/inf,

@@ -13,7 +13,7 @@ pub enum DeltaError {
         /// Its value (for β, the offending angle).
         value: f64,
     },
-    /// A solver option is out of range (e.g. more than [`MAX_NEWTON_ITERATIONS`] iterations).
+    /// A solver option is out of range (e.g. more than [`MAX_NEWTON_ITERATIONS`](crate::delta::MAX_NEWTON_ITERATIONS) iterations).
     InvalidOption {
         /// Which option, with its range.
         parameter: &'static str,
@@ -35,7 +35,7 @@ pub enum DeltaError {
     /// assembly exists for).
     NoIntersection,
     /// The configuration is singular within the tolerance: `measure` (dimensionless, see
-    /// [`Singularity`]) is below `tolerance`.
+    /// [`Singularity`](crate::delta::Singularity)) is below `tolerance`.
     Singular {
         /// The dimensionless singularity measure found.
         measure: f64,

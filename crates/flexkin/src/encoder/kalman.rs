@@ -395,7 +395,7 @@ impl<const S: usize> ModalKalman<S> {
     }
 
     /// [`Self::noise_gain`] of the total angle, rate and acceleration, for
-    /// [`required_resolution`]. `position` is the filtered angle's gain.
+    /// [`required_resolution`](crate::encoder::required_resolution). `position` is the filtered angle's gain.
     pub fn noise_gains(&self, criterion: NoiseCriterion) -> NoiseGains {
         let g = |d| {
             self.noise_gain(KalmanOutput::Total(d), criterion)

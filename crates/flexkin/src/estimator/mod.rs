@@ -15,7 +15,7 @@
 //!
 //! The crate is split the way a controller uses it:
 //! - **offline** (`std` feature, `design.rs`): [`design_gains`] builds `G` from a
-//!   [`ModalModel`] and refuses sensor sets that cannot see a retained
+//!   [`ModalModel`](crate::modal::ModalModel) and refuses sensor sets that cannot see a retained
 //!   mode or are ill-conditioned ([`GainError`]);
 //! - **online** (`no_std`, no allocation, `online.rs`): [`Estimator`] holds `G` in fixed-size arrays (const
 //!   generics) and maps a [`Sample`] to an [`Estimate`]; [`TipSensor`] is the paper's one-gain

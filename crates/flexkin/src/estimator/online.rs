@@ -201,7 +201,7 @@ pub struct Estimator<const D: usize, const K: usize> {
 
 impl<const D: usize, const K: usize> Estimator<D, K> {
     /// An estimator from stored gains `G[dof][measurement]` (e.g. printed by
-    /// [`GainMatrix::to_estimator`] on a host). Errors if `D` is odd or < 4, `K` is 0, or a gain is
+    /// [`GainMatrix::to_estimator`](crate::estimator::GainMatrix::to_estimator) on a host). Errors if `D` is odd or < 4, `K` is 0, or a gain is
     /// not finite. The initial estimate is all zeros.
     pub fn new(gains: [[f64; K]; D]) -> Result<Self, EstimatorError> {
         if D < 4 || !D.is_multiple_of(2) || K == 0 {

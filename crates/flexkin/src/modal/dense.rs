@@ -11,7 +11,7 @@ use std::vec::Vec;
 
 /// All modes (or the first `n_modes`) of `link` by the dense reduction described in the module
 /// docs. Frequencies ascending in rad/s, shapes mass-normalised over all nodal DOFs (constrained
-/// DOFs 0), rigid-body modes with ω = 0 exactly. `O(n³)`; prefer [`solve_banded`] for a few
+/// DOFs 0), rigid-body modes with ω = 0 exactly. `O(n³)`; prefer [`solve_banded`](crate::modal::solve_banded) for a few
 /// modes of a fine mesh.
 ///
 /// Accuracy: mode `r` is resolved to about `ε ω_r²/ω_1²` relative (the inverted spectrum is exact

@@ -1,5 +1,5 @@
 //! Modal analysis of a link: the generalised symmetric-definite eigenproblem `K X = ω² M X`
-//! (paper eq. 24–31, 39) on the free DOFs of a [`Link`], returned as a [`ModalModel`].
+//! (paper eq. 24–31, 39) on the free DOFs of a [`Link`](crate::fem::Link), returned as a [`ModalModel`].
 //!
 //! Two solvers, one method of reduction (docs/design.md §2):
 //!
@@ -23,7 +23,7 @@
 //!   Sturm (inertia) check that
 //!   no mode below the k-th was missed (a single Lanczos vector cannot see a repeated eigenvalue,
 //!   e.g. the two rigid modes of a free-free link; the block size grows if one was), and a final
-//!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements ([`nested`]) it starts from the modes of
+//!   Rayleigh–Ritz step on `(K, M)`. Above 2000 elements (`nested.rs`) it starts from the modes of
 //!   a mesh about 250 elements coarse on a subset of the nodes — the Galerkin projection of the
 //!   fine model, so its prolonged modes are already within its discretisation error — and needs
 //!   one step of blocked subspace iteration (one preconditioned CG step per vector) and a
@@ -32,13 +32,13 @@
 //!   *refined* solves after fine-mesh Lanczos (below).
 //!
 //! In both, ω² of each returned mode is the Rayleigh quotient of its shape with the strain energy
-//! evaluated from element deformations ([`Link::energy_form`]), which keeps the low frequencies
+//! evaluated from element deformations ([`Link::energy_form`](crate::fem::Link::energy_form)), which keeps the low frequencies
 //! exact on fine meshes where `xᵀ K x` through the assembled `K` loses digits to cancellation.
 //!
 //! Round-off on fine meshes. The assembled `K` has entries ~`EI/l³` while a smooth mode's energy
 //! is ~`EI/L³`: the factor of `K + σM` injects rough components of relative size ~ε n³ into each
 //! solve, which shift ω₁ by ~ε² n⁷ (3.8e-7 at n = 10 000). The refined solves remove them:
-//! conjugate gradients on `K + σM` with `K` in its deformation form ([`Link::apply_stiffness`]),
+//! conjugate gradients on `K + σM` with `K` in its deformation form ([`Link::apply_stiffness`](crate::fem::Link::apply_stiffness)),
 //! preconditioned by the banded factor (ω₁ to ~1e-15 at n = 10 000 after two iterations). Near a
 //! *free end* the pivots are σ·(segment mass) computed as differences of
 //! `EI/l³`-sized numbers; σ is raised tenfold until the factor is positive definite, and on the
