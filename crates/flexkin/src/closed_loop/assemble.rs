@@ -1,6 +1,6 @@
 //! A solved cycle's outcome: the estimate assembled from the state and its rates, or the
 //! inconsistency error naming the measured channel the innovation points at.
-#![allow(clippy::needless_range_loop)]
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use nalgebra::{SVector, Vector3};
 
@@ -12,6 +12,61 @@ use super::state::LoopSensor;
 use crate::math::abs;
 
 impl<const K: usize> LoopSensor<K> {
+    /// The distance (max-norm, scaled) of the solution `z` from the prediction, if there was one;
+    /// [`LoopError::BranchJump`] beyond [`LoopOptions::jump_tolerance`](super::LoopOptions::jump_tolerance).
+    pub(super) fn jump_check(
+        &self,
+        z: &Slots,
+        pred: Option<&(Slots, SVector<f64, NR>)>,
+    ) -> Result<Option<f64>, LoopError> {
+        let distance = pred.map(|(p, _)| {
+            let mut m = 0.0f64;
+            for c in 0..self.n_active {
+                let s = self.act[c];
+                m = m.max(abs(z[s] - p[s]) / self.scale[s]);
+            }
+            m
+        });
+        if let Some(d) = distance
+            && !(d <= self.options.jump_tolerance)
+        {
+            return Err(LoopError::BranchJump { distance: d });
+        }
+        Ok(distance)
+    }
+
+    /// The self-check record of a solved cycle with final residual `r` (scaled): its position
+    /// rows in m, its orientation rows in rad.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn quality(
+        &self,
+        r: &SVector<f64, NR>,
+        iterations: usize,
+        refreshes: usize,
+        at_residual_floor: bool,
+        condition: f64,
+        innovation: Option<f64>,
+        prediction_distance: Option<f64>,
+    ) -> LoopQuality {
+        let (mut res_pos, mut res_ang) = (0.0f64, 0.0f64);
+        for i in 0..3 {
+            for k in 0..3 {
+                res_pos = res_pos.max(abs(r[6 * i + k]));
+                res_ang = res_ang.max(abs(r[6 * i + 3 + k]));
+            }
+        }
+        LoopQuality {
+            iterations,
+            refreshes,
+            at_residual_floor,
+            residual_position: res_pos * self.geometry.lower_arm(),
+            residual_angle: res_ang,
+            condition,
+            innovation,
+            prediction_distance,
+        }
+    }
+
     /// The inconsistency error for the innovation `r` at state `z`: the measured channel whose
     /// loop-closure column is most nearly parallel to `r`.
     pub(super) fn inconsistent(&self, z: &Slots, r: &SVector<f64, NR>) -> LoopError {

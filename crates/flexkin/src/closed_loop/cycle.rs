@@ -14,7 +14,7 @@
 use nalgebra::SVector;
 
 use super::error::LoopError;
-use super::estimate::{LoopEstimate, LoopQuality};
+use super::estimate::LoopEstimate;
 use super::linearize::ArmJacobian;
 use super::options::RESIDUAL_FLOOR;
 use super::slots::{NR, NZ, Slots};
@@ -191,37 +191,17 @@ impl<const K: usize> LoopSensor<K> {
             r = self.linearize(&z, None);
         }
         let residual = r.amax();
-        let prediction_distance = pred.as_ref().map(|(p, _)| {
-            let mut m = 0.0f64;
-            for c in 0..self.n_active {
-                let s = self.act[c];
-                m = m.max(abs(z[s] - p[s]) / self.scale[s]);
-            }
-            m
-        });
-        if let Some(d) = prediction_distance
-            && !(d <= self.options.jump_tolerance)
-        {
-            return Err(LoopError::BranchJump { distance: d });
-        }
+        let prediction_distance = self.jump_check(&z, pred.as_ref())?;
         let (condition, cond_v) = self.condition_structured(&factor);
-        let (mut res_pos, mut res_ang) = (0.0f64, 0.0f64);
-        for i in 0..3 {
-            for k in 0..3 {
-                res_pos = res_pos.max(abs(r[6 * i + k]));
-                res_ang = res_ang.max(abs(r[6 * i + 3 + k]));
-            }
-        }
-        let quality = LoopQuality {
+        let quality = self.quality(
+            &r,
             iterations,
             refreshes,
-            at_residual_floor: at_floor,
-            residual_position: res_pos * self.geometry.lower_arm(),
-            residual_angle: res_ang,
+            at_floor,
             condition,
             innovation,
             prediction_distance,
-        };
+        );
         // Rates: J ż = −R_u u̇; accelerations: J z̈ = −(R_u ü + D²R[(ż, u̇)]).
         let mut zdot = [0.0; NZ];
         let mut zddot = [0.0; NZ];
