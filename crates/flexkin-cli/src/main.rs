@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 mod modal_cmd;
 mod reproduce_cmd;
+mod robot_cmd;
 mod simulate_cmd;
 
 /// Kinematic virtual sensor for flexible links of parallel robots (Bengoa et al. 2017).
@@ -23,6 +24,8 @@ enum Command {
     /// Reproduce the paper's validation end to end against the reference simulator, plus the
     /// boundary-condition, hub, encoder and sweep studies; writes DIR/summary.json and more.
     Reproduce(reproduce_cmd::ReproduceArgs),
+    /// A robot file (robot.toml): `check` validates it and prints the derived model.
+    Robot(robot_cmd::RobotArgs),
 }
 
 fn main() -> ExitCode {
@@ -33,6 +36,9 @@ fn main() -> ExitCode {
             .map(|msg| println!("{msg}"))
             .map_err(|e| e.to_string()),
         Command::Reproduce(args) => reproduce_cmd::run(args),
+        Command::Robot(args) => robot_cmd::run(args)
+            .map(|msg| print!("{msg}"))
+            .map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

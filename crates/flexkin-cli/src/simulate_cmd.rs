@@ -1,24 +1,32 @@
-//! `flexkin simulate`: run the reference simulator from a TOML/JSON config file or the paper
-//! preset and write `DIR/<stem>.csv` (columns with a header) and `DIR/<stem>.json` (every
+//! `flexkin simulate`: run the reference simulator from a TOML/JSON config file, the paper
+//! preset, or a robot file (`--robot`: its geometry, link, masses and sample rate, with the run
+//! settings of `--config` or the paper preset's) and write `DIR/<stem>.csv` (columns with a header) and `DIR/<stem>.json` (every
 //! setting, derived quantities, each column's unit and description), both atomically.
 
 use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::Args;
-use flexkin_sim::{Config, Progress, SimError};
+use flexkin_robot::Robot;
+use flexkin_sim::{Config, Progress};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `flexkin simulate`.
 #[derive(Debug, Args)]
-#[command(group(clap::ArgGroup::new("source").required(true).args(["config", "paper"])))]
+#[command(group(clap::ArgGroup::new("source").required(true).multiple(true).args(["config", "paper", "robot"])))]
 pub struct SimulateArgs {
     /// Config file (TOML, or JSON when the name ends in .json); unknown keys are rejected.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// The paper preset: the Delta under eq. 40 (0.5 sin(2π f t), f = 3, 2.25, 3.6 Hz), 0–5 s.
-    #[arg(long)]
+    /// With --robot: that excitation and the preset's numerics on the robot file's robot.
+    #[arg(long, conflicts_with = "config")]
     pub paper: bool,
+    /// Robot file (robot.toml): the Delta's geometry, link, masses and sample rate come from it;
+    /// --config (a delta run config without geometry, link or sample_rate) or the paper preset
+    /// gives the motors, duration and numerics.
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -34,12 +42,14 @@ pub struct SimulateArgs {
 }
 
 /// Runs the command; returns a message for the user on success.
-pub fn run(args: &SimulateArgs) -> Result<String, SimError> {
+pub fn run(args: &SimulateArgs) -> Result<String, Box<dyn std::error::Error>> {
     // Before the run: a stem that would escape `--out` (or is empty) fails now, not after it.
     flexkin_sim::output::check_stem(&args.stem)?;
-    let mut config = match (&args.config, args.paper) {
-        (Some(path), _) => Config::from_path(path)?,
-        (None, _) => Config::paper(),
+    let mut config = match (&args.robot, &args.config) {
+        (Some(robot), Some(path)) => Robot::from_path(robot)?.run_from_path(path)?,
+        (Some(robot), None) => Robot::from_path(robot)?.paper_run()?,
+        (None, Some(path)) => Config::from_path(path)?,
+        (None, None) => Config::paper(),
     };
     if let Some(d) = args.duration {
         match &mut config {

@@ -4,4 +4,5 @@
 
 mod hardening_cli;
 mod reproduce_short;
+mod robot_cli;
 mod simulate_cli;
