@@ -124,6 +124,21 @@ impl<'i> Document<'i> {
         best
     }
 
+    /// The top-level entry `key`: the span from its key to the end of its value, and its value
+    /// when a string.
+    pub(crate) fn top_entry(&self, key: &str) -> Option<(Range<usize>, Option<String>)> {
+        let (k, v) = self
+            .root
+            .get_ref()
+            .iter()
+            .find(|(k, _)| k.get_ref() == key)?;
+        let text = match v.get_ref() {
+            DeValue::String(s) => Some(s.to_string()),
+            _ => None,
+        };
+        Some((k.span().start..v.span().end, text))
+    }
+
     /// The deepest key path whose key or value span contains byte `offset` (empty if none).
     pub(crate) fn path_at(&self, offset: usize) -> KeyPath {
         let mut path = KeyPath::default();

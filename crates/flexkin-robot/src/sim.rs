@@ -100,8 +100,8 @@ impl Robot {
     }
 
     /// The simulator config of this robot with the run settings of a Delta run config (TOML)
-    /// `text` named `file` in errors. The run config must be `scenario = "delta"` and may not
-    /// contain [`ROBOT_KEYS`].
+    /// `text` named `file` in errors: the simulator's `scenario = "delta"` keys (the scenario
+    /// key may be left out) without [`ROBOT_KEYS`].
     pub fn run_from_toml_str(&self, text: &str, file: &str) -> Result<Config, RobotError> {
         let run_src = Source {
             file: file.to_string(),
@@ -121,19 +121,30 @@ impl Robot {
                 ));
             }
         }
-        let config: Config =
-            toml::from_str(text).map_err(|e| run_src.toml_error(Some(&doc), &e))?;
-        let Config::Delta(run) = config else {
-            return Err(run_src.error(
-                &KeyPath::root("scenario"),
-                ErrorKind::Inconsistent,
-                format!(
-                    "a robot file describes a Delta: the run config's scenario must be \"delta\" \
-                     (got \"{}\")",
-                    config.scenario()
-                ),
-            ));
-        };
+        // The scenario is implied (a robot file is a Delta); if given it must say so. It is
+        // blanked out in place, so that the rest parses as the simulator's own `DeltaConfig`
+        // (unknown keys refused) with every span, and so every position, unchanged.
+        let mut body = text.to_string();
+        if let Some((span, value)) = doc.top_entry("scenario") {
+            if value.as_deref() != Some("delta") {
+                return Err(run_src.error(
+                    &KeyPath::root("scenario"),
+                    ErrorKind::Inconsistent,
+                    format!(
+                        "a robot file describes a Delta: the run config's scenario must be \
+                         \"delta\" (got {})",
+                        value.map_or("a non-string".into(), |v| format!("\"{v}\""))
+                    ),
+                ));
+            }
+            let blank: String = text[span.clone()]
+                .chars()
+                .map(|c| if c == '\n' { '\n' } else { ' ' })
+                .collect();
+            body.replace_range(span, &blank);
+        }
+        let run: DeltaConfig =
+            toml::from_str(&body).map_err(|e| run_src.toml_error(Some(&doc), &e))?;
         let out = self.overlay(&run)?;
         Config::Delta(out.clone())
             .validate()
@@ -141,8 +152,19 @@ impl Robot {
         Ok(Config::Delta(out))
     }
 
-    /// Reads a Delta run config file (TOML) and gives [`Self::run_from_toml_str`].
+    /// Reads a Delta run config file (TOML) and gives [`Self::run_from_toml_str`]. A `.json`
+    /// run config is refused (its keys could not be placed by line and column).
     pub fn run_from_path(&self, path: &Path) -> Result<Config, RobotError> {
+        if path.extension().and_then(|e| e.to_str()) == Some("json") {
+            return Err(RobotError::File {
+                file: path.display().to_string(),
+                line: 1,
+                column: 1,
+                key: String::new(),
+                kind: ErrorKind::Unsupported,
+                message: "with a robot file the run config must be TOML".into(),
+            });
+        }
         let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
             path: path.to_path_buf(),
             source,

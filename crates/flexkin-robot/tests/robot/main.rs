@@ -5,6 +5,7 @@
 
 mod bad_files;
 mod paper;
+mod simulator;
 
 /// The example robot files, as shipped.
 pub const PAPER: &str = include_str!("../../../../examples/robot/paper.toml");
