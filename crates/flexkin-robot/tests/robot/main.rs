@@ -4,6 +4,7 @@
 //! One test binary for the crate; a module per area.
 
 mod bad_files;
+mod differentiators;
 mod paper;
 mod simulator;
 
