@@ -84,6 +84,13 @@ impl<'i> Document<'i> {
         DeTable::parse(text).map(|root| Self { root })
     }
 
+    /// What toml can make of a file with a syntax error (for the key path at the error).
+    pub(crate) fn recover(text: &'i str) -> Self {
+        Self {
+            root: DeTable::parse_recoverable(text).0,
+        }
+    }
+
     /// The byte span of `path` in the file: the key of a table entry, the element of an array.
     /// A path that is not in the file (a missing key) gives the span of its deepest ancestor
     /// that is, and the whole file's start if none is.

@@ -294,11 +294,21 @@ impl Source {
         let start = e.span().map_or(0, |s| s.start);
         let (line, column) = line_column(&self.text, start);
         let Some(doc) = doc else {
+            // A syntax error: the key it sits in, from what toml can recover of the file — only
+            // when that key is on the error's line (recovery may attach the rest elsewhere).
+            let rec = Document::recover(&self.text);
+            let path = rec.path_at(start);
+            let on_line = line_column(&self.text, rec.span_of(&path).start).0 == line;
+            let key = if on_line && !path.is_empty() {
+                path.to_string()
+            } else {
+                String::new()
+            };
             return RobotError::File {
                 file: self.file.clone(),
                 line,
                 column,
-                key: String::new(),
+                key,
                 kind: ErrorKind::Syntax,
                 message: msg,
             };
