@@ -45,9 +45,10 @@ pub struct SimulateArgs {
 pub fn run(args: &SimulateArgs) -> Result<String, Box<dyn std::error::Error>> {
     // Before the run: a stem that would escape `--out` (or is empty) fails now, not after it.
     flexkin_sim::output::check_stem(&args.stem)?;
-    let mut config = match (&args.robot, &args.config) {
-        (Some(robot), Some(path)) => Robot::from_path(robot)?.run_from_path(path)?,
-        (Some(robot), None) => Robot::from_path(robot)?.paper_run()?,
+    let robot = args.robot.as_deref().map(Robot::from_path).transpose()?;
+    let mut config = match (&robot, &args.config) {
+        (Some(robot), Some(path)) => robot.run_from_path(path)?,
+        (Some(robot), None) => robot.paper_run()?,
         (None, Some(path)) => Config::from_path(path)?,
         (None, None) => Config::paper(),
     };
@@ -78,7 +79,14 @@ pub fn run(args: &SimulateArgs) -> Result<String, Box<dyn std::error::Error>> {
     };
     let record = flexkin_sim::simulate_with_progress(&config, &mut cb);
     bar.finish_and_clear();
-    let record = record?;
+    let mut record = record?;
+    if let (Some(robot), Some(path)) = (&robot, &args.robot) {
+        // Which robot file the run's geometry, link, masses and sample rate came from.
+        record.metadata["robot"] = serde_json::json!({
+            "file": path.display().to_string(),
+            "name": robot.name,
+        });
+    }
     let (csv, json) = flexkin_sim::output::write_record(&record, &args.out, &args.stem)?;
     let derived = &record.metadata["derived"];
     let mut msg = format!(

@@ -145,6 +145,8 @@ fn simulate_from_a_robot_file_is_the_equivalent_config_bit_for_bit() {
     let meta: serde_json::Value = serde_json::from_str(&read(&a.join("simulation.json"))).unwrap();
     assert_eq!(meta["config"]["link"]["platens"], 2);
     assert_eq!(meta["config"]["geometry"]["base_radius"], 0.12);
+    assert_eq!(meta["robot"]["file"], robot.to_str().unwrap());
+    assert_eq!(meta["robot"]["name"], "a larger Delta with 2-platen links");
 
     // A run config may not set what the robot file sets: one error at its key and position.
     std::fs::write(&run, format!("{run_text}\n[link]\nthickness = 0.002\n")).unwrap();
