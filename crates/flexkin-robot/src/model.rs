@@ -29,8 +29,8 @@ pub const MAX_ELEMENTS: usize = 200;
 /// Most oscillators (rigid part plus link modes) of a `modal-kalman` differentiator.
 pub const MAX_OSCILLATORS: usize = 4;
 
-/// Default `link.elements`: 10 Hermite elements put the first three pinned-pinned frequencies
-/// within 1e-4 of Euler–Bernoulli.
+/// Default `link.elements`: 10 Hermite elements put the pinned-pinned frequencies within
+/// 7e-6 (mode 1), 1.1e-4 (mode 2) and 5.3e-4 (mode 3) of Euler–Bernoulli, from above.
 pub const DEFAULT_ELEMENTS: usize = 10;
 
 /// Default `geometry.motor_range`, rad: the paper's excitation amplitude, ±0.5 rad.
