@@ -115,7 +115,7 @@ impl LinkModel {
     }
 }
 
-/// Rigid-body masses and inertias (paper Table 1; the simulator's `DeltaGeometry` masses).
+/// Rigid-body masses and inertias (paper Table 1; the simulator's `DeltaSpec` masses).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Masses {
     /// Upper arm mass, kg (centre of mass at mid-length).

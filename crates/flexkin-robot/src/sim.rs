@@ -73,7 +73,7 @@ impl Robot {
             }
         }
         let m = &self.masses;
-        let geometry = flexkin_sim::DeltaGeometry {
+        let geometry = flexkin_sim::DeltaSpec {
             base_radius: self.geometry.base_radius(),
             upper_arm_length: self.geometry.upper_arm(),
             platform_radius: self.geometry.platform_radius(),
