@@ -5,7 +5,7 @@
 // Index loops over the three arms read several parallel arrays at once.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, SVector, Vector3};
 
 use crate::math::{abs, sin_cos};
 
@@ -135,54 +135,31 @@ impl DeltaGeometry {
     }
 }
 
-/// Solves `J dx = f` (9×9) by Gaussian elimination with partial pivoting; a pivot below
-/// `tol` times the largest matrix entry is reported as singular.
-pub(super) fn solve9(
-    mut a: [[f64; 9]; 9],
-    mut b: [f64; 9],
-    tol: f64,
-) -> Result<[f64; 9], DeltaError> {
-    let mut scale: f64 = 0.0;
-    for row in &a {
-        for v in row {
-            scale = scale.max(abs(*v));
-        }
+/// Solves `J dx = f` (9×9) by nalgebra's LU with partial pivoting (the small dense route the
+/// closed-loop sensor's reference solver also takes); a pivot below `tol` times the largest
+/// matrix entry is reported as singular.
+pub(super) fn solve9(a: [[f64; 9]; 9], b: [f64; 9], tol: f64) -> Result<[f64; 9], DeltaError> {
+    let m = SMatrix::<f64, 9, 9>::from_fn(|r, c| a[r][c]);
+    let scale = m.amax();
+    let lu = m.lu();
+    let pv = lu
+        .u()
+        .diagonal()
+        .iter()
+        .fold(f64::INFINITY, |p, d| p.min(abs(*d)));
+    if !(pv > tol * scale) {
+        return Err(DeltaError::Singular {
+            measure: if scale > 0.0 { pv / scale } else { 0.0 },
+            tolerance: tol,
+        });
     }
-    for col in 0..9 {
-        let mut piv = col;
-        for r in col + 1..9 {
-            if abs(a[r][col]) > abs(a[piv][col]) {
-                piv = r;
-            }
-        }
-        let pv = abs(a[piv][col]);
-        if !(pv > tol * scale) {
-            return Err(DeltaError::Singular {
-                measure: if scale > 0.0 { pv / scale } else { 0.0 },
-                tolerance: tol,
-            });
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        for r in col + 1..9 {
-            let m = a[r][col] / a[col][col];
-            if m != 0.0 {
-                for k in col..9 {
-                    a[r][k] -= m * a[col][k];
-                }
-                b[r] -= m * b[col];
-            }
-        }
-    }
-    let mut x = [0.0; 9];
-    for col in (0..9).rev() {
-        let mut s = b[col];
-        for k in col + 1..9 {
-            s -= a[col][k] * x[k];
-        }
-        x[col] = s / a[col][col];
-    }
-    Ok(x)
+    let x = lu
+        .solve(&SVector::<f64, 9>::from(b))
+        .ok_or(DeltaError::Singular {
+            measure: 0.0,
+            tolerance: tol,
+        })?;
+    Ok(x.into())
 }
 
 /// Largest [`NewtonOptions::max_iterations`] accepted: 1000 (Newton converges quadratically, in
