@@ -24,6 +24,16 @@ pub enum SimError {
         /// Which quantity became non-finite.
         what: String,
     },
+    /// The reduced backend's loop reached a constraint singularity at time `t`: its closure
+    /// Jacobian (the passive joints and the platform pose against the loop equations) lost rank,
+    /// so the link shapes no longer determine the rest of the loop (the platform's orientation
+    /// loses its constraint and it can tilt over) and the reduced coordinates cannot continue.
+    Singular {
+        /// Simulated time in s at which the singularity was met.
+        t: f64,
+        /// What was measured there (conditioning, platform tilt).
+        what: String,
+    },
     /// Reading or writing a file failed.
     Io(std::io::Error),
     /// Reading or writing the file `path` failed.
@@ -66,6 +76,9 @@ impl fmt::Display for SimError {
             SimError::Unreachable(m) => write!(f, "unreachable initial pose: {m}"),
             SimError::Diverged { t, what } => {
                 write!(f, "simulation diverged at t = {t} s: {what} is not finite")
+            }
+            SimError::Singular { t, what } => {
+                write!(f, "the loop reached a singular pose at t = {t} s: {what}")
             }
             SimError::Io(e) => write!(f, "i/o error: {e}"),
             SimError::File { path, source } => write!(f, "{}: {source}", path.display()),

@@ -229,6 +229,18 @@ impl Closure {
         a
     }
 
+    /// The closure's conditioning at `s` for motor angles `qa` and shapes `tips`: the smallest
+    /// singular value of the Jacobian over its Frobenius norm (0 at a constraint singularity,
+    /// where the loop equations no longer determine the passive joints and the platform).
+    pub fn conditioning(&self, qa: &[f64; 3], tips: &[LinkTip; 3], s: &LoopState) -> f64 {
+        let a = Self::jacobian_fixed(&self.fixed_all(qa, tips), s);
+        let smin = a
+            .singular_values()
+            .iter()
+            .fold(f64::INFINITY, |m, &x| m.min(x));
+        smin / a.norm()
+    }
+
     fn jacobian_fixed(f: &[Fixed; 3], s: &LoopState) -> Mat18 {
         let axes = [0, 1, 2].map(|i| Self::sides(&f[i], i, s).2);
         Self::jacobian_of(&axes)
@@ -314,5 +326,19 @@ impl Factor {
         let mut x = *b;
         self.0.solve_mut(&mut x);
         x
+    }
+
+    /// One step of inverse power iteration: `x ← A⁻¹ x / |A⁻¹ x|` for a unit `x`; returns
+    /// `|A⁻¹ x|`, a lower bound of `|A⁻¹| = 1 / σ_min(A)` that converges to `1 / |λ_min(A)|`
+    /// as the steps are repeated (warm-started, it follows the near-null direction as `A`
+    /// changes). Infinite if `A⁻¹ x` is not finite.
+    pub fn inverse_power_step(&self, x: &mut Vec18) -> f64 {
+        let y = self.solve(x);
+        let n = y.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return f64::INFINITY;
+        }
+        *x = y / n;
+        n
     }
 }

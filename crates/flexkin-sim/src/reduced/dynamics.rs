@@ -92,13 +92,25 @@ struct Kin {
     ud: Vec18,
 }
 
-/// Where the next closure starts: the last solution, its time, rate and factor.
+/// Where the next closure starts: the last solution, its time, rate and factor; and the unit
+/// vector of the inverse power iteration that watches the closure's conditioning.
 struct Warm {
     t: f64,
     state: LoopState,
     ud: Vec18,
     factor: Option<Factor>,
+    null: Vec18,
 }
+
+/// The smallest closure conditioning `σ_min(A) / |A|_F` the reduced model integrates through
+/// (checked by its upper bound `1 / (|A|_F |A⁻¹ x|)`, [`Factor::inverse_power_step`]). Runs that
+/// complete stay well above it: the bound ≥ 0.030 and the exact `σ_min / σ_max` ≥ 0.027 over the
+/// paper preset's 5 s and 1.5 s of the sweep's A = 0.3 rad at 4–6 Hz and A = 0.5 rad at 1–2 Hz.
+/// At a constraint singularity it falls to 0 within milliseconds (sweep A = 0.5 rad, 6 Hz: the
+/// bound 0.053 at 0.1705 s, 0.01 at 0.1768 s; exact `σ_min / σ_max` 0.006 at 0.175 s, 5e-4 at
+/// 0.1775 s): the passive rates `G = A⁻¹ B` grow like its inverse and the closure's Newton
+/// iteration stalls (no solution beyond the fold) or lands on the fold's other branch.
+const MIN_CONDITIONING: f64 = 0.01;
 
 /// The reduced model of one Delta config.
 pub(crate) struct ReducedDelta {
@@ -180,6 +192,7 @@ impl ReducedDelta {
                 state: guess,
                 ud: Vec18::zeros(),
                 factor: None,
+                null: Vec18::repeat(1.0 / 18f64.sqrt()),
             },
             mass: vec![0.0; n * n],
             force: vec![0.0; n],
@@ -247,11 +260,31 @@ impl ReducedDelta {
         let tips = self.tips();
         // Predictor: the last solution moved along its rate (error O(Δt²)).
         let guess = Closure::step(&self.warm.state, &(self.warm.ud * (t - self.warm.t)));
-        let state = self
+        let state = match self
             .closure
-            .solve(&qa, &tips, &guess, self.warm.factor.as_ref())?;
+            .solve(&qa, &tips, &guess, self.warm.factor.as_ref())
+        {
+            Ok(s) => s,
+            Err(e) => {
+                let c = self.closure.conditioning(&qa, &tips, &guess);
+                return Err(if c < MIN_CONDITIONING {
+                    singular(t, c, &guess)
+                } else {
+                    e
+                });
+            }
+        };
         let axes = [0, 1, 2].map(|i| self.closure.axes(i, qa[i], &tips[i], &state));
-        let factor = Factor::new(Closure::jacobian_of(&axes))?;
+        let a = Closure::jacobian_of(&axes);
+        let a_norm = a.norm();
+        let factor = Factor::new(a)?;
+        // σ_min ≥ 1 / |A⁻¹ x| for the unit x: an upper bound of the conditioning, so the check
+        // never stops a run whose conditioning is above the limit; near a singularity the
+        // iteration locks onto the null direction in a few calls.
+        let estimate = 1.0 / (a_norm * factor.inverse_power_step(&mut self.warm.null));
+        if estimate < MIN_CONDITIONING {
+            return Err(singular(t, estimate, &state));
+        }
         let m = self.m;
         let mut g_eta = Vec::with_capacity(3 * m);
         let mut b = Vec18::zeros();
@@ -287,6 +320,7 @@ impl ReducedDelta {
             state,
             ud,
             factor: Some(factor),
+            null: self.warm.null,
         };
         Ok(Kin {
             qa,
@@ -737,6 +771,22 @@ impl ReducedDelta {
         put(ge, false);
         put(ke + spring + ge, false);
         Ok(())
+    }
+}
+
+/// The error of a run that met a constraint singularity of its loop at `t` (conditioning `c`,
+/// loop state `s`).
+fn singular(t: f64, c: f64, s: &LoopState) -> SimError {
+    SimError::Singular {
+        t,
+        what: format!(
+            "the reduced loop closure's conditioning σ_min/|A| fell to {c:.1e} (limit \
+             {MIN_CONDITIONING}) with the platform tilted {:.3} rad: the link shapes no longer \
+             determine the platform's orientation, which can tilt over (a constraint singularity \
+             of this loop; the rapier reference passes through it with the platform turning \
+             over), so the reduced model stops here",
+            log(s.r_p).length()
+        ),
     }
 }
 

@@ -12,3 +12,4 @@ mod hub_inertial_load;
 mod prescribed_drive;
 mod quasi_static;
 mod reduced;
+mod reduced_singular;
