@@ -12,7 +12,7 @@
 //! matrix `A` of [`Closure::jacobian`]: `A u̇ = B η̇ + b q̇_a` at the solution. Newton's method
 //! with that analytic Jacobian, or chord iterations with the previous solution's factor.
 
-use rapier3d_f64::na::{Const, LU, SMatrix, SVector};
+use rapier3d_f64::na::{Const, Dyn, LU, OMatrix, SMatrix, SVector};
 
 use crate::error::SimError;
 use crate::geometry::{DeltaKinematics, arm_angle};
@@ -181,11 +181,6 @@ impl Closure {
         (lhs, rhs, axes)
     }
 
-    /// World-frame axes of arm `i` at `s`.
-    pub fn axes(&self, i: usize, qa: f64, tip: &LinkTip, s: &LoopState) -> ArmAxes {
-        Self::sides(&self.fixed(i, qa, tip), i, s).2
-    }
-
     fn fixed_all(&self, qa: &[f64; 3], tips: &[LinkTip; 3]) -> [Fixed; 3] {
         [0, 1, 2].map(|i| self.fixed(i, qa[i], &tips[i]))
     }
@@ -265,15 +260,17 @@ impl Closure {
     /// Solves the closure for motor angles `qa` and link shapes `tips` from `guess`: first
     /// chord iterations with `chord` (the factor of a nearby solution) while they contract,
     /// then Newton with a fresh analytic Jacobian each iteration. Converged when the step is
-    /// below 1e-13 (rad or m); errors after 40 Newton iterations.
+    /// below 1e-13 (rad or m); errors after 40 Newton iterations. Returns the solution and
+    /// its arms' world-frame axes.
     pub fn solve(
         &self,
         qa: &[f64; 3],
         tips: &[LinkTip; 3],
         guess: &LoopState,
         chord: Option<&Factor>,
-    ) -> Result<LoopState, SimError> {
+    ) -> Result<(LoopState, [ArmAxes; 3]), SimError> {
         let fx = self.fixed_all(qa, tips);
+        let done = |s: LoopState| Ok((s, [0, 1, 2].map(|i| Self::sides(&fx[i], i, &s).2)));
         if let Some(f) = chord {
             let mut s = *guess;
             let mut prev = f64::INFINITY;
@@ -284,8 +281,12 @@ impl Closure {
                     break;
                 }
                 s = Self::step(&s, &du);
-                if n < TOL {
-                    return Ok(s);
+                // Converged when this step, or the next one it predicts from the measured
+                // contraction θ = n / prev (linear convergence: ≤ n θ / (1 − θ) left), is below
+                // the tolerance; the prediction spares the confirming iteration.
+                let theta = n / prev; // 0 on the first step: no estimate yet
+                if n < TOL || (prev.is_finite() && n * theta / (1.0 - theta) < TOL) {
+                    return done(s);
                 }
                 prev = n;
             }
@@ -296,7 +297,7 @@ impl Closure {
             let du = f.solve(&-Self::residual_fixed(&fx, &s));
             s = Self::step(&s, &du);
             if max_abs(&du) < TOL {
-                return Ok(s);
+                return done(s);
             }
         }
         Err(SimError::Unreachable(
@@ -326,6 +327,11 @@ impl Factor {
         let mut x = *b;
         self.0.solve_mut(&mut x);
         x
+    }
+
+    /// `A⁻¹ B` in place for the columns of `b` (one pass over the factor for all of them).
+    pub fn solve_columns(&self, b: &mut OMatrix<f64, Const<18>, Dyn>) {
+        self.0.solve_mut(b);
     }
 
     /// One step of inverse power iteration: `x ← A⁻¹ x / |A⁻¹ x|` for a unit `x`; returns

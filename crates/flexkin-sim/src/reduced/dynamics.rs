@@ -24,7 +24,7 @@
 // Index loops mirror the equations' indices (segment j, mode k, coordinate a).
 #![allow(clippy::needless_range_loop)]
 
-use rapier3d_f64::na::DMatrix;
+use rapier3d_f64::na::{Const, DMatrix, Dyn, OMatrix};
 
 use super::closure::{ArmAxes, Closure, Factor, LinkTip, LoopState, Vec18, log};
 use super::modes::{ChainModes, chain_modes};
@@ -100,6 +100,10 @@ struct Warm {
     ud: Vec18,
     factor: Option<Factor>,
     null: Vec18,
+    /// The modal state and velocity map `G` of the last solution (empty before the first).
+    eta: Vec<f64>,
+    etad: Vec<f64>,
+    g_eta: Vec<Vec18>,
 }
 
 /// The smallest closure conditioning `σ_min(A) / |A|_F` the reduced model integrates through
@@ -193,6 +197,9 @@ impl ReducedDelta {
                 ud: Vec18::zeros(),
                 factor: None,
                 null: Vec18::repeat(1.0 / 18f64.sqrt()),
+                eta: Vec::new(),
+                etad: Vec::new(),
+                g_eta: Vec::new(),
             },
             mass: vec![0.0; n * n],
             force: vec![0.0; n],
@@ -252,15 +259,22 @@ impl ReducedDelta {
 
     /// The closure at `(t, η)` (shapes already set) and its velocity map at `η̇`; remembered as
     /// the next closure's warm start.
-    fn kin(&mut self, t: f64, etad: &[f64]) -> Result<Kin, SimError> {
+    fn kin(&mut self, t: f64, eta: &[f64], etad: &[f64]) -> Result<Kin, SimError> {
         let motors = &self.cfg.motors;
         let qa = [0, 1, 2].map(|i| motors[i].angle(t));
         let qad = [0, 1, 2].map(|i| motors[i].rate(t));
         let qadd = [0, 1, 2].map(|i| motor_acc(&motors[i], t));
         let tips = self.tips();
-        // Predictor: the last solution moved along its rate (error O(Δt²)).
-        let guess = Closure::step(&self.warm.state, &(self.warm.ud * (t - self.warm.t)));
-        let state = match self
+        // Predictor: the last solution moved to first order in both time and shape,
+        // `Δu = G Δη + (u̇ − G η̇) Δt` (RK4's stages change η off the last rate's line: the
+        // rate alone leaves an O(Δt) error there).
+        let dt = t - self.warm.t;
+        let mut du = self.warm.ud * dt;
+        for (k, g) in self.warm.g_eta.iter().enumerate() {
+            du += g * (eta[k] - self.warm.eta[k] - self.warm.etad[k] * dt);
+        }
+        let guess = Closure::step(&self.warm.state, &du);
+        let (state, axes) = match self
             .closure
             .solve(&qa, &tips, &guess, self.warm.factor.as_ref())
         {
@@ -274,7 +288,6 @@ impl ReducedDelta {
                 });
             }
         };
-        let axes = [0, 1, 2].map(|i| self.closure.axes(i, qa[i], &tips[i], &state));
         let a = Closure::jacobian_of(&axes);
         let a_norm = a.norm();
         let factor = Factor::new(a)?;
@@ -286,8 +299,9 @@ impl ReducedDelta {
             return Err(singular(t, estimate, &state));
         }
         let m = self.m;
-        let mut g_eta = Vec::with_capacity(3 * m);
-        let mut b = Vec18::zeros();
+        // The right-hand sides B (one column per modal rate) and b (the motors' rates), solved
+        // in one pass over the factor.
+        let mut rhs = OMatrix::<f64, Const<18>, Dyn>::zeros(3 * m + 1);
         for (i, ax) in axes.iter().enumerate() {
             let sh = &self.shapes[i];
             let nl = sh.th.len() - 1;
@@ -296,32 +310,37 @@ impl ReducedDelta {
                 // tip point by y_r × R_r Σ_j P_jk r_j.
                 let rot = -self.p_cum[nl * m + k] * ax.y_r;
                 let pos = -ax.y_r.cross(ax.rr * sh.wtip[k]);
-                let mut col = Vec18::zeros();
                 for c in 0..3 {
-                    col[6 * i + c] = rot[c];
-                    col[6 * i + 3 + c] = pos[c];
+                    rhs[(6 * i + c, i * m + k)] = rot[c];
+                    rhs[(6 * i + 3 + c, i * m + k)] = pos[c];
                 }
-                g_eta.push(factor.solve(&col));
             }
             // The motor turns the whole arm about y_u through the base joint.
             let rot = -qad[i] * ax.y_u;
             let pos = -qad[i] * ax.y_u.cross(ax.eb + ax.te);
             for c in 0..3 {
-                b[6 * i + c] = rot[c];
-                b[6 * i + 3 + c] = pos[c];
+                rhs[(6 * i + c, 3 * m)] = rot[c];
+                rhs[(6 * i + 3 + c, 3 * m)] = pos[c];
             }
         }
-        let mut ud = factor.solve(&b);
+        factor.solve_columns(&mut rhs);
+        let g_eta: Vec<Vec18> = (0..3 * m)
+            .map(|c| rhs.fixed_view::<18, 1>(0, c).into_owned())
+            .collect();
+        let mut ud: Vec18 = rhs.fixed_view::<18, 1>(0, 3 * m).into_owned();
         for (g, &v) in g_eta.iter().zip(etad) {
             ud += g * v;
         }
-        self.warm = Warm {
-            t,
-            state,
-            ud,
-            factor: Some(factor),
-            null: self.warm.null,
-        };
+        self.warm.t = t;
+        self.warm.state = state;
+        self.warm.ud = ud;
+        self.warm.factor = Some(factor);
+        self.warm.eta.clear();
+        self.warm.eta.extend_from_slice(eta);
+        self.warm.etad.clear();
+        self.warm.etad.extend_from_slice(etad);
+        self.warm.g_eta.clear();
+        self.warm.g_eta.extend_from_slice(&g_eta);
         Ok(Kin {
             qa,
             qad,
@@ -520,7 +539,7 @@ impl ReducedDelta {
         out: &mut [f64],
     ) -> Result<Kin, SimError> {
         self.set_shapes(eta, etad);
-        let kin = self.kin(t, etad)?;
+        let kin = self.kin(t, eta, etad)?;
         let m = self.m;
         let n = 3 * m;
         let nz = m + 3;
