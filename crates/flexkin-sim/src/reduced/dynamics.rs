@@ -1037,6 +1037,70 @@ mod tests {
         loop_omega_range_of(&cfg).unwrap()
     }
 
+    /// The sweep's A = 0.5 rad, 6 Hz run stops at its constraint singularity, and the closure's
+    /// near-null direction there (the converged inverse power iterate, unit length over the
+    /// unknowns `(q_na, α, ψ, φ, p, R_p)`) turns the platform with its tip joints: the platform
+    /// rotation carries a large part of it (measured 0.43, with ψ, φ 0.62 and 0.63, the
+    /// platform moving 0.045 m per unit: about a point ≈ 0.1 m away) and the elbow joints less
+    /// (0.20) — it is the platform's orientation that the loop no longer fixes.
+    #[test]
+    fn the_sweep_singularity_frees_the_platforms_orientation() {
+        let cfg = DeltaConfig {
+            motors: [1.0, 0.75, 1.2].map(|r| MotorProfile::Sine {
+                offset: 0.0,
+                amplitude: 0.5,
+                frequency_hz: 6.0 * r,
+                phase: 0.0,
+            }),
+            reduced_dt: 5e-4,
+            duration: 0.3,
+            ..Default::default()
+        };
+        let model = ReducedDelta::new(&cfg).unwrap();
+        let n = 3 * model.m;
+        let mut st = State {
+            model,
+            eta: vec![0.0; n],
+            etad: vec![0.0; n],
+            e: vec![0.0; n],
+            ed: vec![0.0; n],
+            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            k1_at: None,
+        };
+        let dt = cfg.reduced_dt;
+        let mut stopped = None;
+        for step in 0..600 {
+            let t = step as f64 * dt;
+            match st.advance(t, dt) {
+                Ok(()) => {}
+                Err(SimError::Singular { t, .. }) => {
+                    stopped = Some(t);
+                    break;
+                }
+                Err(e) => panic!("at {t} s: {e}"),
+            }
+        }
+        let t = stopped.expect("the run reaches its singularity");
+        let v = st.model.warm.null;
+        let norm = |r: std::ops::Range<usize>| r.map(|k| v[k] * v[k]).sum::<f64>().sqrt();
+        let (rot, trans, elbow) = (norm(15..18), norm(12..15), norm(0..6));
+        eprintln!(
+            "stopped at {t} s; null direction: platform rotation {rot:.3}, translation {trans:.3} \
+             m, elbow joints {elbow:.3}, ψ {:.3}, φ {:.3}",
+            norm(6..9),
+            norm(9..12)
+        );
+        assert!((0.17..0.18).contains(&t), "stopped at {t} s");
+        assert!(
+            rot > 0.3,
+            "platform rotation {rot} of the null direction {v:?}"
+        );
+        assert!(
+            elbow < rot,
+            "elbow joints {elbow} against platform rotation {rot}"
+        );
+    }
+
     #[test]
     fn rk4_at_half_a_millisecond_is_inside_the_stability_limit_of_the_stiffest_loop_mode() {
         // Classical RK4 is stable for an undamped mode while ω dt < 2√2 ≈ 2.83 (2.78 leaves a
