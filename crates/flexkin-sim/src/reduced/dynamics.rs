@@ -24,7 +24,7 @@
 // Index loops mirror the equations' indices (segment j, mode k, coordinate a).
 #![allow(clippy::needless_range_loop)]
 
-use rapier3d_f64::na::DMatrix;
+use rapier3d_f64::na::{Const, DMatrix, Dyn, OMatrix};
 
 use super::closure::{ArmAxes, Closure, Factor, LinkTip, LoopState, Vec18, log};
 use super::modes::{ChainModes, chain_modes};
@@ -92,13 +92,29 @@ struct Kin {
     ud: Vec18,
 }
 
-/// Where the next closure starts: the last solution, its time, rate and factor.
+/// Where the next closure starts: the last solution, its time, rate and factor; and the unit
+/// vector of the inverse power iteration that watches the closure's conditioning.
 struct Warm {
     t: f64,
     state: LoopState,
     ud: Vec18,
     factor: Option<Factor>,
+    null: Vec18,
+    /// The modal state and velocity map `G` of the last solution (empty before the first).
+    eta: Vec<f64>,
+    etad: Vec<f64>,
+    g_eta: Vec<Vec18>,
 }
+
+/// The smallest closure conditioning `σ_min(A) / |A|_F` the reduced model integrates through
+/// (checked by its upper bound `1 / (|A|_F |A⁻¹ x|)`, [`Factor::inverse_power_step`]). Runs that
+/// complete stay well above it: the bound ≥ 0.030 and the exact `σ_min / σ_max` ≥ 0.027 over the
+/// paper preset's 5 s and 1.5 s of the sweep's A = 0.3 rad at 4–6 Hz and A = 0.5 rad at 1–2 Hz.
+/// At a constraint singularity it falls to 0 within milliseconds (sweep A = 0.5 rad, 6 Hz: the
+/// bound 0.053 at 0.1705 s, 0.01 at 0.1768 s; exact `σ_min / σ_max` 0.006 at 0.175 s, 5e-4 at
+/// 0.1775 s): the passive rates `G = A⁻¹ B` grow like its inverse and the closure's Newton
+/// iteration stalls (no solution beyond the fold) or lands on the fold's other branch.
+const MIN_CONDITIONING: f64 = 0.01;
 
 /// The reduced model of one Delta config.
 pub(crate) struct ReducedDelta {
@@ -180,6 +196,10 @@ impl ReducedDelta {
                 state: guess,
                 ud: Vec18::zeros(),
                 factor: None,
+                null: Vec18::repeat(1.0 / 18f64.sqrt()),
+                eta: Vec::new(),
+                etad: Vec::new(),
+                g_eta: Vec::new(),
             },
             mass: vec![0.0; n * n],
             force: vec![0.0; n],
@@ -239,22 +259,49 @@ impl ReducedDelta {
 
     /// The closure at `(t, η)` (shapes already set) and its velocity map at `η̇`; remembered as
     /// the next closure's warm start.
-    fn kin(&mut self, t: f64, etad: &[f64]) -> Result<Kin, SimError> {
+    fn kin(&mut self, t: f64, eta: &[f64], etad: &[f64]) -> Result<Kin, SimError> {
         let motors = &self.cfg.motors;
         let qa = [0, 1, 2].map(|i| motors[i].angle(t));
         let qad = [0, 1, 2].map(|i| motors[i].rate(t));
         let qadd = [0, 1, 2].map(|i| motor_acc(&motors[i], t));
         let tips = self.tips();
-        // Predictor: the last solution moved along its rate (error O(Δt²)).
-        let guess = Closure::step(&self.warm.state, &(self.warm.ud * (t - self.warm.t)));
-        let state = self
+        // Predictor: the last solution moved to first order in both time and shape,
+        // `Δu = G Δη + (u̇ − G η̇) Δt` (RK4's stages change η off the last rate's line: the
+        // rate alone leaves an O(Δt) error there).
+        let dt = t - self.warm.t;
+        let mut du = self.warm.ud * dt;
+        for (k, g) in self.warm.g_eta.iter().enumerate() {
+            du += g * (eta[k] - self.warm.eta[k] - self.warm.etad[k] * dt);
+        }
+        let guess = Closure::step(&self.warm.state, &du);
+        let (state, axes) = match self
             .closure
-            .solve(&qa, &tips, &guess, self.warm.factor.as_ref())?;
-        let axes = [0, 1, 2].map(|i| self.closure.axes(i, qa[i], &tips[i], &state));
-        let factor = Factor::new(Closure::jacobian_of(&axes))?;
+            .solve(&qa, &tips, &guess, self.warm.factor.as_ref())
+        {
+            Ok(s) => s,
+            Err(e) => {
+                let c = self.closure.conditioning(&qa, &tips, &guess);
+                return Err(if c < MIN_CONDITIONING {
+                    singular(t, c, &guess)
+                } else {
+                    e
+                });
+            }
+        };
+        let a = Closure::jacobian_of(&axes);
+        let a_norm = a.norm();
+        let factor = Factor::new(a)?;
+        // σ_min ≥ 1 / |A⁻¹ x| for the unit x: an upper bound of the conditioning, so the check
+        // never stops a run whose conditioning is above the limit; near a singularity the
+        // iteration locks onto the null direction in a few calls.
+        let estimate = 1.0 / (a_norm * factor.inverse_power_step(&mut self.warm.null));
+        if estimate < MIN_CONDITIONING {
+            return Err(singular(t, estimate, &state));
+        }
         let m = self.m;
-        let mut g_eta = Vec::with_capacity(3 * m);
-        let mut b = Vec18::zeros();
+        // The right-hand sides B (one column per modal rate) and b (the motors' rates), solved
+        // in one pass over the factor.
+        let mut rhs = OMatrix::<f64, Const<18>, Dyn>::zeros(3 * m + 1);
         for (i, ax) in axes.iter().enumerate() {
             let sh = &self.shapes[i];
             let nl = sh.th.len() - 1;
@@ -263,31 +310,37 @@ impl ReducedDelta {
                 // tip point by y_r × R_r Σ_j P_jk r_j.
                 let rot = -self.p_cum[nl * m + k] * ax.y_r;
                 let pos = -ax.y_r.cross(ax.rr * sh.wtip[k]);
-                let mut col = Vec18::zeros();
                 for c in 0..3 {
-                    col[6 * i + c] = rot[c];
-                    col[6 * i + 3 + c] = pos[c];
+                    rhs[(6 * i + c, i * m + k)] = rot[c];
+                    rhs[(6 * i + 3 + c, i * m + k)] = pos[c];
                 }
-                g_eta.push(factor.solve(&col));
             }
             // The motor turns the whole arm about y_u through the base joint.
             let rot = -qad[i] * ax.y_u;
             let pos = -qad[i] * ax.y_u.cross(ax.eb + ax.te);
             for c in 0..3 {
-                b[6 * i + c] = rot[c];
-                b[6 * i + 3 + c] = pos[c];
+                rhs[(6 * i + c, 3 * m)] = rot[c];
+                rhs[(6 * i + 3 + c, 3 * m)] = pos[c];
             }
         }
-        let mut ud = factor.solve(&b);
+        factor.solve_columns(&mut rhs);
+        let g_eta: Vec<Vec18> = (0..3 * m)
+            .map(|c| rhs.fixed_view::<18, 1>(0, c).into_owned())
+            .collect();
+        let mut ud: Vec18 = rhs.fixed_view::<18, 1>(0, 3 * m).into_owned();
         for (g, &v) in g_eta.iter().zip(etad) {
             ud += g * v;
         }
-        self.warm = Warm {
-            t,
-            state,
-            ud,
-            factor: Some(factor),
-        };
+        self.warm.t = t;
+        self.warm.state = state;
+        self.warm.ud = ud;
+        self.warm.factor = Some(factor);
+        self.warm.eta.clear();
+        self.warm.eta.extend_from_slice(eta);
+        self.warm.etad.clear();
+        self.warm.etad.extend_from_slice(etad);
+        self.warm.g_eta.clear();
+        self.warm.g_eta.extend_from_slice(&g_eta);
         Ok(Kin {
             qa,
             qad,
@@ -486,7 +539,7 @@ impl ReducedDelta {
         out: &mut [f64],
     ) -> Result<Kin, SimError> {
         self.set_shapes(eta, etad);
-        let kin = self.kin(t, etad)?;
+        let kin = self.kin(t, eta, etad)?;
         let m = self.m;
         let n = 3 * m;
         let nz = m + 3;
@@ -740,6 +793,22 @@ impl ReducedDelta {
     }
 }
 
+/// The error of a run that met a constraint singularity of its loop at `t` (conditioning `c`,
+/// loop state `s`).
+fn singular(t: f64, c: f64, s: &LoopState) -> SimError {
+    SimError::Singular {
+        t,
+        what: format!(
+            "the reduced loop closure's conditioning σ_min/|A| fell to {c:.1e} (limit \
+             {MIN_CONDITIONING}) with the platform tilted {:.3} rad: the link shapes no longer \
+             determine the platform's orientation, which can tilt over (a constraint singularity \
+             of this loop; the rapier reference passes through it with the platform turning \
+             over), so the reduced model stops here",
+            log(s.r_p).length()
+        ),
+    }
+}
+
 /// The model with its state, stepped by the shared runner.
 struct State {
     model: ReducedDelta,
@@ -966,6 +1035,70 @@ mod tests {
             ..Default::default()
         };
         loop_omega_range_of(&cfg).unwrap()
+    }
+
+    /// The sweep's A = 0.5 rad, 6 Hz run stops at its constraint singularity, and the closure's
+    /// near-null direction there (the converged inverse power iterate, unit length over the
+    /// unknowns `(q_na, α, ψ, φ, p, R_p)`) turns the platform with its tip joints: the platform
+    /// rotation carries a large part of it (measured 0.43, with ψ, φ 0.62 and 0.63, the
+    /// platform moving 0.045 m per unit: about a point ≈ 0.1 m away) and the elbow joints less
+    /// (0.20) — it is the platform's orientation that the loop no longer fixes.
+    #[test]
+    fn the_sweep_singularity_frees_the_platforms_orientation() {
+        let cfg = DeltaConfig {
+            motors: [1.0, 0.75, 1.2].map(|r| MotorProfile::Sine {
+                offset: 0.0,
+                amplitude: 0.5,
+                frequency_hz: 6.0 * r,
+                phase: 0.0,
+            }),
+            reduced_dt: 5e-4,
+            duration: 0.3,
+            ..Default::default()
+        };
+        let model = ReducedDelta::new(&cfg).unwrap();
+        let n = 3 * model.m;
+        let mut st = State {
+            model,
+            eta: vec![0.0; n],
+            etad: vec![0.0; n],
+            e: vec![0.0; n],
+            ed: vec![0.0; n],
+            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            k1_at: None,
+        };
+        let dt = cfg.reduced_dt;
+        let mut stopped = None;
+        for step in 0..600 {
+            let t = step as f64 * dt;
+            match st.advance(t, dt) {
+                Ok(()) => {}
+                Err(SimError::Singular { t, .. }) => {
+                    stopped = Some(t);
+                    break;
+                }
+                Err(e) => panic!("at {t} s: {e}"),
+            }
+        }
+        let t = stopped.expect("the run reaches its singularity");
+        let v = st.model.warm.null;
+        let norm = |r: std::ops::Range<usize>| r.map(|k| v[k] * v[k]).sum::<f64>().sqrt();
+        let (rot, trans, elbow) = (norm(15..18), norm(12..15), norm(0..6));
+        eprintln!(
+            "stopped at {t} s; null direction: platform rotation {rot:.3}, translation {trans:.3} \
+             m, elbow joints {elbow:.3}, ψ {:.3}, φ {:.3}",
+            norm(6..9),
+            norm(9..12)
+        );
+        assert!((0.17..0.18).contains(&t), "stopped at {t} s");
+        assert!(
+            rot > 0.3,
+            "platform rotation {rot} of the null direction {v:?}"
+        );
+        assert!(
+            elbow < rot,
+            "elbow joints {elbow} against platform rotation {rot}"
+        );
     }
 
     #[test]
