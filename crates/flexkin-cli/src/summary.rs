@@ -49,6 +49,10 @@ pub struct Summary {
     pub encoders: Option<Vec<EncoderRow>>,
     /// The amplitude × frequency sweep.
     pub sweep: Option<Vec<SweepRow>>,
+    /// Sweep points with no reference record because the simulation stopped at the loop's
+    /// constraint singularity (the reduced backend; rapier runs on and its rows are flagged
+    /// [`SweepRow::reference_valid`] `false` instead).
+    pub sweep_singular: Option<Vec<SweepSingular>>,
     /// Named partial failures (empty when every requested study ran).
     pub failures: Vec<String>,
     /// Wall time of the run, s.
@@ -81,7 +85,7 @@ pub enum Part {
     /// `encoders`.
     Encoders(Vec<EncoderRow>),
     /// `sweep`.
-    Sweep(Vec<SweepRow>),
+    Sweep(Vec<SweepRow>, Vec<SweepSingular>),
 }
 
 impl Summary {
@@ -107,6 +111,7 @@ impl Summary {
             hub: None,
             encoders: None,
             sweep: None,
+            sweep_singular: None,
             failures: vec![],
             wall_time_s: WallTime::default(),
         }
@@ -128,7 +133,10 @@ impl Summary {
             Part::Bc(v) => self.bc_study = Some(v),
             Part::Hub(v) => self.hub = Some(v),
             Part::Encoders(v) => self.encoders = Some(v),
-            Part::Sweep(v) => self.sweep = Some(v),
+            Part::Sweep(v, singular) => {
+                self.sweep = Some(v);
+                self.sweep_singular = Some(singular);
+            }
         }
     }
 }
@@ -432,6 +440,25 @@ pub struct SweepRow {
     pub links: Vec<LinkErrors>,
     /// TCP per axis.
     pub tcp_axes: TcpErrors,
+    /// Largest platform rotation of the reference run, rad (`None` if its record has no such
+    /// column).
+    pub max_platform_rotation_rad: Option<f64>,
+    /// Whether the reference stayed near its working pose (peak platform rotation at most
+    /// `studies::sweep::TURNED_OVER_RAD`). When false the run passed the loop's constraint
+    /// singularity and its platform turned over: the errors above are not a measurement of the
+    /// sensor, and the row is left out of the plots.
+    pub reference_valid: bool,
+}
+
+/// A sweep point whose simulation stopped at the loop's constraint singularity.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepSingular {
+    /// Amplitude, rad.
+    pub amplitude: f64,
+    /// Motor-1 frequency, Hz.
+    pub frequency_hz: f64,
+    /// The simulator's words (time, conditioning, platform tilt).
+    pub reason: String,
 }
 
 /// `wall_time_s`.

@@ -12,7 +12,7 @@ use flexkin_sim::Record;
 use crate::evaluation::StudyError;
 use crate::plan::{Options, Run, headline_config};
 use crate::reproduce::pool::parallel_map;
-use crate::studies::{Context, Study, describe_reference, select, write_atomic};
+use crate::studies::{Context, RunError, Study, describe_reference, select, write_atomic};
 use crate::summary::{EXCITATION, Summary};
 
 /// What a run produced.
@@ -58,10 +58,18 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
     }
     let sim_started = Instant::now();
     let results = parallel_map(&runs, opts.threads, |r| simulate(r, tick));
-    let records: HashMap<String, Result<Record, String>> = runs
+    let records: HashMap<String, Result<Record, RunError>> = runs
         .iter()
         .zip(results)
-        .map(|(r, rec)| (r.key.clone(), rec.unwrap_or_else(|| Err("panicked".into()))))
+        .map(|(r, rec)| {
+            let rec = rec.unwrap_or_else(|| {
+                Err(RunError {
+                    message: "panicked".into(),
+                    singular: false,
+                })
+            });
+            (r.key.clone(), rec)
+        })
         .collect();
     let sim_wall = sim_started.elapsed().as_secs_f64();
 
@@ -103,14 +111,17 @@ pub fn run(opts: &Options, tick: &(dyn Fn(f64) + Sync)) -> Result<Outcome, Study
 }
 
 /// One simulation, reporting its simulated time to `tick` as it advances.
-fn simulate(run: &Run, tick: &(dyn Fn(f64) + Sync)) -> Result<Record, String> {
+fn simulate(run: &Run, tick: &(dyn Fn(f64) + Sync)) -> Result<Record, RunError> {
     let mut last = 0.0;
     flexkin_sim::simulate_with_progress(&run.config, &mut |p| {
         tick(p.t - last);
         last = p.t;
         true
     })
-    .map_err(|e| e.to_string())
+    .map_err(|e| RunError {
+        singular: matches!(e, flexkin_sim::SimError::Singular { .. }),
+        message: e.to_string(),
+    })
 }
 
 /// The report's first lines: what is reproduced, against which reference, under which motion.

@@ -28,5 +28,5 @@ pub use quasi_static::{
 };
 pub use registry::{ALL, names, select};
 pub use report::{describe_reference, link_rows, pct, tcp_line, tcp_rows};
-pub use study::{Context, Study, StudyOutput};
-pub use sweep::SweepStudy;
+pub use study::{Context, RunError, Study, StudyOutput};
+pub use sweep::{SweepStudy, TURNED_OVER_RAD};

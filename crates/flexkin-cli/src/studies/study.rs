@@ -44,17 +44,33 @@ impl StudyOutput {
     }
 }
 
+/// Why a planned run has no record.
+#[derive(Clone, Debug)]
+pub struct RunError {
+    /// The simulator's error, as text.
+    pub message: String,
+    /// The run stopped at a constraint singularity of the loop (`SimError::Singular`): the
+    /// robot left its working pose, which is a property of the run, not a failure of the job.
+    pub singular: bool,
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
 /// What a study reads: the options and the records of the runs, by key.
 pub struct Context<'a> {
     /// The options of the run.
     pub opts: &'a Options,
-    records: &'a HashMap<String, Result<Record, String>>,
+    records: &'a HashMap<String, Result<Record, RunError>>,
     headline: OnceLock<Result<DeltaEvaluation, StudyError>>,
 }
 
 impl<'a> Context<'a> {
     /// A context over `records` (every planned run's result, by key).
-    pub fn new(opts: &'a Options, records: &'a HashMap<String, Result<Record, String>>) -> Self {
+    pub fn new(opts: &'a Options, records: &'a HashMap<String, Result<Record, RunError>>) -> Self {
         Context {
             opts,
             records,
@@ -68,6 +84,15 @@ impl<'a> Context<'a> {
             Some(Ok(r)) => Ok(r),
             Some(Err(e)) => Err(StudyError(format!("simulation '{key}' failed: {e}"))),
             None => Err(StudyError(format!("simulation '{key}' was not planned"))),
+        }
+    }
+
+    /// Whether run `key` stopped at a constraint singularity of the loop ([`RunError::singular`]),
+    /// and the simulator's words if so.
+    pub fn singular_stop(&self, key: &str) -> Option<&'a str> {
+        match self.records.get(key) {
+            Some(Err(e)) if e.singular => Some(&e.message),
+            _ => None,
         }
     }
 

@@ -1,6 +1,7 @@
 //! The amplitude × frequency sweep: every motor `A sin(2π f_k t)`, `f_k = f·(1, 0.75, 1.2)`, the
 //! paper's sensor per run; worst link and TCP against `f / f1`. Writes `sweep.csv` and three SVG
-//! plots.
+//! plots. A point whose reference left its working pose (platform turned over,
+//! [`TURNED_OVER_RAD`]) is kept in the summary but flagged, and left out of the plots.
 
 use std::fmt::Write;
 use std::path::Path;
@@ -12,10 +13,19 @@ use crate::plan::{Options, Run, delta_config, sweep_motors};
 use crate::plot::{Series, line_plot};
 use crate::studies::files::write_atomic;
 use crate::studies::study::{Context, Study, StudyOutput};
-use crate::summary::{Part, SweepRow};
+use crate::summary::{Part, SweepRow, SweepSingular};
 
 /// The sweep study.
 pub struct SweepStudy;
+
+/// Largest platform rotation, rad, at which a sweep run still describes the robot in its working
+/// pose. At large amplitude and frequency the links bend so far that the legs stop holding the
+/// platform's orientation (a constraint singularity of the loop,
+/// `crates/flexkin-sim/tests/sim/reduced_singular.rs`); rapier then runs on while the platform
+/// turns over (1.9–2.4 rad), the reduced backend stops with `SimError::Singular`. Working runs
+/// stay near the paper preset's 0.1 rad (≤ 0.14 rad measured, gravity off); 0.5 rad separates
+/// the two with a wide margin either side.
+pub const TURNED_OVER_RAD: f64 = 0.5;
 
 /// The sweep's points (amplitude rad, motor-1 frequency Hz), amplitude-major.
 fn points(opts: &Options) -> Vec<(f64, f64)> {
@@ -62,6 +72,7 @@ fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
     let f1 = design(&ctx.headline_config(true).link, &model)?.f1_hz;
     let mut s = StudyOutput::default();
     let mut rows = Vec::new();
+    let mut singular = Vec::new();
     let _ = writeln!(
         s.report,
         "\nSweep: every motor A sin(2π f_k t), f_k = f·(1, 0.75, 1.2), {} s each; worst link, % (f1 = {f1:.3} Hz, the model's):",
@@ -78,6 +89,10 @@ fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
             .and_then(|rec| evaluate_delta(rec, &config(opts, a, f), &model));
         match r {
             Ok(ev) => {
+                let tilt = ctx.record(&key(a, f)).ok().and_then(|rec| {
+                    rec.get("platform_rot_angle")
+                        .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+                });
                 let row = SweepRow {
                     amplitude: a,
                     frequency_hz: f,
@@ -88,10 +103,20 @@ fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
                     tcp: ev.tcp.max_relative(),
                     links: ev.links,
                     tcp_axes: ev.tcp,
+                    max_platform_rotation_rad: tilt,
+                    reference_valid: tilt.is_none_or(|t| t <= TURNED_OVER_RAD),
+                };
+                let flag = if row.reference_valid {
+                    String::new()
+                } else {
+                    format!(
+                        "   not valid: the reference's platform turned over (peak rotation {:.2} rad > {TURNED_OVER_RAD} rad; loop singularity)",
+                        tilt.unwrap_or(f64::NAN)
+                    )
                 };
                 let _ = writeln!(
                     s.report,
-                    "  {:>6.2} {:>6.2} {:>7.3}   {:>9.3} {:>9.3} {:>9.3}   {:>9.4}",
+                    "  {:>6.2} {:>6.2} {:>7.3}   {:>9.3} {:>9.3} {:>9.3}   {:>9.4}{flag}",
                     a,
                     f,
                     row.f_over_f1,
@@ -102,33 +127,48 @@ fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
                 );
                 rows.push(row);
             }
-            Err(e) => s
-                .failures
-                .push(format!("sweep A = {a} rad, f = {f} Hz: {e}")),
+            Err(e) => match ctx.singular_stop(&key(a, f)) {
+                // The robot left its working pose: a property of this point, not a failure.
+                Some(reason) => {
+                    let _ = writeln!(
+                        s.report,
+                        "  {a:>6.2} {f:>6.2}   not valid: the reference stopped at the loop's constraint singularity ({reason})"
+                    );
+                    singular.push(SweepSingular {
+                        amplitude: a,
+                        frequency_hz: f,
+                        reason: reason.to_string(),
+                    });
+                }
+                None => s
+                    .failures
+                    .push(format!("sweep A = {a} rad, f = {f} Hz: {e}")),
+            },
         }
     }
     write_sweep(&opts.out, &rows, &opts.sweep_amplitudes)?;
-    s.parts.push(Part::Sweep(rows));
+    s.parts.push(Part::Sweep(rows, singular));
     Ok(s)
 }
 
 /// `sweep.csv` and the three plots of the worst-link errors against `f / f1`.
 fn write_sweep(out: &Path, rows: &[SweepRow], amplitudes: &[f64]) -> Result<(), StudyError> {
     let mut csv = String::from(
-        "amplitude_rad,frequency_hz,f_over_f1,tip_deflection_rel,tip_deflection_rate_rel,tip_deflection_acc_rel,tcp_rel\n",
+        "amplitude_rad,frequency_hz,f_over_f1,tip_deflection_rel,tip_deflection_rate_rel,tip_deflection_acc_rel,tcp_rel,reference_valid\n",
     );
     let num = |x: f64| serde_json::Value::from(x).to_string();
     for r in rows {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{}",
             num(r.amplitude),
             num(r.frequency_hz),
             num(r.f_over_f1),
             num(r.tip_deflection),
             num(r.tip_deflection_rate),
             num(r.tip_deflection_acc),
-            num(r.tcp)
+            num(r.tcp),
+            r.reference_valid
         );
     }
     write_atomic(&out.join("sweep.csv"), &csv)?;
@@ -157,7 +197,7 @@ fn write_sweep(out: &Path, rows: &[SweepRow], amplitudes: &[f64]) -> Result<(), 
                 label: format!("A = {a} rad"),
                 points: rows
                     .iter()
-                    .filter(|r| r.amplitude == a)
+                    .filter(|r| r.amplitude == a && r.reference_valid)
                     .filter(|r| r.f_over_f1.is_finite() && pick(r).is_finite())
                     .map(|r| (r.f_over_f1, 100.0 * pick(r)))
                     .collect(),

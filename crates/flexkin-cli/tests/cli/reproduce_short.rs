@@ -324,3 +324,65 @@ fn a_subset_run_leaves_the_other_studies_null() {
     assert!(!dir.join("paper").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Physics: at A = 0.5 rad, 6 Hz the links bend so far (tip slope ≈ 0.3 rad) that the three legs
+/// stop holding the platform's orientation — a constraint singularity of the loop
+/// (`crates/flexkin-sim/tests/sim/reduced_singular.rs`) — and the reference's platform turns over
+/// (tilt past 1 rad by 0.19 s), while at A = 0.3 rad it stays near its working pose (≤ 0.1 rad).
+/// A sweep point whose reference has left the working pose is not a measurement of the sensor:
+/// the sweep must say so (row flagged, peak tilt given, left out of the plots), not report it
+/// as an error of the sensor.
+#[test]
+fn a_sweep_point_whose_platform_turned_over_is_flagged_not_reported() {
+    let dir = std::env::temp_dir().join(format!("flexkin-sweep-tilt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = Options {
+        out: dir.clone(),
+        sweep_duration: 0.25,
+        sweep_amplitudes: vec![0.3, 0.5],
+        sweep_frequencies: vec![6.0],
+        only: Some(vec!["sweep".into()]),
+        python: None,
+        ..Options::default()
+    };
+    let out = run(&opts, &|_| {}).expect("reproduce --only sweep runs");
+    assert!(out.failures.is_empty(), "failures: {:?}", out.failures);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let rows = s["sweep"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let tilt = |r: &serde_json::Value| r["max_platform_rotation_rad"].as_f64().unwrap();
+    assert_eq!(rows[0]["reference_valid"], true, "A = 0.3 rad: {}", rows[0]);
+    assert!(tilt(&rows[0]) < 0.15, "A = 0.3 rad tilt {}", tilt(&rows[0]));
+    assert_eq!(
+        rows[1]["reference_valid"], false,
+        "A = 0.5 rad: {}",
+        rows[1]
+    );
+    assert!(tilt(&rows[1]) > 1.0, "A = 0.5 rad tilt {}", tilt(&rows[1]));
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",reference_valid"));
+    assert!(csv.lines().nth(2).unwrap().ends_with(",false"));
+    let report = std::fs::read_to_string(dir.join("report.txt")).unwrap();
+    assert!(report.contains("turned over"), "{report}");
+    assert_eq!(s["sweep_singular"], serde_json::json!([]));
+    // The reduced backend cannot pass the singularity: it stops there, and the sweep lists the
+    // point as singular — not as a failure of the job.
+    let reduced = Options {
+        backend: flexkin_sim::DeltaBackend::Reduced,
+        ..opts
+    };
+    let out = run(&reduced, &|_| {}).expect("reproduce --backend reduced --only sweep runs");
+    assert!(out.failures.is_empty(), "failures: {:?}", out.failures);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let rows = s["sweep"].as_array().unwrap();
+    assert_eq!(rows.len(), 1, "{rows:?}");
+    assert_eq!(rows[0]["amplitude"], 0.3);
+    assert_eq!(rows[0]["reference_valid"], true);
+    let singular = s["sweep_singular"].as_array().unwrap();
+    assert_eq!(singular.len(), 1);
+    assert_eq!(singular[0]["amplitude"], 0.5);
+    assert!(singular[0]["reason"].as_str().unwrap().contains("singular"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
