@@ -16,9 +16,8 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use crate::error::SimError;
 use crate::record::Record;
 
-/// Writes `bytes` to `path` via a uniquely named temporary file in the same directory
-/// (`<name>.<pid>.<counter>.<nanos>.tmp`) + rename. Errors name the path.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+/// `<path>.<pid>.<counter>.<nanos>.tmp`: unique per process, call and time.
+fn temp_name(path: &Path) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let nanos = SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -30,7 +29,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
-    let tmp = PathBuf::from(tmp);
+    PathBuf::from(tmp)
+}
+
+/// Writes `bytes` to `path` via a uniquely named temporary file in the same directory
+/// (`<name>.<pid>.<counter>.<nanos>.tmp`) + rename. Errors name the path.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    let tmp = temp_name(path);
     let write = || -> std::io::Result<()> {
         let mut f = fs::OpenOptions::new()
             .write(true)
@@ -48,6 +53,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
 
 /// CRC-32 (IEEE 802.3, the one of zlib and Python's `zlib.crc32`) of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = Crc32::default();
+    c.update(bytes);
+    c.finish()
+}
+
+/// CRC-32 computed piece by piece: [`crc32`] of the concatenation of every [`Crc32::update`].
+#[derive(Clone, Copy, Debug)]
+pub struct Crc32(u32);
+
+impl Default for Crc32 {
+    fn default() -> Self {
+        Crc32(!0u32)
+    }
+}
+
+impl Crc32 {
     const TABLE: [u32; 256] = {
         let mut t = [0u32; 256];
         let mut i = 0;
@@ -67,11 +88,99 @@ pub fn crc32(bytes: &[u8]) -> u32 {
         }
         t
     };
-    let mut c = !0u32;
-    for &b in bytes {
-        c = TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+
+    /// Adds `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
+        let mut c = self.0;
+        for &b in bytes {
+            c = Self::TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+        }
+        self.0 = c;
     }
-    !c
+
+    /// The CRC of everything added.
+    pub fn finish(&self) -> u32 {
+        !self.0
+    }
+}
+
+/// A file written as a stream and published atomically: the bytes go to a uniquely named
+/// temporary file beside `path` (as [`write_atomic`]'s), counted and CRC-32'd on the way;
+/// [`AtomicFile::commit`] syncs it and renames it to `path`. Dropped without a commit (an
+/// error, a panic), the temporary file is removed, so `path` never holds a partial file.
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: Option<std::io::BufWriter<fs::File>>,
+    bytes: u64,
+    crc: Crc32,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file for `path`. Errors name `path`.
+    pub fn create(path: &Path) -> Result<Self, SimError> {
+        let tmp = temp_name(path);
+        let f = fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| SimError::io(path, e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            tmp,
+            out: Some(std::io::BufWriter::with_capacity(1 << 16, f)),
+            bytes: 0,
+            crc: Crc32::default(),
+        })
+    }
+
+    /// Bytes written so far.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// CRC-32 of the bytes written so far.
+    pub fn crc32(&self) -> u32 {
+        self.crc.finish()
+    }
+
+    /// Flushes, syncs and renames the file to its path; returns `(bytes, crc32)`.
+    pub fn commit(mut self) -> Result<(u64, u32), SimError> {
+        let out = self.out.take();
+        let done = (|| -> std::io::Result<()> {
+            if let Some(w) = out {
+                let f = w.into_inner().map_err(|e| e.into_error())?;
+                f.sync_all()?;
+            }
+            fs::rename(&self.tmp, &self.path)
+        })();
+        done.map_err(|e| SimError::io(&self.path, e))?;
+        Ok((self.bytes, self.crc.finish()))
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let w = self
+            .out
+            .as_mut()
+            .ok_or_else(|| std::io::Error::other("file already committed"))?;
+        let n = w.write(buf)?;
+        self.bytes += n as u64;
+        self.crc.update(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.as_mut().map_or(Ok(()), |w| w.flush())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// Checks that `stem` is a plain file name (non-empty, no path separator, not `.` or `..`, no
