@@ -66,6 +66,7 @@
 //! ([`ChannelSpec::angle`]). `examples/robot/paper.toml` is the paper's robot in this schema.
 #![warn(missing_docs)]
 
+mod channel;
 mod check;
 mod error;
 mod locate;
@@ -73,6 +74,7 @@ mod model;
 mod schema;
 mod sim;
 
+pub use channel::{ModelSample, RobotDifferentiator};
 pub use check::{Check, Reachability};
 pub use error::{ErrorKind, RobotError};
 pub use locate::KeyPath;

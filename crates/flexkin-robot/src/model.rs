@@ -9,10 +9,7 @@ use std::path::Path;
 
 use flexkin::closed_loop::{Arrangement, Channel, LinkShape, LoopSensor, Reading};
 use flexkin::delta::{DeltaError, DeltaGeometry};
-use flexkin::encoder::{
-    Differentiator, Encoder, EncoderChannel, MAX_CHANNEL_LAG, MAX_ORDER, MAX_WINDOW, ModalKalman,
-    OscillatorMode, SavitzkyGolayRuntime,
-};
+use flexkin::encoder::{Encoder, MAX_CHANNEL_LAG, MAX_ORDER, MAX_WINDOW};
 use flexkin::fem::{Boundary, Link, Section};
 use flexkin::modal::{ModalModel, solve_dense};
 
@@ -1016,55 +1013,18 @@ pub struct ChannelTiming {
     pub warm_up: usize,
 }
 
-fn timing<D: Differentiator>(d: D) -> Result<ChannelTiming, flexkin::encoder::EncoderError> {
-    let c = EncoderChannel::new(d)?;
-    Ok(ChannelTiming {
-        lag: c.lag(),
-        delay: c.delay(),
-        warm_up: c.warm_up(),
-    })
-}
-
 impl Robot {
-    /// Builds channel `i`'s differentiator in the core and returns its timing. Errors are the
-    /// core's (the file was checked against them when it was read).
+    /// Lag, delay and warm-up of channel `i`'s differentiator ([`Robot::encoder_channel`]).
     pub fn channel_timing(
         &self,
         i: usize,
     ) -> Result<ChannelTiming, flexkin::encoder::EncoderError> {
-        let c = &self.channels[i];
-        let (q, fs) = (c.quantum(), self.sample_rate);
-        match &self.differentiator {
-            DifferentiatorSpec::SavitzkyGolay { window, order, lag } => timing(
-                SavitzkyGolayRuntime::<MAX_WINDOW>::new(*window, q, fs, *order, *lag)?,
-            ),
-            DifferentiatorSpec::ModalKalman {
-                accel_noise,
-                zeta,
-                noise_counts,
-            } => {
-                let omegas = self.flexible_omegas();
-                let modes: Vec<OscillatorMode> = accel_noise
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &a)| OscillatorMode {
-                        omega: if k == 0 {
-                            0.0
-                        } else {
-                            omegas.get(k - 1).copied().unwrap_or(f64::NAN)
-                        },
-                        zeta: if k == 0 { 0.0 } else { *zeta },
-                        accel_noise: a,
-                    })
-                    .collect();
-                match modes.len() {
-                    1 => timing(ModalKalman::<2>::new(&modes, q, fs, *noise_counts)?),
-                    2 => timing(ModalKalman::<4>::new(&modes, q, fs, *noise_counts)?),
-                    3 => timing(ModalKalman::<6>::new(&modes, q, fs, *noise_counts)?),
-                    _ => timing(ModalKalman::<8>::new(&modes, q, fs, *noise_counts)?),
-                }
-            }
-        }
+        let c = self.encoder_channel(i)?;
+        Ok(ChannelTiming {
+            lag: c.lag(),
+            delay: c.delay(),
+            warm_up: c.warm_up(),
+        })
     }
 }
 
