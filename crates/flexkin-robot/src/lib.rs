@@ -70,6 +70,7 @@ mod channel;
 mod check;
 mod error;
 mod locate;
+mod log;
 mod model;
 mod schema;
 mod sim;
@@ -78,6 +79,10 @@ pub use channel::{ModelSample, RobotDifferentiator};
 pub use check::{Check, Reachability};
 pub use error::{ErrorKind, RobotError};
 pub use locate::KeyPath;
+pub use log::{
+    ESTIMATE_COLUMNS, EstimateRow, EstimateStats, LogError, LogEstimator, LogOptions, LogReader,
+    LogRow, LogUnits, MAX_HELD_MESSAGES, MAX_JOINT_SPEED, TIME_TOLERANCE, estimate_columns,
+};
 pub use model::{
     ChannelSpec, ChannelTiming, DEFAULT_ELEMENTS, DEFAULT_MOTOR_RANGE, DifferentiatorSpec,
     LinkModel, LinkSection, MAX_ELEMENTS, MAX_OSCILLATORS, Masses, Robot, SCHEMA, Sensor,
