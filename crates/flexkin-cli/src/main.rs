@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod estimate_cmd;
 mod modal_cmd;
 mod reproduce_cmd;
 mod robot_cmd;
@@ -26,6 +27,9 @@ enum Command {
     Reproduce(reproduce_cmd::ReproduceArgs),
     /// A robot file (robot.toml): `check` validates it and prints the derived model.
     Robot(robot_cmd::RobotArgs),
+    /// Estimate link deflections, TCP and tilt from a robot's encoder log (CSV) with the robot
+    /// file's sensor, sample by sample; writes DIR/estimates.csv + DIR/estimates.json.
+    Estimate(estimate_cmd::EstimateArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +40,9 @@ fn main() -> ExitCode {
             .map(|msg| println!("{msg}"))
             .map_err(|e| e.to_string()),
         Command::Reproduce(args) => reproduce_cmd::run(args),
+        Command::Estimate(args) => estimate_cmd::run(args)
+            .map(|msg| println!("{msg}"))
+            .map_err(|e| e.to_string()),
         Command::Robot(args) => robot_cmd::run(args)
             .map(|msg| print!("{msg}"))
             .map_err(|e| e.to_string()),

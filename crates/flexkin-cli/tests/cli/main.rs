@@ -2,6 +2,7 @@
 //!
 //! One test binary for the crate (one link, one `target/` entry); a module per area.
 
+mod estimate_cli;
 mod hardening_cli;
 mod reproduce_short;
 mod robot_cli;

@@ -1,0 +1,436 @@
+//! `flexkin estimate` end to end against independent truth: a log written from a simulation of
+//! the paper's robot (`examples/robot/paper.toml`, arrangement B, two modes, 2^20-count encoders
+//! at 1 kHz), its joint angles quantised here to counts, goes through the command, and the
+//! estimated tip deflections are compared with the simulator's own `l{i}_tip_deflection`
+//! columns (and with the closed-loop study's evaluation of the same record). The same log
+//! re-ordered with extra columns, or in radians, gives the identical CSV; every bad-log class
+//! gives its one error naming line and column.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use flexkin_robot::Robot;
+use flexkin_sim::{Config, Record};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn paper_toml() -> PathBuf {
+    repo().join("examples/robot/paper.toml")
+}
+
+fn flexkin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flexkin"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexkin-estimate-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The paper robot's run (the paper's excitation), 0.5 s, simulated once per test binary.
+fn run() -> &'static (Config, Record) {
+    static RUN: OnceLock<(Config, Record)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let robot = Robot::from_path(&paper_toml()).unwrap();
+        let mut cfg = robot.paper_run().unwrap();
+        if let Config::Delta(c) = &mut cfg {
+            c.duration = 0.5;
+        }
+        let rec = flexkin_sim::simulate(&cfg).unwrap();
+        (cfg, rec)
+    })
+}
+
+/// The simulator's column each paper.toml channel reads (all zero offset, direction 1).
+fn sim_column(channel: &str) -> String {
+    let (kind, link) = channel.split_at(channel.len() - 1);
+    let q = match kind {
+        "q_a" => "motor_angle",
+        "phi" => "platform_joint_y",
+        "q_na" => "elbow_q_na",
+        _ => panic!("{channel}"),
+    };
+    format!("l{link}_{q}")
+}
+
+const CHANNELS: [&str; 9] = [
+    "q_a1", "q_a2", "q_a3", "phi1", "phi2", "phi3", "q_na1", "q_na2", "q_na3",
+];
+
+/// Counts of a 2^20 encoder at `angle`: round to nearest (independent of the crate's code).
+fn counts(angle: f64) -> i64 {
+    (angle / (std::f64::consts::TAU / (1u64 << 20) as f64)).round() as i64
+}
+
+/// The log text: header `columns` (channel names, `t`, or `extra:<name>`), rows `rows`.
+fn log_text(columns: &[&str], rows: std::ops::Range<usize>, radians: bool) -> String {
+    let rec = &run().1;
+    let t = rec.get("t").unwrap();
+    let data: Vec<Option<&[f64]>> = columns
+        .iter()
+        .map(|c| (CHANNELS.contains(c)).then(|| rec.get(&sim_column(c)).unwrap()))
+        .collect();
+    let mut s = String::new();
+    let names: Vec<&str> = columns
+        .iter()
+        .map(|c| c.strip_prefix("extra:").unwrap_or(c))
+        .collect();
+    s.push_str(&names.join(","));
+    s.push('\n');
+    let q = std::f64::consts::TAU / (1u64 << 20) as f64;
+    for k in rows {
+        for (i, c) in columns.iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            match (c, data[i]) {
+                (&"t", _) => write!(s, "{:?}", t[k]).unwrap(),
+                (_, Some(x)) if radians => write!(s, "{:?}", counts(x[k]) as f64 * q).unwrap(),
+                (_, Some(x)) => write!(s, "{}", counts(x[k])).unwrap(),
+                _ => write!(s, "junk{k}").unwrap(),
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn standard_columns() -> Vec<&'static str> {
+    let mut c = vec!["t"];
+    c.extend(CHANNELS);
+    c
+}
+
+fn estimate(dir: &Path, log: &str, extra: &[&str]) -> Output {
+    let path = dir.join("log.csv");
+    std::fs::write(&path, log).unwrap();
+    let mut args = vec![
+        "estimate",
+        "--robot",
+        paper_toml().to_str().unwrap(),
+        "--log",
+        path.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]
+    .into_iter()
+    .map(str::to_string)
+    .collect::<Vec<_>>();
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let a: Vec<&str> = args.iter().map(String::as_str).collect();
+    flexkin(&a)
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let mut cols = vec![Vec::new(); names.len()];
+    for l in lines {
+        for (c, v) in cols.iter_mut().zip(l.split(',')) {
+            c.push(v.parse::<f64>().unwrap());
+        }
+    }
+    (names, cols)
+}
+
+#[test]
+fn estimate_of_a_simulated_log_matches_the_simulated_truth() {
+    let (cfg, rec) = run();
+    let n = rec.len();
+    let dir = temp_dir("truth");
+    let o = estimate(&dir, &log_text(&standard_columns(), 0..n, false), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(&format!("estimates from {n} log samples")),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // The pair is the simulator's layout: the metadata's length and CRC match the CSV.
+    flexkin_sim::output::check_pair(&dir.join("estimates.csv"), &dir.join("estimates.json"))
+        .unwrap();
+    let (names, cols) = read_csv(&dir.join("estimates.csv"));
+    let col = |name: &str| &cols[names.iter().position(|c| c == name).unwrap()];
+    let t = col("t");
+    // Centred 7-sample Savitzky–Golay: 6 warm-up samples, 3 samples of lag.
+    assert_eq!(t.len(), n - 6);
+    let rt = rec.get("t").unwrap();
+    assert_eq!(t[0], rt[3]);
+    assert_eq!(*t.last().unwrap(), rt[n - 4]);
+    assert!(
+        col("status").iter().all(|&s| s == 0.0 || s == 1.0),
+        "no held or ill-conditioned sample"
+    );
+
+    // The closed-loop study's evaluation of the same record (B2, 2^20, centred, aligned).
+    let Config::Delta(dc) = cfg else { panic!() };
+    let (inp, truth, _) =
+        flexkin_cli::closed_loop::encoder_inputs(rec, 1 << 20, 1000.0, 3, true).unwrap();
+    let study =
+        flexkin_cli::closed_loop::evaluate(dc, flexkin_cli::closed_loop::VARIANTS[2], &inp, &truth)
+            .unwrap();
+    for i in 0..3 {
+        let est = col(&format!("l{}_tip_deflection_est", i + 1));
+        let tru = &rec.get(&format!("l{}_tip_deflection", i + 1)).unwrap()[3..n - 3];
+        let max_err = est
+            .iter()
+            .zip(tru)
+            .map(|(e, x)| (e - x).abs())
+            .fold(0.0, f64::max);
+        let max_tru = tru.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let rel = max_err / max_tru;
+        let s = study.links[i].tip_deflection.relative_error;
+        eprintln!(
+            "link {}: estimate error {:.4} % of max |δ| = {:.3e} m (study on this record {:.4} %)",
+            i + 1,
+            100.0 * rel,
+            max_tru,
+            100.0 * s
+        );
+        // The closed-loop study's bound for B2 with 2^20 encoders (README table: 0.14–0.63 %).
+        assert!(rel <= 0.0063, "link {}: {rel}", i + 1);
+        // The same pipeline as the study's: the same number to round-off.
+        assert!(
+            (rel - s).abs() <= 1e-9,
+            "link {}: {rel} vs study {s}",
+            i + 1
+        );
+    }
+}
+
+#[test]
+fn reordered_columns_extra_columns_and_radians_give_the_identical_csv() {
+    let n = 300;
+    let dir = temp_dir("order");
+    let o = estimate(&dir, &log_text(&standard_columns(), 0..n, false), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reference = std::fs::read(dir.join("estimates.csv")).unwrap();
+
+    let dir2 = temp_dir("order2");
+    let cols = [
+        "phi3",
+        "extra:temperature",
+        "q_na1",
+        "q_a2",
+        "t",
+        "phi1",
+        "q_na3",
+        "extra:note",
+        "q_a1",
+        "q_na2",
+        "phi2",
+        "q_a3",
+    ];
+    let o = estimate(&dir2, &log_text(&cols, 0..n, false), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(dir2.join("estimates.csv")).unwrap(),
+        reference
+    );
+
+    let dir3 = temp_dir("order3");
+    let o = estimate(
+        &dir3,
+        &log_text(&standard_columns(), 0..n, true),
+        &["--units", "rad"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(dir3.join("estimates.csv")).unwrap(),
+        reference
+    );
+}
+
+/// Runs the command on `log` and returns its one error line (asserting exit 1, no output pair).
+fn error_of(name: &str, log: &str) -> String {
+    let dir = temp_dir(name);
+    let o = estimate(&dir, log, &[]);
+    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+    assert!(
+        !dir.join("estimates.json").exists(),
+        "{name}: metadata written"
+    );
+    assert!(
+        !dir.join("estimates.csv").exists(),
+        "{name}: a CSV published"
+    );
+    assert_eq!(err.lines().count(), 1, "{name}: {err}");
+    eprintln!("{name}: {err}");
+    err
+}
+
+/// The 60-row log as lines, to be spoiled.
+fn lines() -> Vec<String> {
+    log_text(&standard_columns(), 0..60, false)
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+fn join(lines: &[String]) -> String {
+    lines.join("\n") + "\n"
+}
+
+#[test]
+fn a_log_with_a_gap_needs_resampling() {
+    let mut l = lines();
+    l.remove(30); // the sample of line 31: line 31 is now the one after it
+    let e = error_of("gap", &join(&l));
+    assert!(
+        e.contains("log.csv:31: column \"t\": time step 2.000000e-3 s from line 30"),
+        "{e}"
+    );
+    assert!(e.contains("must be resampled to 1000 Hz"), "{e}");
+}
+
+#[test]
+fn each_bad_log_class_gives_its_one_error() {
+    // Missing channel column: named, with what it is.
+    let mut l = lines();
+    l.iter_mut().for_each(|r| {
+        let c: Vec<&str> = r.split(',').collect();
+        *r = [&c[..5], &c[6..]].concat().join(",");
+    });
+    let e = error_of("missing", &join(&l));
+    assert!(
+        e.contains(
+            "log.csv:1: missing column \"phi2\" (channels[4]: the platform encoder of link 2)"
+        ),
+        "{e}"
+    );
+
+    // Missing time column.
+    let mut l = lines();
+    l[0] = l[0].replacen("t,", "time,", 1);
+    let e = error_of("no_t", &join(&l));
+    assert!(e.contains("missing column \"t\" (time, s)"), "{e}");
+
+    // Non-numeric cell and a non-integer count.
+    let mut l = lines();
+    let mut c: Vec<String> = l[20].split(',').map(str::to_string).collect();
+    c[1] = "abc".into();
+    l[20] = c.join(",");
+    let e = error_of("nonnumeric", &join(&l));
+    assert!(
+        e.contains("log.csv:21: column \"q_a1\": \"abc\" is not an integer encoder count"),
+        "{e}"
+    );
+    let mut l = lines();
+    let mut c: Vec<String> = l[20].split(',').map(str::to_string).collect();
+    c[4] = "12.5".into();
+    l[20] = c.join(",");
+    let e = error_of("fraction", &join(&l));
+    assert!(
+        e.contains("log.csv:21: column \"phi1\": \"12.5\" is not an integer encoder count"),
+        "{e}"
+    );
+    let mut l = lines();
+    let mut c: Vec<String> = l[20].split(',').map(str::to_string).collect();
+    c[0] = "nan".into();
+    l[20] = c.join(",");
+    let e = error_of("nan_time", &join(&l));
+    assert!(
+        e.contains("log.csv:21: column \"t\": \"nan\" is not a finite time in s"),
+        "{e}"
+    );
+
+    // Non-monotonic time: a sample stamped with the previous one's time, and time going back.
+    for (name, back) in [("repeated", 1), ("backwards", 2)] {
+        let mut l = lines();
+        let prev: String = l[21 - back].split(',').next().unwrap().to_string();
+        let mut c: Vec<String> = l[21].split(',').map(str::to_string).collect();
+        c[0] = prev.clone();
+        l[21] = c.join(",");
+        let e = error_of(name, &join(&l));
+        let expect = format!(
+            "log.csv:22: column \"t\": time {prev} s does not increase from {} s at line 21",
+            l[20].split(',').next().unwrap()
+        );
+        assert!(e.contains(&expect), "{e}");
+        assert!(
+            e.contains("the log must be sorted by strictly increasing time"),
+            "{e}"
+        );
+    }
+
+    // Irregular step (another rate): 1.5 ms.
+    let mut l = lines();
+    for (k, r) in l.iter_mut().enumerate().skip(1) {
+        let mut c: Vec<String> = r.split(',').map(str::to_string).collect();
+        c[0] = format!("{:?}", (k - 1) as f64 * 0.0015);
+        *r = c.join(",");
+    }
+    let e = error_of("rate", &join(&l));
+    assert!(
+        e.contains("log.csv:3: column \"t\": time step 1.500000e-3 s"),
+        "{e}"
+    );
+    assert!(e.contains("is not the robot's sample period 1.000000e-3 s (sensor.sample_rate = 1000 Hz) within ±5.0 %"), "{e}");
+
+    // Empty logs: no header; a header only.
+    assert!(error_of("empty", "").contains("log.csv: empty log: no header line"));
+    let e = error_of("header_only", &(lines()[0].clone() + "\n"));
+    assert!(
+        e.contains("log.csv: empty log: a header and no samples"),
+        "{e}"
+    );
+    // Shorter than the differentiator's window.
+    let e = error_of("short", &join(&lines()[..5]));
+    assert!(
+        e.contains("4 samples, but the differentiator gives its first output after 7"),
+        "{e}"
+    );
+
+    // A count jump: 0.2 rad more in 1 ms (≈ 200 rad/s), above the 100 rad/s bound.
+    let mut l = lines();
+    let mut c: Vec<String> = l[40].split(',').map(str::to_string).collect();
+    let before: i64 = l[39].split(',').nth(7).unwrap().parse().unwrap();
+    let jumped = c[7].parse::<i64>().unwrap() + counts(0.2);
+    c[7] = jumped.to_string();
+    l[40] = c.join(",");
+    let e = error_of("jump", &join(&l));
+    let expect = format!(
+        "log.csv:41: column \"q_na1\": the count jumps by {}",
+        jumped - before
+    );
+    assert!(e.contains(&expect), "{e}");
+    // ⌈100 rad/s · 1 ms / (2π / 2^20)⌉ = ⌈16688.4⌉.
+    assert!(
+        e.contains("more than the 16689 counts a joint at 100 rad/s can turn in one sample period"),
+        "{e}"
+    );
+
+    // A ragged row.
+    let mut l = lines();
+    l[10].push_str(",7");
+    let e = error_of("ragged", &join(&l));
+    assert!(
+        e.contains("log.csv:11: 11 cells, but the header has 10 columns"),
+        "{e}"
+    );
+
+    // A duplicate column.
+    let mut l = lines();
+    l[0] = l[0].replacen("phi1", "q_a1", 1);
+    let e = error_of("duplicate", &join(&l));
+    assert!(
+        e.contains("log.csv:1: column \"q_a1\" appears twice in the header"),
+        "{e}"
+    );
+}
