@@ -434,3 +434,100 @@ fn each_bad_log_class_gives_its_one_error() {
         "{e}"
     );
 }
+
+#[test]
+fn zero_offset_and_direction_are_applied_to_the_counts() {
+    // The same robot with phi1 counting against the model's angle from an offset of 0.3 rad,
+    // and q_a2 with an offset of −0.1 rad: counts written for that encoder (independently here:
+    // c = d · round((angle − z) / q)) give the estimates of the plain log, to round-off (the
+    // quantisation grid moves with the offset, by less than one count).
+    let text = std::fs::read_to_string(paper_toml()).unwrap();
+    let mut parts: Vec<String> = text.split("[[channels]]").map(str::to_string).collect();
+    // parts[1..] are the channels in file order: q_a1, q_a2, q_a3, phi1, …
+    parts[2] = parts[2].replace("zero_offset = 0.0", "zero_offset = -0.1");
+    parts[4] = parts[4]
+        .replace("zero_offset = 0.0", "zero_offset = 0.3")
+        .replace("direction = 1", "direction = -1");
+    let dir = temp_dir("offset");
+    let robot = dir.join("robot.toml");
+    std::fs::write(&robot, parts.join("[[channels]]")).unwrap();
+    let n = 200;
+    let plain = log_text(&standard_columns(), 0..n, false);
+    let rec = &run().1;
+    let q = std::f64::consts::TAU / (1u64 << 20) as f64;
+    let mut shifted = String::new();
+    for (k, line) in plain.lines().enumerate() {
+        let mut c: Vec<String> = line.split(',').map(str::to_string).collect();
+        if k > 0 {
+            let phi1 = rec.get("l1_platform_joint_y").unwrap()[k - 1];
+            let qa2 = rec.get("l2_motor_angle").unwrap()[k - 1];
+            c[4] = (-((phi1 - 0.3) / q).round() as i64).to_string();
+            c[2] = (((qa2 + 0.1) / q).round() as i64).to_string();
+        }
+        shifted.push_str(&c.join(","));
+        shifted.push('\n');
+    }
+    let o = estimate(&dir, &plain, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (names, a) = read_csv(&dir.join("estimates.csv"));
+    let log = dir.join("log.csv");
+    std::fs::write(&log, shifted).unwrap();
+    let out = dir.join("shifted");
+    let o = flexkin(&[
+        "estimate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, b) = read_csv(&out.join("estimates.csv"));
+    for i in 1..=3 {
+        let c = names
+            .iter()
+            .position(|x| *x == format!("l{i}_tip_deflection_est"))
+            .unwrap();
+        let diff = a[c]
+            .iter()
+            .zip(&b[c])
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        // One count of the platform joint moves the tip by about L/2 · q ≈ 1.2e-6 m.
+        assert!(diff < 2e-6, "link {i}: {diff}");
+        assert!(
+            a[c].iter().any(|x| x.abs() > 1e-3),
+            "link {i}: the run bends the link"
+        );
+    }
+    // The test can fail: the shifted log read with the plain robot file (offsets 0, direction
+    // 1) is another robot — refused, or far from the plain estimates.
+    let wrong = dir.join("wrong");
+    let o = flexkin(&[
+        "estimate",
+        "--robot",
+        paper_toml().to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--out",
+        wrong.to_str().unwrap(),
+        "--quiet",
+    ]);
+    if o.status.success() {
+        let (_, w) = read_csv(&wrong.join("estimates.csv"));
+        let c = names
+            .iter()
+            .position(|x| x == "l1_tip_deflection_est")
+            .unwrap();
+        let diff = a[c]
+            .iter()
+            .zip(&w[c])
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(diff > 1e-3, "{diff}");
+    } else {
+        eprintln!("wrong robot: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
