@@ -2,7 +2,7 @@
 //! capped (nodes = 1e6 was accepted and aborted on allocation; substeps = 1e9 ran for minutes
 //! without a progress call), the CSV/JSON pair is verifiable, temporary names are unique, stems
 //! are plain file names and i/o errors name their path.
-use flexkin_sim::output::{check_pair, check_stem, crc32, write_atomic, write_record};
+use flexkin_sim::output::{AtomicFile, check_pair, check_stem, crc32, write_atomic, write_record};
 use flexkin_sim::{Config, SimError};
 
 fn hub() -> flexkin_sim::config::HubConfig {
@@ -61,6 +61,30 @@ fn crc32_is_zlibs() {
     // zlib.crc32(b"123456789") == 0xCBF43926, the standard check value.
     assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
     assert_eq!(crc32(b""), 0);
+}
+
+#[test]
+fn a_streamed_file_appears_only_when_committed() {
+    use std::io::Write;
+    let dir = std::env::temp_dir().join(format!("flexkin-stream-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.csv");
+    // Dropped before the commit (an error mid-run): nothing at the path, no temporary left.
+    let mut f = AtomicFile::create(&path).unwrap();
+    f.write_all(b"partial").unwrap();
+    drop(f);
+    assert!(!path.exists());
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    // Written in pieces and committed: the bytes, their count and the one-shot CRC.
+    let mut f = AtomicFile::create(&path).unwrap();
+    for piece in [&b"1234"[..], b"5", b"6789"] {
+        f.write_all(piece).unwrap();
+        assert!(!path.exists());
+    }
+    assert_eq!(f.commit().unwrap(), (9, 0xCBF4_3926));
+    assert_eq!(std::fs::read(&path).unwrap(), b"123456789");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
 }
 
 #[test]
