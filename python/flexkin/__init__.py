@@ -31,6 +31,7 @@ from flexkin._native import (
     required_resolution,
 )
 from flexkin._errors import _install_argument_names
+from flexkin._estimate import estimate_log
 from flexkin._record import Record, load_run
 from flexkin._sim import preset, simulate, validate_config
 
@@ -55,6 +56,7 @@ __all__ = [
     "UnreachableError",
     "VirtualSensor",
     "__version__",
+    "estimate_log",
     "load_run",
     "preset",
     "required_resolution",

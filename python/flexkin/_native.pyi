@@ -1094,6 +1094,16 @@ def sim_validate(kind: str, text: str) -> str:
     """Parses (``kind`` "json" or "toml") and validates a config; returns normalised JSON
     (private; use :func:`flexkin.validate_config`)."""
 
+def estimate_log_run(
+    robot: str,
+    log: str,
+    units: str = "counts",
+    max_joint_speed: float = 100.0,
+    time_tolerance: float = 0.05,
+) -> tuple[list[str], FloatArray, str]:
+    """Runs an encoder log through a robot file's sensor; returns (column names, data
+    (estimates, columns), metadata JSON) (private; use :func:`flexkin.estimate_log`)."""
+
 def sim_run(
     kind: str, text: str, progress: Callable[[float, float], object] | None = None
 ) -> tuple[list[str], FloatArray, str]:

@@ -10,6 +10,7 @@ mod closed_loop;
 mod delta;
 mod encoder;
 mod errors;
+mod estimate;
 mod link;
 mod sensor;
 mod sim;
@@ -30,5 +31,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::sim_preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_validate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_run, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate::estimate_log_run, m)?)?;
     Ok(())
 }
