@@ -531,3 +531,60 @@ fn zero_offset_and_direction_are_applied_to_the_counts() {
         eprintln!("wrong robot: {}", String::from_utf8_lossy(&o.stderr));
     }
 }
+
+#[test]
+fn a_modal_kalman_robot_estimates_every_sample_without_delay() {
+    // The paper robot with the modal Kalman observer instead of Savitzky–Golay: lag 0 and no
+    // warm-up, so one estimate per log sample at the log's own times. The deflection comes from
+    // the angles alone (the loop closure; rates enter only the rate equations), the same
+    // quantised angles as the centred filter's, so the B2 bound holds for it too.
+    let text = std::fs::read_to_string(paper_toml()).unwrap();
+    let text = text
+        .replace(
+            "type = \"savitzky-golay\"",
+            "type = \"modal-kalman\"\naccel_noise = [300.0, 3000.0, 3000.0]",
+        )
+        .lines()
+        .filter(|l| {
+            !(l.starts_with("window =") || l.starts_with("order =") || l.starts_with("lag ="))
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let dir = temp_dir("kalman");
+    let robot = dir.join("robot.toml");
+    std::fs::write(&robot, text).unwrap();
+    let rec = &run().1;
+    let n = rec.len();
+    let log = dir.join("log.csv");
+    std::fs::write(&log, log_text(&standard_columns(), 0..n, false)).unwrap();
+    let o = flexkin(&[
+        "estimate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (names, cols) = read_csv(&dir.join("estimates.csv"));
+    let col = |name: &str| &cols[names.iter().position(|c| c == name).unwrap()];
+    assert_eq!(col("t").as_slice(), rec.get("t").unwrap());
+    assert!(col("status").iter().all(|&s| s <= 1.0));
+    for i in 1..=3 {
+        let est = col(&format!("l{i}_tip_deflection_est"));
+        let tru = rec.get(&format!("l{i}_tip_deflection")).unwrap();
+        let max_err = est
+            .iter()
+            .zip(tru)
+            .map(|(e, x)| (e - x).abs())
+            .fold(0.0, f64::max);
+        let rel = max_err / tru.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        eprintln!(
+            "modal Kalman, link {i}: deflection error {:.4} %",
+            100.0 * rel
+        );
+        assert!(rel <= 0.0063, "link {i}: {rel}");
+    }
+}
