@@ -66,16 +66,23 @@
 //! ([`ChannelSpec::angle`]). `examples/robot/paper.toml` is the paper's robot in this schema.
 #![warn(missing_docs)]
 
+mod channel;
 mod check;
 mod error;
 mod locate;
+mod log;
 mod model;
 mod schema;
 mod sim;
 
+pub use channel::{ModelSample, RobotDifferentiator};
 pub use check::{Check, Reachability};
 pub use error::{ErrorKind, RobotError};
 pub use locate::KeyPath;
+pub use log::{
+    ESTIMATE_COLUMNS, EstimateRow, EstimateStats, LogError, LogEstimator, LogOptions, LogReader,
+    LogRow, LogUnits, MAX_HELD_MESSAGES, MAX_JOINT_SPEED, TIME_TOLERANCE, estimate_columns,
+};
 pub use model::{
     ChannelSpec, ChannelTiming, DEFAULT_ELEMENTS, DEFAULT_MOTOR_RANGE, DifferentiatorSpec,
     LinkModel, LinkSection, MAX_ELEMENTS, MAX_OSCILLATORS, Masses, Robot, SCHEMA, Sensor,
