@@ -8,32 +8,20 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 use flexkin_robot::Robot;
 use flexkin_sim::{Config, Record};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+use crate::support::{flexkin, read_csv, repo, scratch_dir};
+
+fn temp_dir(name: &str) -> PathBuf {
+    scratch_dir("estimate", name)
 }
 
 fn paper_toml() -> PathBuf {
     repo().join("examples/robot/paper.toml")
-}
-
-fn flexkin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexkin"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexkin-estimate-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// The paper robot's run (the paper's excitation), 0.5 s, simulated once per test binary.
@@ -129,24 +117,6 @@ fn estimate(dir: &Path, log: &str, extra: &[&str]) -> Output {
     args.extend(extra.iter().map(|s| s.to_string()));
     let a: Vec<&str> = args.iter().map(String::as_str).collect();
     flexkin(&a)
-}
-
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let mut cols = vec![Vec::new(); names.len()];
-    for l in lines {
-        for (c, v) in cols.iter_mut().zip(l.split(',')) {
-            c.push(v.parse::<f64>().unwrap());
-        }
-    }
-    (names, cols)
 }
 
 #[test]

@@ -3,20 +3,13 @@
 //! metrics; `--stem` escaping `--out`; an i/o error without its path. Every bad input must exit
 //! with status 1 and a message, before any work.
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn flexkin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexkin"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use std::process::Output;
+
+use crate::support::{flexkin, scratch_dir};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexkin-hardening-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    scratch_dir("hardening", name)
 }
 
 fn fails_with(o: &Output, needle: &str) {

@@ -7,3 +7,4 @@ mod hardening_cli;
 mod reproduce_short;
 mod robot_cli;
 mod simulate_cli;
+mod support;

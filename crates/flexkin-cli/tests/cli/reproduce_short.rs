@@ -9,27 +9,9 @@
 //! * a finer encoder never makes the encoder's own share of the deflection error larger by more
 //!   than its quantum.
 
-use std::path::Path;
-
 use flexkin_cli::reproduce::{Options, run};
 
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let mut cols = vec![Vec::new(); names.len()];
-    for l in lines {
-        for (c, v) in cols.iter_mut().zip(l.split(',')) {
-            c.push(v.parse::<f64>().unwrap());
-        }
-    }
-    (names, cols)
-}
+use crate::support::read_csv;
 
 fn col<'a>(names: &[String], cols: &'a [Vec<f64>], name: &str) -> &'a [f64] {
     let i = names

@@ -4,24 +4,11 @@
 //! equivalent hand-written simulator config, bit for bit.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn flexkin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexkin"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use crate::support::{flexkin, repo, scratch_dir};
 
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexkin-robot-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    scratch_dir("robot-cli", name)
 }
 
 #[test]
