@@ -59,13 +59,25 @@ fn counts(angle: f64) -> i64 {
     (angle / (std::f64::consts::TAU / (1u64 << 20) as f64)).round() as i64
 }
 
-/// The log text: header `columns` (channel names, `t`, or `extra:<name>`), rows `rows`.
+/// The log text: header `columns` (channel names, `t`, or `extra:<name>`), rows `rows`, of the
+/// paper robot's run.
 fn log_text(columns: &[&str], rows: std::ops::Range<usize>, radians: bool) -> String {
     let rec = &run().1;
-    let t = rec.get("t").unwrap();
+    let col = |name: &str| rec.get(name).unwrap();
+    log_of(&col, columns, rows, radians)
+}
+
+/// The log text of any run whose simulator column `name` is `col(name)`.
+fn log_of<'a>(
+    col: &dyn Fn(&str) -> &'a [f64],
+    columns: &[&str],
+    rows: std::ops::Range<usize>,
+    radians: bool,
+) -> String {
+    let t = col("t");
     let data: Vec<Option<&[f64]>> = columns
         .iter()
-        .map(|c| (CHANNELS.contains(c)).then(|| rec.get(&sim_column(c)).unwrap()))
+        .map(|c| (CHANNELS.contains(c)).then(|| col(&sim_column(c))))
         .collect();
     let mut s = String::new();
     let names: Vec<&str> = columns
@@ -99,12 +111,16 @@ fn standard_columns() -> Vec<&'static str> {
 }
 
 fn estimate(dir: &Path, log: &str, extra: &[&str]) -> Output {
+    estimate_with(&paper_toml(), dir, log, extra)
+}
+
+fn estimate_with(robot: &Path, dir: &Path, log: &str, extra: &[&str]) -> Output {
     let path = dir.join("log.csv");
     std::fs::write(&path, log).unwrap();
     let mut args = vec![
         "estimate",
         "--robot",
-        paper_toml().to_str().unwrap(),
+        robot.to_str().unwrap(),
         "--log",
         path.to_str().unwrap(),
         "--out",
@@ -556,5 +572,86 @@ fn a_modal_kalman_robot_estimates_every_sample_without_delay() {
             100.0 * rel
         );
         assert!(rel <= 0.0063, "link {i}: {rel}");
+    }
+}
+
+/// A user's robot — other dimensions (a = 0.12, L = 0.18, l_T = 0.45, r = 0.045 m) and 2-platen
+/// links — goes from its robot file through `flexkin simulate --robot` and `flexkin estimate`
+/// with no code but the test's own quantiser of the simulated joint angles. Truth: the
+/// simulator's `l{i}_tip_deflection`; the error must stay within the B2 2^20 bound of the
+/// paper's robot (0.63 %, README closed-loop table) widened to 1 % for a robot the bound was not
+/// measured on, and equal the closed-loop study's evaluation of the same record.
+#[test]
+fn a_two_platen_robot_goes_from_its_file_through_simulate_and_estimate() {
+    let robot = repo().join("examples/robot/two_platen.toml");
+    let dir = temp_dir("two-platen");
+    let sim = dir.join("sim");
+    let o = flexkin(&[
+        "simulate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--paper",
+        "--duration",
+        "0.5",
+        "--out",
+        sim.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (names, cols) = read_csv(&sim.join("simulation.csv"));
+    let col = |name: &str| -> &[f64] { &cols[names.iter().position(|c| c == name).unwrap()] };
+    let n = col("t").len();
+    let o = estimate_with(
+        &robot,
+        &dir,
+        &log_of(&col, &standard_columns(), 0..n, false),
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (enames, ecols) = read_csv(&dir.join("estimates.csv"));
+    let ecol = |name: &str| &ecols[enames.iter().position(|c| c == name).unwrap()];
+    assert!(ecol("status").iter().all(|&s| s == 0.0 || s == 1.0));
+    let cfg = flexkin_robot::Robot::from_path(&robot)
+        .unwrap()
+        .paper_run()
+        .unwrap();
+    let Config::Delta(mut dc) = cfg else { panic!() };
+    dc.duration = 0.5;
+    let rec = flexkin_sim::simulate(&Config::Delta(dc.clone())).unwrap();
+    let (inp, truth, _) =
+        flexkin_cli::closed_loop::encoder_inputs(&rec, 1 << 20, 1000.0, 3, true).unwrap();
+    let study = flexkin_cli::closed_loop::evaluate(
+        &dc,
+        flexkin_cli::closed_loop::VARIANTS[2],
+        &inp,
+        &truth,
+    )
+    .unwrap();
+    for i in 0..3 {
+        let est = ecol(&format!("l{}_tip_deflection_est", i + 1));
+        let tru = &col(&format!("l{}_tip_deflection", i + 1))[3..n - 3];
+        let max_err = est
+            .iter()
+            .zip(tru)
+            .map(|(e, x)| (e - x).abs())
+            .fold(0.0, f64::max);
+        let max_tru = tru.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let rel = max_err / max_tru;
+        let s = study.links[i].tip_deflection.relative_error;
+        eprintln!(
+            "two-platen link {}: estimate error {:.4} % of max |δ| = {:.3e} m (study {:.4} %)",
+            i + 1,
+            100.0 * rel,
+            max_tru,
+            100.0 * s
+        );
+        assert!(max_tru > 1e-4, "the links bend: {max_tru}");
+        assert!(rel <= 0.01, "link {}: {rel}", i + 1);
+        // The CSV round-trip (17 significant digits) keeps the study's number to round-off.
+        assert!(
+            (rel - s).abs() <= 1e-6,
+            "link {}: {rel} vs study {s}",
+            i + 1
+        );
     }
 }
