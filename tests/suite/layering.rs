@@ -354,3 +354,64 @@ fn the_path_reader_sees_every_anchor_and_follows_reexports() {
         "a\n#[cfg(test)]\nmod tests;\nb\n"
     );
 }
+
+/// The crate layers of docs/architecture.md: each crate's `[dependencies]` on other `flexkin-*`
+/// crates stay within the layers above it; adapters (CLI, Python, C) never build on each other,
+/// so what one computes the others can only get from the core, the reference, the robot file or
+/// the evaluation layer. A crate this table does not know fails the test until it is placed.
+#[test]
+fn crates_depend_only_on_the_layers_above_them() {
+    let allowed: BTreeMap<&str, &[&str]> = BTreeMap::from([
+        ("flexkin", &[][..]),
+        ("flexkin-sim", &[][..]),
+        ("flexkin-nostd-check", &["flexkin"][..]),
+        ("flexkin-robot", &["flexkin", "flexkin-sim"][..]),
+        ("flexkin-eval", &["flexkin", "flexkin-sim"][..]),
+        (
+            "flexkin-cli",
+            &["flexkin", "flexkin-sim", "flexkin-robot", "flexkin-eval"][..],
+        ),
+        (
+            "flexkin-py",
+            &["flexkin", "flexkin-sim", "flexkin-robot", "flexkin-eval"][..],
+        ),
+        ("flexkin-ffi", &["flexkin", "flexkin-robot"][..]),
+    ]);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates");
+    let mut wrong = Vec::new();
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let dir = entry.unwrap().path();
+        let manifest = dir.join("Cargo.toml");
+        if !manifest.is_file() {
+            continue;
+        }
+        seen += 1;
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let Some(ok) = allowed.get(name.as_str()) else {
+            wrong.push(format!("{name}: not in the layer table"));
+            continue;
+        };
+        let mut section = String::new();
+        for line in std::fs::read_to_string(&manifest).unwrap().lines() {
+            let line = line.trim();
+            if line.starts_with('[') {
+                section = line.to_string();
+            } else if section == "[dependencies]" && line.starts_with("flexkin") {
+                let dep = line.split(['=', ' ', '.']).next().unwrap();
+                if !ok.contains(&dep) {
+                    wrong.push(format!("{name} depends on {dep}"));
+                }
+            }
+        }
+    }
+    assert!(
+        seen >= 8,
+        "read only {seen} crates under {}",
+        root.display()
+    );
+    assert!(
+        wrong.is_empty(),
+        "dependencies against the layers: {wrong:#?}"
+    );
+}

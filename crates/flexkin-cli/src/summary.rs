@@ -1,6 +1,6 @@
 //! The schema of `summary.json` ([`SCHEMA`]): one typed [`Summary`], filled by the studies through
 //! [`Part`]s. Pure data: every type here is what a study produces and the file records; the
-//! numbers are computed in `crate::evaluation`, `crate::closed_loop` and `crate::studies`.
+//! numbers are computed in `flexkin_eval::evaluation`, `flexkin_eval::closed_loop` and `crate::studies`.
 //!
 //! A study that was not requested (`--only`) or failed leaves its key `null`; `studies` lists the
 //! ones that ran and `failures` says why a requested part is missing. The README's "summary.json"
@@ -9,9 +9,11 @@
 use flexkin_sim::HubConfig;
 use serde::Serialize;
 
-use crate::closed_loop::VariantErrors;
-use crate::evaluation::{DeltaEvaluation, KinematicFloor, LinkErrors, LinkModelChoice, TcpErrors};
 use crate::plan::Options;
+use flexkin_eval::closed_loop::VariantErrors;
+use flexkin_eval::evaluation::{
+    DeltaEvaluation, KinematicFloor, LinkErrors, LinkModelChoice, TcpErrors,
+};
 
 /// The schema version written in `summary.json`'s `schema`. Version 2 (typed summary): adds
 /// `studies`; every study key may be `null` (not requested, or failed: see `failures`);
@@ -444,7 +446,7 @@ pub struct SweepRow {
     /// column).
     pub max_platform_rotation_rad: Option<f64>,
     /// Whether the reference stayed near its working pose (peak platform rotation at most
-    /// `studies::sweep::TURNED_OVER_RAD`). When false the run passed the loop's constraint
+    /// `flexkin_eval::evaluation::TURNED_OVER_RAD`). When false the run passed the loop's constraint
     /// singularity and its platform turned over: the errors above are not a measurement of the
     /// sensor, and the row is left out of the plots.
     pub reference_valid: bool,

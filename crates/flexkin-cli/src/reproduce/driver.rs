@@ -9,11 +9,11 @@ use std::time::Instant;
 
 use flexkin_sim::Record;
 
-use crate::evaluation::StudyError;
 use crate::plan::{Options, Run, headline_config};
 use crate::reproduce::pool::parallel_map;
 use crate::studies::{Context, RunError, Study, describe_reference, select, write_atomic};
 use crate::summary::{EXCITATION, Summary};
+use flexkin_eval::evaluation::StudyError;
 
 /// What a run produced.
 pub struct Outcome {

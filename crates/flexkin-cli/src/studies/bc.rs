@@ -4,13 +4,13 @@
 
 use std::fmt::Write;
 
-use crate::evaluation::{
-    DeltaEvaluation, LinkErrors, LinkModelChoice, StudyError, apply_gain, delta_series,
-    evaluate_delta, fitted_gain, link_errors, worst,
-};
 use crate::plan::{Options, PAPER, Run, headline_run};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{BcPart, Part};
+use flexkin_eval::evaluation::{
+    DeltaEvaluation, LinkErrors, LinkModelChoice, StudyError, apply_gain, delta_series,
+    evaluate_delta, fitted_gain, link_errors, worst,
+};
 
 /// The boundary-condition sets of the table, by the core crate's names.
 pub const BOUNDARIES: [&str; 6] = [

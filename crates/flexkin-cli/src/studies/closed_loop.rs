@@ -7,14 +7,14 @@ use std::fmt::Write;
 
 use flexkin_sim::{DeltaConfig, Record};
 
-use crate::closed_loop::{
-    A1_WITHOUT_MODE_2, SG_ORDER, VARIANTS, encoder_inputs, evaluate, exact_inputs, quality_rows,
-    report_rows, second_mode_removed,
-};
-use crate::evaluation::StudyError;
 use crate::plan::{GRAVITY_OFF, Options, PAPER, Run, headline_run};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{ClosedLoopEncoderRow, ClosedLoopPart, ClosedLoopRun, Part};
+use flexkin_eval::closed_loop::{
+    A1_WITHOUT_MODE_2, SG_ORDER, VARIANTS, encoder_inputs, evaluate, exact_inputs, quality_rows,
+    report_rows, second_mode_removed,
+};
+use flexkin_eval::evaluation::StudyError;
 
 /// The closed-loop study.
 pub struct ClosedLoopStudy;

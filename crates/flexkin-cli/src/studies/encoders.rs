@@ -7,13 +7,13 @@ use std::fmt::Write;
 
 use flexkin::encoder::{Encoder, EncoderChannel, SavitzkyGolay};
 
-use crate::evaluation::{
-    LinkErrors, LinkSeries, StudyError, TcpErrors, delta_series, kinematics_for, link_errors,
-    motor_angles, tcp_errors, tcp_from_deflections, worst,
-};
 use crate::plan::{Options, PAPER, Run, headline_run};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{DifferentiatorSettings, EncoderRow, Part};
+use flexkin_eval::evaluation::{
+    LinkErrors, LinkSeries, StudyError, TcpErrors, delta_series, kinematics_for, link_errors,
+    motor_angles, tcp_errors, tcp_from_deflections, worst,
+};
 
 /// The differentiator's window, order and lag (samples).
 const WINDOW: usize = 7;

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use flexkin_sim::Record;
 
-use crate::evaluation::StudyError;
+use flexkin_eval::evaluation::StudyError;
 
 /// Writes `text` to `path` atomically.
 pub fn write_atomic(path: &Path, text: &str) -> Result<(), StudyError> {

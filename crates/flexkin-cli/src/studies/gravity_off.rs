@@ -3,12 +3,12 @@
 
 use std::fmt::Write;
 
-use crate::evaluation::{LinkModelChoice, StudyError, evaluate_delta, kinematic_floor};
 use crate::plan::{GRAVITY_OFF, Options, Run, headline_run};
 use crate::studies::files::save_run;
 use crate::studies::report::{link_rows, tcp_rows};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{GravityOffPart, Part};
+use flexkin_eval::evaluation::{LinkModelChoice, StudyError, evaluate_delta, kinematic_floor};
 
 /// The gravity-off study.
 pub struct GravityOffStudy;

@@ -5,12 +5,12 @@
 
 use std::fmt::Write;
 
-use crate::evaluation::{DeltaEvaluation, StudyError, kinematic_floor};
 use crate::plan::{Options, PAPER, Run, headline_run};
 use crate::studies::files::{save_run, write_atomic};
 use crate::studies::report::{link_rows, tcp_line, tcp_rows};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{EstimatorSettings, Part};
+use flexkin_eval::evaluation::{DeltaEvaluation, StudyError, kinematic_floor};
 
 /// What the paper's sensor reads, in words (`settings.estimator.input`).
 const INPUT: &str =

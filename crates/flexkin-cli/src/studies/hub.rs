@@ -6,14 +6,14 @@ use std::fmt::Write;
 
 use flexkin_sim::Config;
 
-use crate::evaluation::{
-    LinkModelChoice, StudyError, apply_gain, design, link_errors, link_series,
-};
 use crate::plan::{Options, Run, hub_config};
 use crate::studies::files::save_run;
 use crate::studies::report::link_rows;
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{HubRow, Part};
+use flexkin_eval::evaluation::{
+    LinkModelChoice, StudyError, apply_gain, design, link_errors, link_series,
+};
 
 /// The hub study.
 pub struct HubStudy;

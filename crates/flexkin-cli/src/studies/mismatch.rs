@@ -1,5 +1,5 @@
 //! Accuracy of the closed-loop sensor under model mismatch: every arrangement
-//! ([`crate::closed_loop::VARIANTS`]) keeps the nominal model of the paper preset while the
+//! ([`flexkin_eval::closed_loop::VARIANTS`]) keeps the nominal model of the paper preset while the
 //! reference robot differs — link bending stiffness `EI` ±10 %, lower-arm length ±0.5 mm,
 //! platform mass (and inertia) ±20 %, or every encoder's zero offset by ±1 mrad (applied to the
 //! nominal record's readings, no extra run). Same inputs (the simulator's exact joint angles,
@@ -11,11 +11,13 @@ use std::fmt::Write;
 
 use flexkin_sim::{Config, DeltaConfig};
 
-use crate::closed_loop::{LoopInputs, LoopTruth, VARIANTS, VariantErrors, evaluate, exact_inputs};
-use crate::evaluation::{LinkErrors, StudyError};
 use crate::plan::{Options, Run, headline_config};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{MismatchCase as Case, MismatchPart, MismatchRow as Row, Part};
+use flexkin_eval::closed_loop::{
+    LoopInputs, LoopTruth, VARIANTS, VariantErrors, evaluate, exact_inputs,
+};
+use flexkin_eval::evaluation::{LinkErrors, StudyError};
 
 /// Simulated duration of each mismatch run, s (the first 3 s of the paper's 5 s excitation,
 /// which keeps `reproduce` within minutes on 2 cores).

@@ -29,4 +29,4 @@ pub use quasi_static::{
 pub use registry::{ALL, names, select};
 pub use report::{describe_reference, link_rows, pct, tcp_line, tcp_rows};
 pub use study::{Context, RunError, Study, StudyOutput};
-pub use sweep::{SweepStudy, TURNED_OVER_RAD};
+pub use sweep::SweepStudy;

@@ -7,12 +7,12 @@ use std::fmt::Write;
 use flexkin_sim::validation::{QuasiStaticOptions, dalembert_check};
 use flexkin_sim::{DeltaConfig, Record};
 
-use crate::evaluation::StudyError;
 use crate::plan::{GRAVITY_OFF, Options, PAPER, Run, headline_run};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{
     Part, QuasiStaticInstant, QuasiStaticPart, QuasiStaticRun, QuasiStaticSettings,
 };
+use flexkin_eval::evaluation::StudyError;
 
 /// Instants of the check on the paper preset, s: near the bending peaks and between them.
 pub const INSTANTS: [f64; 5] = [0.34, 0.75, 0.90, 1.18, 1.87];

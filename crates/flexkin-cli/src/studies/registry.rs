@@ -1,6 +1,5 @@
 //! Every study of `reproduce`, in report order, and the selection by name (`--only`).
 
-use crate::evaluation::StudyError;
 use crate::studies::bc::BoundaryStudy;
 use crate::studies::closed_loop::ClosedLoopStudy;
 use crate::studies::encoders::EncoderStudy;
@@ -11,6 +10,7 @@ use crate::studies::mismatch::MismatchStudy;
 use crate::studies::quasi_static::QuasiStaticStudy;
 use crate::studies::study::Study;
 use crate::studies::sweep::SweepStudy;
+use flexkin_eval::evaluation::StudyError;
 
 /// Every study, in the order of the report.
 pub const ALL: [&dyn Study; 9] = [

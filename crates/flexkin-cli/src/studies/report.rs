@@ -5,8 +5,8 @@ use std::fmt::Write;
 
 use flexkin_sim::{DeltaBackend, DeltaConfig};
 
-use crate::evaluation::{LinkErrors, TcpErrors};
-use crate::metrics::SeriesError;
+use flexkin_eval::evaluation::{LinkErrors, TcpErrors};
+use flexkin_eval::metrics::SeriesError;
 
 /// `x` (a fraction) as a percentage with three decimals.
 pub fn pct(x: f64) -> String {

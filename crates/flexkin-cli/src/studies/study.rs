@@ -7,9 +7,9 @@ use std::sync::OnceLock;
 
 use flexkin_sim::{DeltaConfig, Record};
 
-use crate::evaluation::{DeltaEvaluation, LinkModelChoice, StudyError, evaluate_delta};
 use crate::plan::{Options, PAPER, Run, headline_config};
 use crate::summary::Part;
+use flexkin_eval::evaluation::{DeltaEvaluation, LinkModelChoice, StudyError, evaluate_delta};
 
 /// One study of `reproduce`: a unit with a name, the reference runs it needs and its evaluation.
 pub trait Study: Sync {

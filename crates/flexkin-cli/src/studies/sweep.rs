@@ -8,24 +8,18 @@ use std::path::Path;
 
 use flexkin_sim::Config;
 
-use crate::evaluation::{LinkModelChoice, StudyError, design, evaluate_delta, worst};
 use crate::plan::{Options, Run, delta_config, sweep_motors};
 use crate::plot::{Series, line_plot};
 use crate::studies::files::write_atomic;
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{Part, SweepRow, SweepSingular};
+use flexkin_eval::evaluation::{
+    LinkModelChoice, StudyError, TURNED_OVER_RAD, design, evaluate_delta, peak_platform_rotation,
+    worst,
+};
 
 /// The sweep study.
 pub struct SweepStudy;
-
-/// Largest platform rotation, rad, at which a sweep run still describes the robot in its working
-/// pose. At large amplitude and frequency the links bend so far that the legs stop holding the
-/// platform's orientation (a constraint singularity of the loop,
-/// `crates/flexkin-sim/tests/sim/reduced_singular.rs`); rapier then runs on while the platform
-/// turns over (1.9–2.4 rad), the reduced backend stops with `SimError::Singular`. Working runs
-/// stay near the paper preset's 0.1 rad (≤ 0.14 rad measured, gravity off); 0.5 rad separates
-/// the two with a wide margin either side.
-pub const TURNED_OVER_RAD: f64 = 0.5;
 
 /// The sweep's points (amplitude rad, motor-1 frequency Hz), amplitude-major.
 fn points(opts: &Options) -> Vec<(f64, f64)> {
@@ -89,10 +83,7 @@ fn evaluate(ctx: &Context<'_>) -> Result<StudyOutput, StudyError> {
             .and_then(|rec| evaluate_delta(rec, &config(opts, a, f), &model));
         match r {
             Ok(ev) => {
-                let tilt = ctx.record(&key(a, f)).ok().and_then(|rec| {
-                    rec.get("platform_rot_angle")
-                        .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs())))
-                });
+                let tilt = ctx.record(&key(a, f)).ok().and_then(peak_platform_rotation);
                 let row = SweepRow {
                     amplitude: a,
                     frequency_hz: f,

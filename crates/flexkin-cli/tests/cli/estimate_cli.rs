@@ -166,10 +166,14 @@ fn estimate_of_a_simulated_log_matches_the_simulated_truth() {
     // The closed-loop study's evaluation of the same record (B2, 2^20, centred, aligned).
     let Config::Delta(dc) = cfg else { panic!() };
     let (inp, truth, _) =
-        flexkin_cli::closed_loop::encoder_inputs(rec, 1 << 20, 1000.0, 3, true).unwrap();
-    let study =
-        flexkin_cli::closed_loop::evaluate(dc, flexkin_cli::closed_loop::VARIANTS[2], &inp, &truth)
-            .unwrap();
+        flexkin_eval::closed_loop::encoder_inputs(rec, 1 << 20, 1000.0, 3, true).unwrap();
+    let study = flexkin_eval::closed_loop::evaluate(
+        dc,
+        flexkin_eval::closed_loop::VARIANTS[2],
+        &inp,
+        &truth,
+    )
+    .unwrap();
     for i in 0..3 {
         let est = col(&format!("l{}_tip_deflection_est", i + 1));
         let tru = &rec.get(&format!("l{}_tip_deflection", i + 1)).unwrap()[3..n - 3];
@@ -619,10 +623,10 @@ fn a_two_platen_robot_goes_from_its_file_through_simulate_and_estimate() {
     dc.duration = 0.5;
     let rec = flexkin_sim::simulate(&Config::Delta(dc.clone())).unwrap();
     let (inp, truth, _) =
-        flexkin_cli::closed_loop::encoder_inputs(&rec, 1 << 20, 1000.0, 3, true).unwrap();
-    let study = flexkin_cli::closed_loop::evaluate(
+        flexkin_eval::closed_loop::encoder_inputs(&rec, 1 << 20, 1000.0, 3, true).unwrap();
+    let study = flexkin_eval::closed_loop::evaluate(
         &dc,
-        flexkin_cli::closed_loop::VARIANTS[2],
+        flexkin_eval::closed_loop::VARIANTS[2],
         &inp,
         &truth,
     )

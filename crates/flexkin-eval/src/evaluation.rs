@@ -14,6 +14,24 @@ use serde::Serialize;
 
 use crate::metrics::{AxisError, SeriesError, axis_error, series_error};
 
+/// Largest platform rotation, rad, at which a sweep run still describes the robot in its working
+/// pose. At large amplitude and frequency the links bend so far that the legs stop holding the
+/// platform's orientation (a constraint singularity of the loop,
+/// `crates/flexkin-sim/tests/sim/reduced_singular.rs`); rapier then runs on while the platform
+/// turns over (1.9–2.4 rad), the reduced backend stops with `SimError::Singular`. Working runs
+/// stay near the paper preset's 0.1 rad (≤ 0.14 rad measured, gravity off); 0.5 rad separates
+/// the two with a wide margin either side.
+pub const TURNED_OVER_RAD: f64 = 0.5;
+
+/// Peak |rotation| of the reference's platform over the record, rad (the record's
+/// `platform_rot_angle`, the angle of the platform's rotation vector from its initial
+/// orientation); `None` when the record has no such column. Above [`TURNED_OVER_RAD`] the run no
+/// longer describes the robot in its working pose.
+pub fn peak_platform_rotation(rec: &Record) -> Option<f64> {
+    rec.get("platform_rot_angle")
+        .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+}
+
 /// What went wrong in a study step; the message names the step and the cause.
 #[derive(Clone, Debug)]
 pub struct StudyError(pub String);
