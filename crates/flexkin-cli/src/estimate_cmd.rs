@@ -7,7 +7,6 @@
 //! complete, the JSON (with the CSV's length and CRC-32) after it, so an interrupted run leaves
 //! no pair that looks complete. Memory is constant in the log length.
 
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -93,6 +92,7 @@ pub fn run(args: &EstimateArgs) -> Result<String, Box<dyn std::error::Error>> {
     };
     let started = Instant::now();
     let mut line = String::with_capacity(512);
+    let mut num = ryu::Buffer::new();
     let csv_name = csv_path.display().to_string();
     let stats = estimator.run(&mut reader, &csv_name, |est, bytes| {
         line.clear();
@@ -100,7 +100,9 @@ pub fn run(args: &EstimateArgs) -> Result<String, Box<dyn std::error::Error>> {
             if i > 0 {
                 line.push(',');
             }
-            let _ = write!(line, "{v:?}");
+            // ryu's shortest round-trip text parses back to the same f64 as `{v:?}` (NaN and
+            // infinities are never written: the estimator refuses them).
+            line.push_str(num.format(*v));
         }
         line.push('\n');
         if est.line % 4096 == 0 {
