@@ -34,6 +34,7 @@ from flexkin._errors import _install_argument_names
 from flexkin._estimate import estimate_log
 from flexkin._record import Record, load_run
 from flexkin._sim import preset, simulate, validate_config
+from flexkin._sweep import sweep, sweep_point
 
 _install_argument_names()
 
@@ -61,5 +62,7 @@ __all__ = [
     "preset",
     "required_resolution",
     "simulate",
+    "sweep",
+    "sweep_point",
     "validate_config",
 ]

@@ -1109,3 +1109,10 @@ def sim_run(
 ) -> tuple[list[str], FloatArray, str]:
     """Runs a config; returns (column names, data (samples, columns), metadata JSON) (private;
     use :func:`flexkin.simulate`)."""
+
+def sweep_point(
+    kind: str, text: str, sensor: str, counts_per_rev: int | None = None, record: bool = False
+) -> tuple[list[tuple[str, float]], tuple[list[str], FloatArray, str] | None]:
+    """Simulates a Delta config and evaluates one sensor on its record, GIL released; returns
+    the metrics as (name, value) pairs and, if `record`, the record as :func:`sim_run` returns it
+    (private; use :func:`flexkin.sweep` or :func:`flexkin.sweep_point`)."""

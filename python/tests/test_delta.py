@@ -19,7 +19,8 @@ def elbows(q: np.ndarray) -> np.ndarray:
 
 
 def joints(p: np.ndarray) -> np.ndarray:
-    return p[None, :] + R * np.stack([np.cos(BETA), np.sin(BETA), np.zeros(3)], axis=1)
+    out: np.ndarray = p[None, :] + R * np.stack([np.cos(BETA), np.sin(BETA), np.zeros(3)], axis=1)
+    return out
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ mod estimate;
 mod link;
 mod sensor;
 mod sim;
+mod sweep;
 
 /// The native module. Its public names are re-exported (with `__all__`) by the `flexkin` package.
 #[pymodule]
@@ -32,5 +33,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::sim_validate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_run, m)?)?;
     m.add_function(wrap_pyfunction!(estimate::estimate_log_run, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_point, m)?)?;
     Ok(())
 }

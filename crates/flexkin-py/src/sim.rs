@@ -10,28 +10,31 @@ use pyo3::types::PyList;
 use crate::arrays::array;
 use crate::errors::{Kind, err};
 
-fn sim_err(e: &SimError) -> PyErr {
-    let kind = match e {
+/// The error class of a simulator error.
+pub(crate) fn sim_kind(e: &SimError) -> Kind {
+    match e {
         SimError::InvalidConfig { .. } | SimError::Parse(_) => Kind::InvalidParameter,
         SimError::Unreachable(_) => Kind::Unreachable,
         _ => Kind::Simulation,
-    };
-    err(kind, format!("simulate: {e}"))
+    }
 }
 
-fn parse(kind: &str, text: &str) -> PyResult<Config> {
+fn sim_err(e: &SimError) -> PyErr {
+    err(sim_kind(e), format!("simulate: {e}"))
+}
+
+/// Parses and validates a config (needs no GIL: the sweep calls it detached).
+pub(crate) fn parse(kind: &str, text: &str) -> Result<Config, SimError> {
     let cfg = match kind {
         "json" => Config::from_json_str(text),
         "toml" => Config::from_toml_str(text),
         other => {
-            return Err(err(
-                Kind::InvalidParameter,
-                format!("config format must be 'json' or 'toml', got {other:?}"),
-            ));
+            return Err(SimError::Parse(format!(
+                "config format must be 'json' or 'toml', got {other:?}"
+            )));
         }
-    }
-    .map_err(|e| sim_err(&e))?;
-    cfg.validate().map_err(|e| sim_err(&e))?;
+    }?;
+    cfg.validate()?;
     Ok(cfg)
 }
 
@@ -59,7 +62,7 @@ pub fn sim_preset_json(name: &str) -> PyResult<String> {
 /// every default filled in.
 #[pyfunction]
 pub fn sim_validate(kind: &str, text: &str) -> PyResult<String> {
-    let cfg = parse(kind, text)?;
+    let cfg = parse(kind, text).map_err(|e| sim_err(&e))?;
     serde_json::to_string(&cfg).map_err(|e| err(Kind::InvalidParameter, e.to_string()))
 }
 
@@ -74,7 +77,7 @@ pub fn sim_run<'py>(
     text: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Bound<'py, PyList>, Bound<'py, PyArrayDyn<f64>>, String)> {
-    let cfg = parse(kind, text)?;
+    let cfg = parse(kind, text).map_err(|e| sim_err(&e))?;
     // A Python exception raised by the callback (or a pending KeyboardInterrupt) cancels the run
     // and is re-raised afterwards.
     let mut pending: Option<PyErr> = None;
@@ -101,6 +104,15 @@ pub fn sim_run<'py>(
         return Err(e);
     }
     let record = result.map_err(|e| sim_err(&e))?;
+    record_arrays(py, &record)
+}
+
+/// A record as `(names, data (samples, columns), metadata_json)`.
+#[allow(clippy::type_complexity)]
+pub(crate) fn record_arrays<'py>(
+    py: Python<'py>,
+    record: &flexkin_sim::Record,
+) -> PyResult<(Bound<'py, PyList>, Bound<'py, PyArrayDyn<f64>>, String)> {
     let names = PyList::new(py, record.columns.iter().map(|c| c.name.as_str()))?;
     let (rows, cols) = (record.len(), record.columns.len());
     let mut data = vec![0.0; rows * cols];
@@ -109,6 +121,6 @@ pub fn sim_run<'py>(
             data[i * cols + j] = *v;
         }
     }
-    let meta = flexkin_sim::output::metadata_json(&record);
+    let meta = flexkin_sim::output::metadata_json(record);
     Ok((names, array(py, &[rows, cols], data)?, meta))
 }
