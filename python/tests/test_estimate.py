@@ -73,3 +73,40 @@ def test_bad_log_raises_the_command_message(log: Path, tmp_path: Path) -> None:
         flexkin.estimate_log(ROBOT, bad)
     with pytest.raises(flexkin.InvalidParameterError, match="argument 'units'"):
         flexkin.estimate_log(ROBOT, log, units="degrees")
+
+
+def test_a_two_platen_robot_is_the_command_bit_for_bit(tmp_path: Path) -> None:
+    """The user's robot (other dimensions, 2-platen links): simulated from its robot file by the
+    command, its encoders' log estimated by the command and by Python, column for column."""
+    robot = ROOT / "examples" / "robot" / "two_platen.toml"
+    sim = tmp_path / "sim"
+    subprocess.run(
+        [*flexkin_command(), "simulate", "--robot", str(robot), "--paper", "--duration", "0.2",
+         "--out", str(sim), "--quiet"],
+        cwd=ROOT,
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    rec = flexkin.load_run(sim)
+    q = 2 * np.pi / 2**20
+    counts = {c: np.round(rec.column(s) / q).astype(np.int64) for c, s in CHANNELS.items()}
+    t = rec["t"]
+    lines = [",".join(["t", *CHANNELS])]
+    for k in range(len(t)):
+        lines.append(",".join([repr(float(t[k]))] + [str(counts[c][k]) for c in CHANNELS]))
+    log = tmp_path / "log.csv"
+    log.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "est"
+    subprocess.run(
+        [*flexkin_command(), "estimate", "--robot", str(robot), "--log", str(log),
+         "--out", str(out), "--quiet"],
+        cwd=ROOT,
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    cli = flexkin.load_run(out, "estimates")
+    py = flexkin.estimate_log(robot, log)
+    assert py.samples == cli.samples == len(t) - 6
+    for name in (out / "estimates.csv").read_text().splitlines()[0].split(","):
+        np.testing.assert_array_equal(py.column(name), cli.column(name), err_msg=name)
+    assert np.max(np.abs(py.column("l1_tip_deflection_est"))) > 1e-4
