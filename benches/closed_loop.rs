@@ -144,6 +144,12 @@ fn bench(c: &mut Criterion) {
     );
     run::<1>(
         c,
+        "closed_loop/A'1 elbow encoder, 1 mode",
+        Arrangement::Elbow,
+        &traj,
+    );
+    run::<1>(
+        c,
         "closed_loop/B1 platform + elbow, 1 mode (least squares)",
         Arrangement::PlatformAndElbow,
         &traj,
@@ -210,6 +216,7 @@ fn main() {
         };
         let n = match variant {
             "A1" => counted::<1>(Arrangement::PlatformJoint, solver, &traj),
+            "A'1" => counted::<1>(Arrangement::Elbow, solver, &traj),
             "B1" => counted::<1>(Arrangement::PlatformAndElbow, solver, &traj),
             "B2" => counted::<2>(Arrangement::PlatformAndElbow, solver, &traj),
             "C1" => counted::<1>(Arrangement::RootTangentSlope, solver, &traj),

@@ -874,6 +874,8 @@ class LoopSensor:
     ============================  ======================================  ========  =========
     ``"A"``/``"platform-joint"``  ``platform``: platform-joint angle       1         18
                                   ``φ_i`` about the arm's ``y``
+    ``"A'"``/``"A′"``/``"elbow"`` ``elbow``: elbow angle ``q_na,i``        1         18
+                                  (mounted near the base)
     ``"B"``/``"platform-and-      ``platform`` ``φ_i`` and ``elbow``      1 or 2    15 (least
     elbow"``                      ``q_na,i``                                        squares), 18
     ``"C"``/``"root-tangent-      ``tip_slope``: the root-tangent-        1         18
@@ -917,8 +919,9 @@ class LoopSensor:
         flexible modes of an FEM model of it.
 
         Args:
-            arrangement: ``"A"``/``"platform-joint"``, ``"B"``/``"platform-and-elbow"`` or
-                ``"C"``/``"root-tangent-slope"`` (case-insensitive, ``_`` or space allowed).
+            arrangement: ``"A"``/``"platform-joint"``, ``"A'"``/``"A′"``/``"elbow"``,
+                ``"B"``/``"platform-and-elbow"`` or ``"C"``/``"root-tangent-slope"``
+                (case-insensitive, ``_`` or space allowed).
             modes: modes per link, 1 or 2 (2 only with ``"B"``: one tip reading cannot see
                 mode 2, which does not turn the tip).
             delta: the robot geometry; default :meth:`Delta.paper`.
@@ -951,8 +954,8 @@ class LoopSensor:
 
     @property
     def arrangement(self) -> str:
-        """Canonical arrangement name: ``"platform-joint"``, ``"platform-and-elbow"`` or
-        ``"root-tangent-slope"``."""
+        """Canonical arrangement name: ``"platform-joint"``, ``"elbow"``, ``"platform-and-elbow"``
+        or ``"root-tangent-slope"``."""
     @property
     def modes(self) -> int:
         """Modes per link ``K``."""

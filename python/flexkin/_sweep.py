@@ -17,7 +17,7 @@ from flexkin import _native
 from flexkin._record import Record, record_from_columns
 from flexkin._sim import _source
 
-SENSORS = ("paper", "A1", "B1", "B2", "C1")
+SENSORS = ("paper", "A1", "A'1", "B1", "B2", "C1")
 
 ConfigLike = Mapping[str, Any] | str | os.PathLike[str]
 SensorSpec = str | Mapping[str, Any]
@@ -111,7 +111,7 @@ def sweep_point(
     Args:
         config: a Delta config as :func:`flexkin.simulate` takes it (dict, TOML/JSON path, preset).
         evaluate: ``"paper"`` (the paper's sensor on the recorded tip slope) or a closed-loop
-            sensor ``"A1"``, ``"B1"``, ``"B2"``, ``"C1"`` on exact joint angles; or a mapping
+            sensor ``"A1"``, ``"A'1"`` (elbow encoders), ``"B1"``, ``"B2"``, ``"C1"`` on exact joint angles; or a mapping
             ``{"sensor": "B2", "counts_per_rev": 2**16}`` to read every joint through an encoder
             of that resolution (centred 7-sample Savitzky–Golay rates).
         record: also return the simulation's :class:`Record`.

@@ -100,7 +100,7 @@ def test_arrangements_recover_the_same_state() -> None:
     # Finite slopes tilt the platform (the elbows cannot take the bending about the link axis).
     assert np.abs(c["platform_rotation"]).max() > 1e-4
     phi, q_na = c["joints"][:, 3], c["joints"][:, 0]
-    for arrangement, modes in [("A", 1), ("B", 1), ("B", 2)]:
+    for arrangement, modes in [("A", 1), ("A'", 1), ("B", 1), ("B", 2)]:
         s = flexkin.LoopSensor(arrangement, modes)
         r = s.estimate(q, platform=phi, elbow=q_na)
         label = f"{arrangement}{modes}"
@@ -110,14 +110,15 @@ def test_arrangements_recover_the_same_state() -> None:
         np.testing.assert_allclose(
             r["platform_rotation"], c["platform_rotation"], rtol=0, atol=1e-9
         )
-        # Measured angles are copied through.
-        np.testing.assert_array_equal(r["joints"][:, 3], phi)
+        # Measured angles are copied through (A′ solves φ: equal to round-off).
+        np.testing.assert_allclose(r["joints"][:, 3], phi, rtol=0, atol=1e-9 if arrangement == "A'" else 0)
         assert r["amplitudes"].shape == (3, modes)
         if modes == 2:
             # No second mode was put in.
             assert np.abs(r["amplitudes"][:, 1]).max() < 1e-9
-        if arrangement == "B":
+        if arrangement in ("A'", "B"):
             np.testing.assert_array_equal(r["joints"][:, 0], q_na)
+        if arrangement == "B":
             assert r["residual"] < 1e-10  # a consistent reading is fitted exactly
 
 
@@ -223,12 +224,14 @@ def test_properties_and_aliases() -> None:
         (["A", "a", "platform-joint", "Platform_Joint"], "platform-joint"),
         (["B", "platform and elbow", "PLATFORM-AND-ELBOW"], "platform-and-elbow"),
         (["C", "root_tangent_slope"], "root-tangent-slope"),
+        (["A'", "A′", "a'", "elbow", "Elbow"], "elbow"),
     ]:
         for name in names:
             assert flexkin.LoopSensor(name).arrangement == canonical
     # Unknowns: platform pose (6) plus per link A: q_na, α, ψ, a₁; B: α, ψ, a_k; C: q_na, α,
     # ψ, φ — for 18 loop-closure equations.
     assert flexkin.LoopSensor("A").unknowns == 6 + 3 * 4
+    assert flexkin.LoopSensor("A'").unknowns == 6 + 3 * 4  # α, ψ, φ, a₁
     assert flexkin.LoopSensor("B").unknowns == 6 + 3 * 3
     assert flexkin.LoopSensor("B", 2).unknowns == 6 + 3 * 4
     assert flexkin.LoopSensor("C").unknowns == 6 + 3 * 4

@@ -20,9 +20,9 @@ use crate::metrics::{AxisError, axis_error};
 /// One variant of the closed-loop sensor: arrangement and number of pinned-pinned modes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Variant {
-    /// Short label (A1, B1, B2, C1).
+    /// Short label (A1, A'1, B1, B2, C1).
     pub label: &'static str,
-    /// Arrangement A, B or C (docs/design.md §4).
+    /// Arrangement A, A′, B or C (docs/design.md §4).
     #[serde(skip)]
     pub arrangement: Arrangement,
     /// What is measured, in words.
@@ -31,12 +31,18 @@ pub struct Variant {
     pub modes: usize,
 }
 
-/// The variants `reproduce` evaluates, best single-encoder arrangement (A) first.
-pub const VARIANTS: [Variant; 4] = [
+/// The variants `reproduce` evaluates: the single-encoder arrangements (A, A′) first.
+pub const VARIANTS: [Variant; 5] = [
     Variant {
         label: "A1",
         arrangement: Arrangement::PlatformJoint,
         measured: "platform-joint encoder φ_i (one per link)",
+        modes: 1,
+    },
+    Variant {
+        label: "A'1",
+        arrangement: Arrangement::Elbow,
+        measured: "elbow encoder q_na,i (one per link)",
         modes: 1,
     },
     Variant {

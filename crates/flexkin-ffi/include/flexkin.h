@@ -26,6 +26,11 @@
 #define FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE 2
 
 /*
+ One elbow encoder per link (`q_na,i`), mounted near the base (arrangement A′; one mode).
+ */
+#define FLEXKIN_ARRANGEMENT_ELBOW 3
+
+/*
  Sample status of a loop-sensor cycle: solved, checked against the prediction, well
  conditioned.
  */

@@ -12,6 +12,8 @@ pub const FLEXKIN_ARRANGEMENT_PLATFORM_JOINT: u32 = 0;
 pub const FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW: u32 = 1;
 /// The root-tangent tip slope `θ_i` per link, the paper's idealised input (arrangement C).
 pub const FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE: u32 = 2;
+/// One elbow encoder per link (`q_na,i`), mounted near the base (arrangement A′; one mode).
+pub const FLEXKIN_ARRANGEMENT_ELBOW: u32 = 3;
 
 /// The Delta robot's dimensions (docs/design.md §3), m and rad.
 #[repr(C)]
@@ -73,10 +75,11 @@ pub(crate) fn arrangement(code: u32) -> Result<Arrangement, FlexkinStatus> {
         FLEXKIN_ARRANGEMENT_PLATFORM_JOINT => Ok(Arrangement::PlatformJoint),
         FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW => Ok(Arrangement::PlatformAndElbow),
         FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE => Ok(Arrangement::RootTangentSlope),
+        FLEXKIN_ARRANGEMENT_ELBOW => Ok(Arrangement::Elbow),
         _ => Err(fail(
             FLEXKIN_STATUS_INVALID_ARGUMENT,
             "arrangement",
-            &format_args!("{code} is not a FLEXKIN_ARRANGEMENT_* value (0, 1 or 2)"),
+            &format_args!("{code} is not a FLEXKIN_ARRANGEMENT_* value (0, 1, 2 or 3)"),
         )),
     }
 }

@@ -229,13 +229,77 @@ pub unsafe extern "C" fn flexkin_loop_step(
     a: *const f64,
     out: *mut f64,
 ) -> i32 {
-    if x.is_null() || v.is_null() || a.is_null() || out.is_null() {
-        return -1;
-    }
     // SAFETY: caller guarantees an initialised state.
     let Some(s) = (unsafe { state.as_mut() }) else {
         return -1;
     };
+    // SAFETY: forwarded from the caller.
+    unsafe { loop_step(&mut s.sensor, x, v, a, out) }
+}
+
+/// Closed-loop sensor state (arrangement A′: one elbow encoder and one mode per link).
+#[repr(C)]
+pub struct ElbowLoopState {
+    sensor: LoopSensor<1>,
+}
+
+/// Initialises `state` for the paper's Delta with elbow encoders only (A′). Returns 0, or −1 on
+/// a null pointer or bad model.
+///
+/// # Safety
+/// `state` must point to writable memory for an `ElbowLoopState`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_elbow_loop_init(state: *mut ElbowLoopState) -> i32 {
+    if state.is_null() {
+        return -1;
+    }
+    let g = DeltaGeometry::paper();
+    let Ok(shape) = LinkShape::<1>::pinned_pinned(g.lower_arm()) else {
+        return -1;
+    };
+    let Ok(sensor) = LoopSensor::new(g, shape, Arrangement::Elbow) else {
+        return -1;
+    };
+    // SAFETY: caller guarantees writable memory.
+    unsafe { state.write(ElbowLoopState { sensor }) };
+    0
+}
+
+/// One A′ cycle, the layout of [`flexkin_loop_step`] (the platform-joint values are not read).
+///
+/// # Safety
+/// `state` initialised by [`flexkin_elbow_loop_init`]; `x`, `v`, `a` 9 readable `f64`; `out` 9
+/// writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_elbow_loop_step(
+    state: *mut ElbowLoopState,
+    x: *const f64,
+    v: *const f64,
+    a: *const f64,
+    out: *mut f64,
+) -> i32 {
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return -1;
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { loop_step(&mut s.sensor, x, v, a, out) }
+}
+
+/// The cycle both loop states run.
+///
+/// # Safety
+/// `x`, `v`, `a` 9 readable `f64` (or null: −1); `out` 9 writable.
+unsafe fn loop_step<const K: usize>(
+    sensor: &mut LoopSensor<K>,
+    x: *const f64,
+    v: *const f64,
+    a: *const f64,
+    out: *mut f64,
+) -> i32 {
+    if x.is_null() || v.is_null() || a.is_null() || out.is_null() {
+        return -1;
+    }
     let read = |p: *const f64| {
         let mut r = JointReadings::default();
         for i in 0..3 {
@@ -248,7 +312,7 @@ pub unsafe extern "C" fn flexkin_loop_step(
         }
         r
     };
-    match s.sensor.estimate(&read(x), &read(v), &read(a)) {
+    match sensor.estimate(&read(x), &read(v), &read(a)) {
         Ok(e) => {
             for i in 0..3 {
                 // SAFETY: caller guarantees 9 writable values.

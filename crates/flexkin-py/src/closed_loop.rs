@@ -84,6 +84,7 @@ fn parse_arrangement(name: &str) -> PyResult<Arrangement> {
 fn needed(a: Arrangement) -> &'static [usize] {
     match a {
         Arrangement::PlatformJoint => &[0, 1],
+        Arrangement::Elbow => &[0, 2],
         Arrangement::PlatformAndElbow => &[0, 1, 2],
         Arrangement::RootTangentSlope => &[0, 3],
     }

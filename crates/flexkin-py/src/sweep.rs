@@ -113,7 +113,7 @@ fn evaluate(
     }
     let variant = VARIANTS.iter().find(|v| v.label == sensor).ok_or_else(|| {
         bad(format!(
-            "argument 'evaluate': unknown sensor {sensor:?} (sensors: 'paper', 'A1', 'B1', 'B2', 'C1')"
+            "argument 'evaluate': unknown sensor {sensor:?} (sensors: 'paper', 'A1', \"A'1\", 'B1', 'B2', 'C1')"
         ))
     })?;
     let fail = |e: flexkin_eval::evaluation::StudyError| {
@@ -157,7 +157,7 @@ fn run(
 }
 
 /// Simulates a Delta config (JSON or TOML text) and evaluates `sensor` (`"paper"`, or a
-/// closed-loop variant `"A1"`, `"B1"`, `"B2"`, `"C1"`, exact or with every joint read by an
+/// closed-loop variant `"A1"`, `"A'1"`, `"B1"`, `"B2"`, `"C1"`, exact or with every joint read by an
 /// encoder of `counts_per_rev`) on its record, GIL released throughout. Returns the metrics as
 /// `(name, value)` pairs and, if `record`, the record as `sim_run` returns it.
 #[pyfunction]

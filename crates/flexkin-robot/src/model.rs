@@ -411,10 +411,11 @@ impl Robot {
 }
 
 /// The readings arrangement `a` needs on every link (`JointReadings`' docs: the motor always,
-/// the platform joint for A and B, the elbow for B, the tip slope for C).
+/// the platform joint for A and B, the elbow for A′ and B, the tip slope for C).
 pub fn readings_of(a: Arrangement) -> &'static [Reading] {
     match a {
         Arrangement::PlatformJoint => &[Reading::Motor, Reading::Platform],
+        Arrangement::Elbow => &[Reading::Motor, Reading::Elbow],
         Arrangement::PlatformAndElbow => &[Reading::Motor, Reading::Platform, Reading::Elbow],
         Arrangement::RootTangentSlope => &[Reading::Motor, Reading::TipSlope],
     }

@@ -169,7 +169,10 @@ fn estimate_of_a_simulated_log_matches_the_simulated_truth() {
         flexkin_eval::closed_loop::encoder_inputs(rec, 1 << 20, 1000.0, 3, true).unwrap();
     let study = flexkin_eval::closed_loop::evaluate(
         dc,
-        flexkin_eval::closed_loop::VARIANTS[2],
+        flexkin_eval::closed_loop::VARIANTS
+            .into_iter()
+            .find(|v| v.label == "B2")
+            .unwrap(),
         &inp,
         &truth,
     )
@@ -626,7 +629,10 @@ fn a_two_platen_robot_goes_from_its_file_through_simulate_and_estimate() {
         flexkin_eval::closed_loop::encoder_inputs(&rec, 1 << 20, 1000.0, 3, true).unwrap();
     let study = flexkin_eval::closed_loop::evaluate(
         &dc,
-        flexkin_eval::closed_loop::VARIANTS[2],
+        flexkin_eval::closed_loop::VARIANTS
+            .into_iter()
+            .find(|v| v.label == "B2")
+            .unwrap(),
         &inp,
         &truth,
     )

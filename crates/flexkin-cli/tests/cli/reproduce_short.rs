@@ -131,7 +131,7 @@ fn short_reproduce_writes_a_consistent_study() {
     // Closed-loop sensor: every variant ran on exact and quantised inputs.
     let cl = &s["closed_loop"]["gravity_on"];
     let variants = cl["exact"].as_array().expect("closed-loop rows");
-    assert_eq!(variants.len(), 4);
+    assert_eq!(variants.len(), flexkin_eval::closed_loop::VARIANTS.len());
     let worst = |v: &serde_json::Value, q: &str| {
         v["links"]
             .as_array()
@@ -160,6 +160,15 @@ fn short_reproduce_writes_a_consistent_study() {
         worst(by("B2"), "tip_deflection") < worst(by("A1"), "tip_deflection"),
         "B2 {} vs A1 {}",
         worst(by("B2"), "tip_deflection"),
+        worst(by("A1"), "tip_deflection")
+    );
+    // One elbow encoder reads the root's turn against the chord, which is −δ/L for any mix of
+    // pinned-pinned modes (the core's closed_loop tests); one platform encoder reads the tip's,
+    // which mode 2 turns the other way: A'1 must beat A1 on deflection.
+    assert!(
+        worst(by("A'1"), "tip_deflection") < worst(by("A1"), "tip_deflection"),
+        "A'1 {} vs A1 {}",
+        worst(by("A'1"), "tip_deflection"),
         worst(by("A1"), "tip_deflection")
     );
     // Attribution: with B2's second-mode part taken out of the platform readings, A1's
@@ -228,7 +237,10 @@ fn short_reproduce_writes_a_consistent_study() {
     assert_eq!(mm[0]["case"]["label"], "nominal");
     assert!(s["mismatch"]["failures"].as_array().unwrap().is_empty());
     for r in mm {
-        assert_eq!(r["variants"].as_array().unwrap().len(), 4);
+        assert_eq!(
+            r["variants"].as_array().unwrap().len(),
+            flexkin_eval::closed_loop::VARIANTS.len()
+        );
     }
     assert!(out.report.contains("under model mismatch"));
     assert!(out.report.contains("A1 self-checks"));

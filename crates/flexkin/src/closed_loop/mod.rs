@@ -27,6 +27,7 @@
 //! | arrangement | measured per link | unknown per link | modes `K` | system |
 //! |---|---|---|---|---|
 //! | (A) [`Arrangement::PlatformJoint`] | `φ` | `q_na, α, ψ, a₁` | 1 | 18 × 18 |
+//! | (A′) [`Arrangement::Elbow`] | `q_na` | `α, ψ, φ, a₁` | 1 | 18 × 18 |
 //! | (B) [`Arrangement::PlatformAndElbow`] | `φ`, `q_na` | `α, ψ, a₁(, a₂)` | 1 or 2 | 18 × 15 (least squares) or 18 × 18 |
 //! | (C) [`Arrangement::RootTangentSlope`] | `θ_tip` (the paper's idealised input) | `q_na, α, ψ, φ` | 1 | 18 × 18 |
 //!

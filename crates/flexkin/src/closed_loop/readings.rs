@@ -9,6 +9,11 @@ pub enum Arrangement {
     /// (A) one encoder per link at the platform joint, reading `φ_i` about the arm's `y`
     /// (the paper's placement, as a real encoder reads it).
     PlatformJoint,
+    /// (A′) one encoder per link at the elbow, reading `q_na,i` (mounted near the base, cheaper
+    /// to wire than the platform joint). The elbow is the link's pinned root, so `q_na` turns
+    /// with the root tangent: relative to the chord (fixed by the motors to first order) it reads
+    /// the root slope `π a₁ / L` of the first pinned-pinned mode, as A reads the tip slope.
+    Elbow,
     /// (B) encoders at the platform joint (`φ_i`) and at the elbow (`q_na,i`).
     PlatformAndElbow,
     /// (C) the paper's idealised input: the root-tangent-relative tip slope `θ_i` itself.
@@ -16,34 +21,37 @@ pub enum Arrangement {
 }
 
 impl Arrangement {
-    /// Every arrangement, in the order A, B, C.
-    pub const ALL: [Self; 3] = [
+    /// Every arrangement, in the order A, A′, B, C.
+    pub const ALL: [Self; 4] = [
         Self::PlatformJoint,
+        Self::Elbow,
         Self::PlatformAndElbow,
         Self::RootTangentSlope,
     ];
 
-    /// The text name: `platform-joint`, `platform-and-elbow`, `root-tangent-slope`.
+    /// The text name: `platform-joint`, `elbow`, `platform-and-elbow`, `root-tangent-slope`.
     pub fn name(self) -> &'static str {
         match self {
             Self::PlatformJoint => "platform-joint",
+            Self::Elbow => "elbow",
             Self::PlatformAndElbow => "platform-and-elbow",
             Self::RootTangentSlope => "root-tangent-slope",
         }
     }
 
-    /// The letter of docs/design.md §4: `A`, `B`, `C`.
-    pub fn letter(self) -> char {
+    /// The letter of docs/design.md §4: `A`, `A′`, `B`, `C` (parsed also as ASCII `A'`).
+    pub fn letter(self) -> &'static str {
         match self {
-            Self::PlatformJoint => 'A',
-            Self::PlatformAndElbow => 'B',
-            Self::RootTangentSlope => 'C',
+            Self::PlatformJoint => "A",
+            Self::Elbow => "A′",
+            Self::PlatformAndElbow => "B",
+            Self::RootTangentSlope => "C",
         }
     }
 
     pub(super) fn unknowns(self, modes: usize) -> usize {
         6 + 3 * match self {
-            Self::PlatformJoint => 3 + modes,
+            Self::PlatformJoint | Self::Elbow => 3 + modes,
             Self::PlatformAndElbow => 2 + modes,
             Self::RootTangentSlope => 4,
         }
@@ -64,8 +72,9 @@ pub struct UnknownArrangement;
 impl fmt::Display for UnknownArrangement {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(
-            "an arrangement is 'A' / 'platform-joint', 'B' / 'platform-and-elbow' or 'C' / \
-             'root-tangent-slope' (case-insensitive, '_' or ' ' for '-')",
+            "an arrangement is 'A' / 'platform-joint', 'A′' (or \"A'\") / 'elbow', 'B' / \
+             'platform-and-elbow' or 'C' / 'root-tangent-slope' (case-insensitive, '_' or ' ' \
+             for '-')",
         )
     }
 }
@@ -75,8 +84,8 @@ impl core::error::Error for UnknownArrangement {}
 impl FromStr for Arrangement {
     type Err = UnknownArrangement;
 
-    /// The letter (`A`, `B`, `C`) or the name ([`Arrangement::name`]), case-insensitive, with
-    /// `_` or a space accepted for `-`, surrounding white space ignored.
+    /// The letter (`A`, `A′` or `A'`, `B`, `C`) or the name ([`Arrangement::name`]),
+    /// case-insensitive, with `_` or a space accepted for `-`, surrounding white space ignored.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let t = text.trim();
         let same = |name: &str| {
@@ -91,7 +100,11 @@ impl FromStr for Arrangement {
         };
         Self::ALL
             .into_iter()
-            .find(|a| same(a.name()) || t.eq_ignore_ascii_case(a.letter().encode_utf8(&mut [0; 4])))
+            .find(|a| {
+                same(a.name())
+                    || t.eq_ignore_ascii_case(a.letter())
+                    || (*a == Self::Elbow && t.eq_ignore_ascii_case("A'"))
+            })
             .ok_or(UnknownArrangement)
     }
 }
@@ -104,7 +117,7 @@ pub struct JointReadings {
     pub motor: [f64; 3],
     /// Platform-joint angles `φ_i` about the arm's `y` (A, B); rigid value `q_a + q_na`.
     pub platform: [f64; 3],
-    /// Elbow angles `q_na,i` (B).
+    /// Elbow angles `q_na,i` (A′, B).
     pub elbow: [f64; 3],
     /// Root-tangent-relative tip slopes `θ_i` (C).
     pub tip_slope: [f64; 3],
@@ -154,18 +167,27 @@ mod tests {
         for a in Arrangement::ALL {
             let name = std::format!("{a}");
             assert_eq!(name.parse::<Arrangement>(), Ok(a));
-            assert_eq!(a.letter().to_string().parse::<Arrangement>(), Ok(a));
-            assert_eq!(a.letter().to_ascii_lowercase().to_string().parse(), Ok(a));
+            assert_eq!(a.letter().parse::<Arrangement>(), Ok(a));
+            assert_eq!(a.letter().to_lowercase().parse(), Ok(a));
         }
         assert_eq!(
             " Platform_And Elbow ".parse(),
             Ok(Arrangement::PlatformAndElbow)
         );
+        assert_eq!("a'".parse(), Ok(Arrangement::Elbow));
         assert_eq!(
             "ROOT-TANGENT-SLOPE".parse(),
             Ok(Arrangement::RootTangentSlope)
         );
-        for bad in ["", "D", "platform", "a1", "platform-joint-x"] {
+        for bad in [
+            "",
+            "D",
+            "platform",
+            "a1",
+            "platform-joint-x",
+            "A''",
+            "elbows",
+        ] {
             assert_eq!(
                 bad.parse::<Arrangement>(),
                 Err(UnknownArrangement),

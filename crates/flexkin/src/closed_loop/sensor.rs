@@ -74,6 +74,7 @@ impl<const K: usize> LoopSensor<K> {
             }
             match arrangement {
                 Arrangement::PlatformJoint => active[leg_slot(i, 3)] = false,
+                Arrangement::Elbow => active[leg_slot(i, 0)] = false,
                 Arrangement::PlatformAndElbow => {
                     active[leg_slot(i, 3)] = false;
                     active[leg_slot(i, 0)] = false;
@@ -205,6 +206,12 @@ impl<const K: usize> LoopSensor<K> {
                 Self::check(&u.platform, what)?;
                 for i in 0..3 {
                     out[leg_slot(i, 3)] = u.platform[i];
+                }
+            }
+            Arrangement::Elbow => {
+                Self::check(&u.elbow, what)?;
+                for i in 0..3 {
+                    out[leg_slot(i, 0)] = u.elbow[i];
                 }
             }
             Arrangement::PlatformAndElbow => {

@@ -12,8 +12,15 @@
 //! * Tilt at first order: bending about the link axis `Rz(α) y` rotates the tip by `−θ` about it;
 //!   the elbow joints (about the arm's `y` and the link's `z`) cannot take its component along
 //!   the elbow frame's `x`, `θ sin α`, so the platform must: `ρ · x_F = θ sin α` per arm.
-//! * Arrangements agree: the readings C's solution implies (φ, q_na) fed to A and B give back
-//!   the same amplitudes and TCP.
+//! * Arrangements agree: the readings C's solution implies (φ, q_na) fed to A, A′ and B give
+//!   back the same amplitudes and TCP.
+//! * What one encoder reads of two modes (A vs A′): the chord is fixed by the motors to first
+//!   order, the elbow encoder turns with the root tangent and the platform encoder with the tip
+//!   tangent. Relative to the chord, mode 1 turns the root by `πa₁/L` and the tip by `−πa₁/L`,
+//!   mode 2 both by `2πa₂/L`; the tip deflection from the root tangent is `δ = −π a₁ − 2π a₂`,
+//!   i.e. `−L` × the root's turn for any mix. So a one-mode sensor on the elbow (A′) gets `δ` of
+//!   a two-mode state to first order, and one on the platform joint (A) reads
+//!   `a₁ − 2a₂` and misses by `−2δ₂` (the platform's tilt, also first order, shifts both a little).
 //! * Rates and accelerations from the implicit-function theorem agree with central differences
 //!   of the solved positions along a smooth trajectory.
 #![allow(clippy::needless_range_loop)]
@@ -188,9 +195,11 @@ fn arrangements_recover_the_same_state() {
         tip_slope: [0.0; 3],
     };
     let mut a = sensor::<1>(Arrangement::PlatformJoint);
+    let mut a_elbow = sensor::<1>(Arrangement::Elbow);
     let mut b1 = sensor::<1>(Arrangement::PlatformAndElbow);
     let mut b2 = sensor::<2>(Arrangement::PlatformAndElbow);
     let ea = a.estimate(&readings, &zero, &zero).unwrap();
+    let ee = a_elbow.estimate(&readings, &zero, &zero).unwrap();
     let eb1 = b1.estimate(&readings, &zero, &zero).unwrap();
     let eb2 = b2.estimate(&readings, &zero, &zero).unwrap();
     for i in 0..3 {
@@ -199,6 +208,12 @@ fn arrangements_recover_the_same_state() {
             "A {:?}",
             ea.tip_slope
         );
+        assert!(
+            (ee.tip_slope[i] - theta[i]).abs() < 1e-9,
+            "A′ {:?}",
+            ee.tip_slope
+        );
+        assert!((ee.joints[i][3] - readings.platform[i]).abs() < 1e-9);
         assert!(
             (eb1.tip_slope[i] - theta[i]).abs() < 1e-9,
             "B1 {:?}",
@@ -217,6 +232,7 @@ fn arrangements_recover_the_same_state() {
     }
     for (tcp, rot) in [
         (ea.tcp, ea.platform_rotation),
+        (ee.tcp, ee.platform_rotation),
         (eb1.tcp, eb1.platform_rotation),
         (eb2.tcp, eb2.platform_rotation),
     ] {
@@ -225,6 +241,65 @@ fn arrangements_recover_the_same_state() {
     }
     // The least-squares arrangement fits a consistent reading exactly.
     assert!(eb1.residual < 1e-10, "{}", eb1.residual);
+}
+
+#[test]
+fn the_elbow_encoder_reads_the_tip_deflection_of_two_modes_the_platform_encoder_does_not() {
+    // A two-mode state: C's one-mode solution with its elbow reading turned by 1.5 mrad, solved
+    // by B2 (square: any near-consistent φ, q_na give a state), which puts ~0.3 mm into mode 2.
+    let q = [0.2, -0.1, 0.3];
+    let zero = JointReadings::default();
+    let mut c = sensor::<1>(Arrangement::RootTangentSlope);
+    let ec = c
+        .estimate(&rd(q, [0.008, -0.006, 0.01]), &zero, &zero)
+        .unwrap();
+    let readings = JointReadings {
+        motor: q,
+        platform: [0, 1, 2].map(|i| ec.joints[i][3]),
+        elbow: [0, 1, 2].map(|i| ec.joints[i][0] + 1.5e-3),
+        tip_slope: [0.0; 3],
+    };
+    let mut b2 = sensor::<2>(Arrangement::PlatformAndElbow);
+    let truth = b2.estimate(&readings, &zero, &zero).unwrap();
+    let mut a = sensor::<1>(Arrangement::PlatformJoint);
+    let mut e = sensor::<1>(Arrangement::Elbow);
+    let ea = a.estimate(&readings, &zero, &zero).unwrap();
+    let ee = e.estimate(&readings, &zero, &zero).unwrap();
+    for i in 0..3 {
+        let d2 = -2.0 * PI * truth.amplitudes[i][1];
+        assert!(d2.abs() > 1e-4, "mode 2 carries {d2} m");
+        let (err_a, err_e) = (
+            ea.deflection[i] - truth.deflection[i],
+            ee.deflection[i] - truth.deflection[i],
+        );
+        // A′: a fraction of δ₂ (measured 0.1, 4.5, 13 % on the three links: what is left is the
+        // platform tilt's first-order shift of the chord, which the argument neglects).
+        assert!(
+            err_e.abs() < 0.2 * d2.abs(),
+            "A′ link {i}: {err_e} vs δ₂ {d2}"
+        );
+        // A: the chord argument's miss −2δ₂ (measured −2.3, −1.5, −2.8 δ₂, the tilt again):
+        // more than mode 2 carries, against its sign, and over ten times A′'s.
+        assert!(
+            err_a / d2 < -1.0 && err_e.abs() < 0.1 * err_a.abs(),
+            "A link {i}: {err_a} vs −2δ₂ {}",
+            -2.0 * d2
+        );
+    }
+}
+
+#[test]
+fn one_elbow_encoder_fixes_one_mode_not_two() {
+    // One reading per link: 6 + 3 · (α, ψ, φ, a₁, a₂) = 21 unknowns for 18 equations.
+    assert!(matches!(
+        LoopSensor::new(
+            DeltaGeometry::paper(),
+            LinkShape::<2>::pinned_pinned(L).unwrap(),
+            Arrangement::Elbow,
+        ),
+        Err(LoopError::Underdetermined { unknowns: 21, .. })
+    ));
+    assert_eq!(sensor::<1>(Arrangement::Elbow).unknowns(), 18);
 }
 
 /// A smooth trajectory: motor angles and tip slopes as sines.
