@@ -44,7 +44,7 @@ pub struct ReproduceArgs {
     #[arg(long)]
     pub quiet: bool,
     /// Run only these studies (comma-separated; default: all): headline, gravity-off,
-    /// quasi-static, closed-loop, mismatch, bc, hub, encoders, sweep.
+    /// quasi-static, closed-loop, sensor-guide, mismatch, bc, hub, encoders, sweep.
     #[arg(long, value_delimiter = ',', value_name = "STUDY,...")]
     pub only: Option<Vec<String>>,
     /// Reference backend of every Delta run: `rapier` (the reference) or `reduced` (the

@@ -18,7 +18,8 @@ use flexkin_eval::evaluation::{
 /// The schema version written in `summary.json`'s `schema`. Version 2 (typed summary): adds
 /// `studies`; every study key may be `null` (not requested, or failed: see `failures`);
 /// `settings.reference` and `settings.estimator` are `null` when the headline run was not made.
-pub const SCHEMA: &str = "flexkin.reproduce/2";
+/// Version 3: adds `sensor_guide`; the closed-loop variants include A'1.
+pub const SCHEMA: &str = "flexkin.reproduce/3";
 
 /// The whole `summary.json`.
 #[derive(Clone, Debug, Serialize)]
@@ -41,6 +42,8 @@ pub struct Summary {
     pub quasi_static_check: Option<QuasiStaticPart>,
     /// The closed-loop sensor, gravity on and off.
     pub closed_loop: Option<ClosedLoopPart>,
+    /// Which sensors the Delta needs: every variant, exact and real-time inputs.
+    pub sensor_guide: Option<SensorGuidePart>,
     /// The closed-loop sensor under model mismatch.
     pub mismatch: Option<MismatchPart>,
     /// Boundary conditions and tip mass of the sensor's model.
@@ -78,6 +81,8 @@ pub enum Part {
     QuasiStatic(QuasiStaticPart),
     /// `closed_loop`.
     ClosedLoop(ClosedLoopPart),
+    /// `sensor_guide`.
+    SensorGuide(SensorGuidePart),
     /// `mismatch`.
     Mismatch(MismatchPart),
     /// `bc_study`.
@@ -108,6 +113,7 @@ impl Summary {
             gravity_off: None,
             quasi_static_check: None,
             closed_loop: None,
+            sensor_guide: None,
             mismatch: None,
             bc_study: None,
             hub: None,
@@ -131,6 +137,7 @@ impl Summary {
             Part::GravityOff(v) => self.gravity_off = Some(v),
             Part::QuasiStatic(v) => self.quasi_static_check = Some(v),
             Part::ClosedLoop(v) => self.closed_loop = Some(v),
+            Part::SensorGuide(v) => self.sensor_guide = Some(v),
             Part::Mismatch(v) => self.mismatch = Some(v),
             Part::Bc(v) => self.bc_study = Some(v),
             Part::Hub(v) => self.hub = Some(v),
@@ -295,6 +302,46 @@ pub struct QuasiStaticInstant {
     pub quasi_static_platform_rotation: f64,
     /// Drift of the settled solution, m.
     pub drift: f64,
+}
+
+/// `sensor_guide`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SensorGuidePart {
+    /// The link errors a row must meet (the paper's, [`PaperValues`]).
+    pub targets: PaperValues,
+    /// Per variant × inputs × gravity setting.
+    pub rows: Vec<GuideRow>,
+    /// The recommendation in plain words (also in the report).
+    pub recommendation: String,
+}
+
+/// One row of the sensor guide: a closed-loop variant on one kind of input and one run.
+#[derive(Clone, Debug, Serialize)]
+pub struct GuideRow {
+    /// The variant's label (A1, A'1, B1, B2, C1).
+    pub variant: &'static str,
+    /// `exact`, `2^20, real time` or `2^16, real time`.
+    pub inputs: &'static str,
+    /// Encoder counts per revolution on every joint (`null`: exact readings).
+    pub counts_per_rev: Option<u64>,
+    /// The headline run (true) or the gravity-off run (false).
+    pub gravity: bool,
+    /// Worst link's tip-deflection RMS error / RMS truth, fraction.
+    pub tip_deflection_rel: f64,
+    /// Worst link's tip-deflection-rate relative error, fraction.
+    pub tip_deflection_rate_rel: f64,
+    /// Worst link's tip-deflection-acceleration relative error, fraction.
+    pub tip_deflection_acc_rel: f64,
+    /// TCP relative error per axis x, y, z (RMS error / range), fraction.
+    pub tcp_rel: [f64; 3],
+    /// What must be mounted on the robot, in words.
+    pub sensors: &'static str,
+    /// Encoders needed (`null` for C1: no encoder reads its input).
+    pub encoders: Option<usize>,
+    /// Mean wall time per cycle in this run, s (not a benchmark).
+    pub wall_time_per_cycle_s: f64,
+    /// Samples whose estimate was held (the sensor could not solve them).
+    pub held_samples: usize,
 }
 
 /// `closed_loop`.

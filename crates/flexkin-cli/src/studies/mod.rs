@@ -12,6 +12,7 @@ mod mismatch;
 mod quasi_static;
 mod registry;
 mod report;
+mod sensor_guide;
 mod study;
 mod sweep;
 
@@ -28,5 +29,6 @@ pub use quasi_static::{
 };
 pub use registry::{ALL, names, select};
 pub use report::{describe_reference, link_rows, pct, tcp_line, tcp_rows};
+pub use sensor_guide::{GUIDE_COUNTS, SensorGuideStudy, recommend, sensors_needed};
 pub use study::{Context, RunError, Study, StudyOutput};
 pub use sweep::SweepStudy;

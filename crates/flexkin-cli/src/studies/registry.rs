@@ -8,16 +8,18 @@ use crate::studies::headline::HeadlineStudy;
 use crate::studies::hub::HubStudy;
 use crate::studies::mismatch::MismatchStudy;
 use crate::studies::quasi_static::QuasiStaticStudy;
+use crate::studies::sensor_guide::SensorGuideStudy;
 use crate::studies::study::Study;
 use crate::studies::sweep::SweepStudy;
 use flexkin_eval::evaluation::StudyError;
 
 /// Every study, in the order of the report.
-pub const ALL: [&dyn Study; 9] = [
+pub const ALL: [&dyn Study; 10] = [
     &HeadlineStudy,
     &GravityOffStudy,
     &QuasiStaticStudy,
     &ClosedLoopStudy,
+    &SensorGuideStudy,
     &MismatchStudy,
     &BoundaryStudy,
     &HubStudy,

@@ -232,6 +232,34 @@ fn short_reproduce_writes_a_consistent_study() {
         totals[0] > 0 && totals.iter().all(|&t| t == totals[0]),
         "{totals:?}"
     );
+    // Sensor guide: every variant × (exact, 2^20 and 2^16 in real time) × gravity on/off, the
+    // exact rows equal to the closed-loop study's (two studies, one evaluation layer), C1 (no
+    // real sensor reads its input) never recommended.
+    let guide = &s["sensor_guide"];
+    let rows = guide["rows"].as_array().expect("guide rows");
+    let n_var = flexkin_eval::closed_loop::VARIANTS.len();
+    assert_eq!(rows.len(), n_var * 3 * 2);
+    for r in rows
+        .iter()
+        .filter(|r| r["inputs"] == "exact" && r["gravity"] == true)
+    {
+        let v = by(r["variant"].as_str().unwrap());
+        assert_eq!(
+            r["tip_deflection_rel"].as_f64().unwrap(),
+            worst(v, "tip_deflection")
+        );
+    }
+    assert!(
+        rows.iter()
+            .all(|r| (r["variant"] == "C1") == r["encoders"].is_null())
+    );
+    let rec = guide["recommendation"].as_str().unwrap();
+    assert!(
+        rec.contains("2^20-count") && rec.contains("2^16-count"),
+        "{rec}"
+    );
+    assert!(!rec.contains("C1 ("), "{rec}");
+    assert!(out.report.contains("Sensor guide"));
     let mm = s["mismatch"]["rows"].as_array().expect("mismatch rows");
     assert_eq!(mm.len(), 9);
     assert_eq!(mm[0]["case"]["label"], "nominal");
