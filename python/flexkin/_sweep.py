@@ -162,7 +162,7 @@ def sweep(
         A pandas DataFrame, one row per config in order: the labels, ``sensor``,
         ``counts_per_rev`` (``None`` for exact angles), then the worst link's relative errors
         ``tip_deflection_rel``, ``tip_deflection_rate_rel``, ``tip_deflection_acc_rel``
-        (RMS error / RMS truth, docs/design.md §5) and their ``*_max_abs_error`` (m, m/s, m/s²),
+        (max |error| / max |truth|, docs/design.md §5) and their ``*_max_abs_error`` (m, m/s, m/s²),
         ``tip_deflection_max_abs_truth`` (m), the TCP's ``tcp_{x,y,z}_rel``, ``tcp_rel`` (the
         worst axis) and ``tcp_{x,y,z}_max_abs_error`` (m), ``max_platform_rotation_rad`` and
         ``reference_valid`` (false when the reference's platform turned over: the point is not a

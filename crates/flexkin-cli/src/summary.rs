@@ -326,13 +326,13 @@ pub struct GuideRow {
     pub counts_per_rev: Option<u64>,
     /// The headline run (true) or the gravity-off run (false).
     pub gravity: bool,
-    /// Worst link's tip-deflection RMS error / RMS truth, fraction.
+    /// Worst link's tip-deflection max |error| / max |truth| (docs/design.md §5), fraction.
     pub tip_deflection_rel: f64,
     /// Worst link's tip-deflection-rate relative error, fraction.
     pub tip_deflection_rate_rel: f64,
     /// Worst link's tip-deflection-acceleration relative error, fraction.
     pub tip_deflection_acc_rel: f64,
-    /// TCP relative error per axis x, y, z (RMS error / range), fraction.
+    /// TCP relative error per axis x, y, z (max |error| / range), fraction.
     pub tcp_rel: [f64; 3],
     /// What must be mounted on the robot, in words.
     pub sensors: &'static str,

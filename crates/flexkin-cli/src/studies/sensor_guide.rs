@@ -202,7 +202,7 @@ fn misses(rs: &[&GuideRow], t: &PaperValues) -> String {
 pub fn recommend(rows: &[GuideRow], t: &PaperValues) -> String {
     let mut out = format!(
         "To meet the paper's {:.0} / {:.0} / {:.0} % (worst-link tip deflection / rate / \
-         acceleration, RMS) on both runs (gravity on and off):",
+         acceleration, max |error| / max |truth|) on both runs (gravity on and off):",
         100.0 * t.tip_deflection.relative_error,
         100.0 * t.tip_deflection_rate.relative_error,
         100.0 * t.tip_deflection_acc.relative_error
@@ -327,7 +327,8 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
     let _ = writeln!(
         out,
         "\nSensor guide (closed-loop sensor on the headline runs; real time = endpoint 7-sample \
-         Savitzky–Golay fit at 1 kHz, no delay, against the truth now; worst link, RMS %):"
+         Savitzky–Golay fit at 1 kHz, no delay, against the truth now; worst link, max |error| in % \
+         of max |truth|, TCP in % of range, docs/design.md §5):"
     );
     let _ = writeln!(
         out,
