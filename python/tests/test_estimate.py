@@ -33,10 +33,13 @@ def flexkin_command() -> list[str]:
 @pytest.fixture(scope="module")
 def log(tmp_path_factory: pytest.TempPathFactory) -> Path:
     rec = flexkin.simulate("paper", progress=False, duration=0.2)
+    return write_log(rec, tmp_path_factory.mktemp("estimate") / "log.csv")
+
+
+def write_log(rec: flexkin.Record, path: Path) -> Path:
+    """The record's joint angles as 2^20-count encoder readings, one CSV column per channel."""
     q = 2 * np.pi / 2**20
-    path = tmp_path_factory.mktemp("estimate") / "log.csv"
-    names = ["t", *CHANNELS]
-    lines = [",".join(names)]
+    lines = [",".join(["t", *CHANNELS])]
     counts = {c: np.round(rec.column(s) / q).astype(np.int64) for c, s in CHANNELS.items()}
     t = rec["t"]
     for k in range(len(t)):
@@ -88,14 +91,8 @@ def test_a_two_platen_robot_is_the_command_bit_for_bit(tmp_path: Path) -> None:
         stdout=subprocess.DEVNULL,
     )
     rec = flexkin.load_run(sim)
-    q = 2 * np.pi / 2**20
-    counts = {c: np.round(rec.column(s) / q).astype(np.int64) for c, s in CHANNELS.items()}
+    log = write_log(rec, tmp_path / "log.csv")
     t = rec["t"]
-    lines = [",".join(["t", *CHANNELS])]
-    for k in range(len(t)):
-        lines.append(",".join([repr(float(t[k]))] + [str(counts[c][k]) for c in CHANNELS]))
-    log = tmp_path / "log.csv"
-    log.write_text("\n".join(lines) + "\n")
     out = tmp_path / "est"
     subprocess.run(
         [*flexkin_command(), "estimate", "--robot", str(robot), "--log", str(log),

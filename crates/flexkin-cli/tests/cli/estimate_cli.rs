@@ -165,18 +165,7 @@ fn estimate_of_a_simulated_log_matches_the_simulated_truth() {
 
     // The closed-loop study's evaluation of the same record (B2, 2^20, centred, aligned).
     let Config::Delta(dc) = cfg else { panic!() };
-    let (inp, truth, _) =
-        flexkin_eval::closed_loop::encoder_inputs(rec, 1 << 20, 1000.0, 3, true).unwrap();
-    let study = flexkin_eval::closed_loop::evaluate(
-        dc,
-        flexkin_eval::closed_loop::VARIANTS
-            .into_iter()
-            .find(|v| v.label == "B2")
-            .unwrap(),
-        &inp,
-        &truth,
-    )
-    .unwrap();
+    let study = b2_study(dc, rec);
     for i in 0..3 {
         let est = col(&format!("l{}_tip_deflection_est", i + 1));
         let tru = &rec.get(&format!("l{}_tip_deflection", i + 1)).unwrap()[3..n - 3];
@@ -625,18 +614,7 @@ fn a_two_platen_robot_goes_from_its_file_through_simulate_and_estimate() {
     let Config::Delta(mut dc) = cfg else { panic!() };
     dc.duration = 0.5;
     let rec = flexkin_sim::simulate(&Config::Delta(dc.clone())).unwrap();
-    let (inp, truth, _) =
-        flexkin_eval::closed_loop::encoder_inputs(&rec, 1 << 20, 1000.0, 3, true).unwrap();
-    let study = flexkin_eval::closed_loop::evaluate(
-        &dc,
-        flexkin_eval::closed_loop::VARIANTS
-            .into_iter()
-            .find(|v| v.label == "B2")
-            .unwrap(),
-        &inp,
-        &truth,
-    )
-    .unwrap();
+    let study = b2_study(&dc, &rec);
     for i in 0..3 {
         let est = ecol(&format!("l{}_tip_deflection_est", i + 1));
         let tru = &col(&format!("l{}_tip_deflection", i + 1))[3..n - 3];
@@ -664,4 +642,19 @@ fn a_two_platen_robot_goes_from_its_file_through_simulate_and_estimate() {
             i + 1
         );
     }
+}
+
+/// The closed-loop study's evaluation of `rec`: B2 through 2^20-count encoders at 1 kHz, the
+/// centred 7-sample fit compared at its time stamp.
+fn b2_study(
+    dc: &flexkin_sim::DeltaConfig,
+    rec: &flexkin_sim::Record,
+) -> flexkin_eval::closed_loop::VariantErrors {
+    let (inp, truth, _) =
+        flexkin_eval::closed_loop::encoder_inputs(rec, 1 << 20, 1000.0, 3, true).unwrap();
+    let b2 = flexkin_eval::closed_loop::VARIANTS
+        .into_iter()
+        .find(|v| v.label == "B2")
+        .unwrap();
+    flexkin_eval::closed_loop::evaluate(dc, b2, &inp, &truth).unwrap()
 }
