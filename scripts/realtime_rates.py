@@ -4,7 +4,7 @@
 Simulates the paper preset (gravity on and off) recorded at each sample rate, quantises every
 joint angle to the encoder resolution, differentiates each channel with the undelayed endpoint
 Savitzky–Golay fit (order 4) over a window of the given time span, runs `LoopSensor("B", 2)` on
-the result and prints the worst link's max |error| / max |truth| (docs/design.md §5) of the tip
+the newest readings and the fit's rates and prints the worst link's max |error| / max |truth| (docs/design.md §5) of the tip
 deflection, its rate and acceleration against the truth at the newest sample.
 
     python scripts/realtime_rates.py --backend rapier --rates 1000,5000 --spans-ms 7,3,1.4 --bits 20,24,30
@@ -56,14 +56,18 @@ def main() -> None:
                 for span in (float(s) for s in a.spans_ms.split(",")):
                     window = max(7, min(64, int(round(span * 1e-3 * fs)) | 1))
                     d = flexkin.Differentiator(q, float(fs), window=window, order=4, lag=0)
-                    out = {}
+                    out, angle = {}, {}
                     for col in CHANNELS:
                         x = np.stack([rec.column(f"l{i}_{col}") for i in (1, 2, 3)], axis=1)
-                        out[col] = d.differentiate(np.round(x / q).astype(np.int64))
+                        counts = np.round(x / q).astype(np.int64)
+                        out[col] = d.differentiate(counts)
+                        # The newest reading itself (as flexkin-eval and a controller use it),
+                        # the fit's rates.
+                        angle[col] = counts[out[col]["index"]] * q
                     run = flexkin.LoopSensor("B", 2).estimate_run(
-                        out["motor_angle"]["angle"],
-                        out["platform_joint_y"]["angle"],
-                        out["elbow_q_na"]["angle"],
+                        angle["motor_angle"],
+                        angle["platform_joint_y"],
+                        angle["elbow_q_na"],
                         rates={CHANNELS[c]: out[c]["rate"] for c in CHANNELS},
                         accelerations={CHANNELS[c]: out[c]["acc"] for c in CHANNELS},
                         on_failure="hold",

@@ -1114,7 +1114,12 @@ def sim_run(
     use :func:`flexkin.simulate`)."""
 
 def sweep_point(
-    kind: str, text: str, sensor: str, counts_per_rev: int | None = None, record: bool = False
+    kind: str,
+    text: str,
+    sensor: str,
+    counts_per_rev: int | None = None,
+    record: bool = False,
+    real_time: bool = False,
 ) -> tuple[list[tuple[str, float]], tuple[list[str], FloatArray, str] | None]:
     """Simulates a Delta config and evaluates one sensor on its record, GIL released; returns
     the metrics as (name, value) pairs and, if `record`, the record as :func:`sim_run` returns it

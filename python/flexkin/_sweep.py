@@ -23,28 +23,35 @@ ConfigLike = Mapping[str, Any] | str | os.PathLike[str]
 SensorSpec = str | Mapping[str, Any]
 
 
-def _sensor(spec: Any, where: str) -> tuple[str, int | None]:
-    """(sensor name, counts per revolution or None) from ``"B2"`` or
-    ``{"sensor": "B2", "counts_per_rev": 2**16}``."""
+def _sensor(spec: Any, where: str) -> tuple[str, int | None, bool]:
+    """(sensor name, counts per revolution or None, real time) from ``"B2"`` or
+    ``{"sensor": "B2", "counts_per_rev": 2**16, "real_time": True}``."""
     name: Any
     counts: Any
+    real_time: Any = False
+    keys = {"sensor", "counts_per_rev", "real_time"}
     if isinstance(spec, str):
         name, counts = spec, None
     elif isinstance(spec, Mapping):
-        unknown = sorted(set(spec) - {"sensor", "counts_per_rev"})
+        unknown = sorted(set(spec) - keys)
         if unknown:
             raise _native.InvalidParameterError(
-                f"argument '{where}': unknown key(s) {unknown} (keys: 'sensor', 'counts_per_rev')"
+                f"argument '{where}': unknown key(s) {unknown} (keys: {', '.join(sorted(keys))})"
             )
         name, counts = spec.get("sensor"), spec.get("counts_per_rev")
+        real_time = spec.get("real_time", False)
     else:
         raise _native.DtypeError(
             f"argument '{where}' must be a sensor name or a mapping with 'sensor' (and "
-            f"'counts_per_rev'), got {type(spec).__name__}"
+            f"'counts_per_rev', 'real_time'), got {type(spec).__name__}"
         )
     if not isinstance(name, str) or name not in SENSORS:
         raise _native.InvalidParameterError(
             f"argument '{where}': unknown sensor {name!r} (sensors: {', '.join(SENSORS)})"
+        )
+    if not isinstance(real_time, bool):
+        raise _native.DtypeError(
+            f"argument '{where}': real_time must be a bool, got {type(real_time).__name__}"
         )
     if counts is not None:
         if isinstance(counts, bool) or not isinstance(counts, int):
@@ -58,18 +65,28 @@ def _sensor(spec: Any, where: str) -> tuple[str, int | None]:
         if name == "paper":
             raise _native.InvalidParameterError(
                 f"argument '{where}': the paper's sensor takes the recorded tip slope; "
-                "counts_per_rev is for the closed-loop sensors (A1, B1, B2, C1)"
+                "counts_per_rev is for the closed-loop sensors (A1, A'1, B1, B2, C1)"
             )
-    return name, counts
+    elif real_time:
+        raise _native.InvalidParameterError(
+            f"argument '{where}': real_time needs counts_per_rev (exact readings have no delay)"
+        )
+    return name, counts, real_time
 
 
 def _point(
-    kind: str, text: str, sensor: str, counts: int | None, record: bool, keep_errors: bool = False
+    kind: str,
+    text: str,
+    sensor: str,
+    counts: int | None,
+    record: bool,
+    keep_errors: bool = False,
+    real_time: bool = False,
 ) -> tuple[dict[str, Any], Record | None]:
     """One task: the native call and its conversion (runs on a Dask worker). With
     ``keep_errors`` a typed failure becomes ``{"error": "<Class>: <message>"}``."""
     try:
-        metrics, arrays = _native.sweep_point(kind, text, sensor, counts, record)
+        metrics, arrays = _native.sweep_point(kind, text, sensor, counts, record, real_time)
     except _native.FlexkinError as e:
         if not keep_errors:
             raise
@@ -78,10 +95,12 @@ def _point(
     return dict(metrics), rec
 
 
-def _row(name: str, counts: int | None, metrics: Mapping[str, Any]) -> dict[str, Any]:
+def _row(
+    name: str, counts: int | None, real_time: bool, metrics: Mapping[str, Any]
+) -> dict[str, Any]:
     """A result row: the sensor, then the metrics (flags as bool, counts as int); a failed
     point's row holds its ``error`` and ``reference_valid = False``, its metrics left missing."""
-    row: dict[str, Any] = {"sensor": name, "counts_per_rev": counts}
+    row: dict[str, Any] = {"sensor": name, "counts_per_rev": counts, "real_time": real_time}
     if "error" in metrics:
         row["reference_valid"] = False
         row["error"] = metrics["error"]
@@ -113,17 +132,19 @@ def sweep_point(
         evaluate: ``"paper"`` (the paper's sensor on the recorded tip slope) or a closed-loop
             sensor ``"A1"``, ``"A'1"`` (elbow encoders), ``"B1"``, ``"B2"``, ``"C1"`` on exact joint angles; or a mapping
             ``{"sensor": "B2", "counts_per_rev": 2**16}`` to read every joint through an encoder
-            of that resolution (centred 7-sample Savitzky–Golay rates).
+            of that resolution (centred 7-sample Savitzky–Golay rates, compared with the truth at
+            the fit's time stamp), with ``"real_time": True`` the undelayed endpoint fit compared
+            with the truth now (what a controller has: the sensor guide's rows).
         record: also return the simulation's :class:`Record`.
 
     Returns:
-        ``{"sensor", "counts_per_rev", metric: value, ...}`` (see :func:`sweep` for the metrics),
+        ``{"sensor", "counts_per_rev", "real_time", metric: value, ...}`` (see :func:`sweep` for the metrics),
         and the record if asked.
     """
-    name, counts = _sensor(evaluate, "evaluate")
+    name, counts, real_time = _sensor(evaluate, "evaluate")
     kind, text = _source(config, {})
-    metrics, rec = _point(kind, text, name, counts, record)
-    row = _row(name, counts, metrics)
+    metrics, rec = _point(kind, text, name, counts, record, real_time=real_time)
+    row = _row(name, counts, real_time, metrics)
     if record:
         assert rec is not None
         return row, rec
@@ -160,7 +181,7 @@ def sweep(
 
     Returns:
         A pandas DataFrame, one row per config in order: the labels, ``sensor``,
-        ``counts_per_rev`` (``None`` for exact angles), then the worst link's relative errors
+        ``counts_per_rev`` (``None`` for exact angles), ``real_time``, then the worst link's relative errors
         ``tip_deflection_rel``, ``tip_deflection_rate_rel``, ``tip_deflection_acc_rel``
         (max |error| / max |truth|, docs/design.md §5) and their ``*_max_abs_error`` (m, m/s, m/s²),
         ``tip_deflection_max_abs_truth`` (m), the TCP's ``tcp_{x,y,z}_rel``, ``tcp_rel`` (the
@@ -239,9 +260,9 @@ def sweep(
     try:
         futures = [
             client.submit(
-                _point, kind, text, name, counts, records, on_error == "record", pure=False
+                _point, kind, text, name, counts, records, on_error == "record", rt, pure=False
             )
-            for (kind, text), (name, counts) in zip(sources, specs)
+            for (kind, text), (name, counts, rt) in zip(sources, specs)
         ]
         if progress:
             dd.progress(futures, notebook=False)
@@ -252,9 +273,9 @@ def sweep(
             cluster.close()
 
     rows = []
-    for i, ((metrics, _), (name, counts)) in enumerate(zip(results, specs)):
+    for i, ((metrics, _), (name, counts, rt)) in enumerate(zip(results, specs)):
         row: dict[str, Any] = dict(labels[i]) if labels is not None else {}
-        row.update(_row(name, counts, metrics))
+        row.update(_row(name, counts, rt, metrics))
         if on_error == "record":
             row.setdefault("error", None)
         rows.append(row)

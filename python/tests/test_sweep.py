@@ -16,6 +16,7 @@ from itertools import product
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 import flexkin
@@ -109,6 +110,49 @@ def test_records_come_back_in_order(client: Any) -> None:
     assert (rec0.column("l1_tip_deflection") == records[0].column("l1_tip_deflection")).all()
 
 
+def test_real_time_rows_are_what_the_python_api_computes_from_the_record() -> None:
+    # Two paths to one number: the evaluation layer (Rust) and the public API on the record
+    # sweep_point returns — quantise every joint to 2^20 counts, the newest reading and the
+    # endpoint 7-sample fit's rates (no delay), B2 — compared with the truth at the newest sample.
+    spec = {"sensor": "B2", "counts_per_rev": 2**20, "real_time": True}
+    row, rec = flexkin.sweep_point(short(0.003), spec, record=True)
+    assert row["real_time"] is True
+    q = 2 * np.pi / 2**20
+    d = flexkin.Differentiator(q, 1000.0, window=7, order=4, lag=0)
+    names = {"motor": "motor_angle", "platform": "platform_joint_y", "elbow": "elbow_q_na"}
+    counts = {
+        k: np.round(np.stack([rec.column(f"l{i}_{c}") for i in (1, 2, 3)], axis=1) / q).astype(np.int64)
+        for k, c in names.items()
+    }
+    out = {k: d.differentiate(c) for k, c in counts.items()}
+    idx = out["motor"]["index"]
+    # The angles are the newest readings themselves (counts · q), the rates the fit's.
+    angle = {k: counts[k][idx] * q for k in counts}
+    run = flexkin.LoopSensor("B", 2).estimate_run(
+        angle["motor"], angle["platform"], angle["elbow"],
+        rates={"motor": out["motor"]["rate"], "platform": out["platform"]["rate"],
+               "elbow": out["elbow"]["rate"]},
+        accelerations={"motor": out["motor"]["acc"], "platform": out["platform"]["acc"],
+                       "elbow": out["elbow"]["acc"]},
+        on_failure="hold",
+    )
+    for suffix, est, metric in (
+        ("", run["deflection"], "tip_deflection_rel"),
+        ("_rate", run["deflection_rate"], "tip_deflection_rate_rel"),
+        ("_acc", run["deflection_acc"], "tip_deflection_acc_rel"),
+    ):
+        worst = max(
+            float(np.max(np.abs(est[:, i] - rec.column(f"l{i + 1}_tip_deflection{suffix}")[idx])))
+            / float(np.max(np.abs(rec.column(f"l{i + 1}_tip_deflection{suffix}")[idx])))
+            for i in range(3)
+        )
+        assert worst == pytest.approx(row[metric], rel=1e-9, abs=0), metric
+    # The centred fit compared at its own time stamp is a different (smaller-rate-error) number.
+    aligned = flexkin.sweep_point(short(0.003), {"sensor": "B2", "counts_per_rev": 2**20})
+    assert aligned["real_time"] is False
+    assert aligned["tip_deflection_acc_rel"] != row["tip_deflection_acc_rel"]
+
+
 def test_the_paper_sensor_sweeps_too(client: Any) -> None:
     frame = flexkin.sweep([short(0.003)], "paper", client=client, progress=False)
     assert frame["sensor"][0] == "paper"
@@ -135,6 +179,10 @@ def test_the_paper_sensor_sweeps_too(client: Any) -> None:
          "at least 2"),
         (["paper"], {"sensor": "paper", "counts_per_rev": 4096}, None,
          flexkin.InvalidParameterError, "closed-loop sensors"),
+        (["paper"], {"sensor": "B2", "real_time": True}, None,
+         flexkin.InvalidParameterError, "real_time needs counts_per_rev"),
+        (["paper"], {"sensor": "B2", "counts_per_rev": 4096, "real_time": 1}, None,
+         flexkin.DtypeError, "real_time must be a bool"),
         (["paper"], "B2", [{"h": 1}, {"h": 2}], flexkin.ShapeError, "argument 'labels'"),
         (["paper"], "B2", [3], flexkin.DtypeError, r"argument 'labels\[0\]'"),
     ],

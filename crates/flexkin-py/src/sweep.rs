@@ -18,7 +18,8 @@ use crate::errors::{Kind, err};
 use crate::sim::{parse, record_arrays, sim_kind};
 
 /// Samples of lag of the encoders' Savitzky–Golay differentiator: 3 = the centred 7-sample fit,
-/// compared with the truth at its time stamp (the closed-loop study's "centred" rows).
+/// compared with the truth at its time stamp (the closed-loop study's "centred" rows); in real
+/// time 0 = the undelayed endpoint fit, compared with the truth now (the sensor guide's rows).
 const ENCODER_LAG: usize = 3;
 
 type Failure = (Kind, String);
@@ -97,13 +98,14 @@ fn evaluate(
     rec: &Record,
     sensor: &str,
     counts_per_rev: Option<u64>,
+    real_time: bool,
 ) -> Result<Metrics, Failure> {
     let bad = |m: String| (Kind::InvalidParameter, m);
     if sensor == "paper" {
         if counts_per_rev.is_some() {
             return Err(bad(
                 "argument 'evaluate': the paper's sensor takes the recorded tip slope; \
-                 counts_per_rev is for the closed-loop variants (A1, B1, B2, C1)"
+                 counts_per_rev is for the closed-loop variants (A1, A'1, B1, B2, C1)"
                     .into(),
             ));
         }
@@ -122,8 +124,13 @@ fn evaluate(
     let (inp, truth) = match counts_per_rev {
         None => cl::exact_inputs(rec).map_err(fail)?,
         Some(c) => {
+            let (lag, aligned) = if real_time {
+                (0, false)
+            } else {
+                (ENCODER_LAG, true)
+            };
             let (i, t, _) =
-                cl::encoder_inputs(rec, c, cfg.sample_rate, ENCODER_LAG, true).map_err(fail)?;
+                cl::encoder_inputs(rec, c, cfg.sample_rate, lag, aligned).map_err(fail)?;
             (i, t)
         }
     };
@@ -138,6 +145,7 @@ fn run(
     text: &str,
     sensor: &str,
     counts_per_rev: Option<u64>,
+    real_time: bool,
 ) -> Result<(Record, Metrics), Failure> {
     let cfg = match parse(kind, text) {
         Ok(c) => c,
@@ -152,16 +160,18 @@ fn run(
     };
     let rec = flexkin_sim::simulate(&cfg)
         .map_err(|e: SimError| (sim_kind(&e), format!("simulate: {e}")))?;
-    let m = evaluate(delta, &rec, sensor, counts_per_rev)?;
+    let m = evaluate(delta, &rec, sensor, counts_per_rev, real_time)?;
     Ok((rec, m))
 }
 
 /// Simulates a Delta config (JSON or TOML text) and evaluates `sensor` (`"paper"`, or a
 /// closed-loop variant `"A1"`, `"A'1"`, `"B1"`, `"B2"`, `"C1"`, exact or with every joint read by an
-/// encoder of `counts_per_rev`) on its record, GIL released throughout. Returns the metrics as
+/// encoder of `counts_per_rev`: the centred 7-sample fit compared at its time stamp, or with
+/// `real_time` the undelayed endpoint fit compared now) on its record, GIL released throughout.
+/// Returns the metrics as
 /// `(name, value)` pairs and, if `record`, the record as `sim_run` returns it.
 #[pyfunction]
-#[pyo3(signature = (kind, text, sensor, counts_per_rev = None, record = false))]
+#[pyo3(signature = (kind, text, sensor, counts_per_rev = None, record = false, real_time = false))]
 #[allow(clippy::type_complexity)]
 pub fn sweep_point<'py>(
     py: Python<'py>,
@@ -170,12 +180,13 @@ pub fn sweep_point<'py>(
     sensor: &str,
     counts_per_rev: Option<u64>,
     record: bool,
+    real_time: bool,
 ) -> PyResult<(
     Vec<(&'static str, f64)>,
     Option<(Bound<'py, PyList>, Bound<'py, PyArrayDyn<f64>>, String)>,
 )> {
     let (rec, m) = py
-        .detach(|| run(kind, text, sensor, counts_per_rev))
+        .detach(|| run(kind, text, sensor, counts_per_rev, real_time))
         .map_err(|(k, msg)| err(k, msg))?;
     let arrays = if record {
         Some(record_arrays(py, &rec)?)
