@@ -200,19 +200,21 @@ pub struct LoopState {
 /// `state` must point to writable memory for a `LoopState`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn flexkin_loop_init(state: *mut LoopState) -> i32 {
-    if state.is_null() {
-        return -1;
+    match (state.is_null(), paper_sensor::<2>(Arrangement::PlatformAndElbow)) {
+        (false, Some(sensor)) => {
+            // SAFETY: caller guarantees writable memory.
+            unsafe { state.write(LoopState { sensor }) };
+            0
+        }
+        _ => -1,
     }
+}
+
+/// The paper's Delta with `K` exact pinned-pinned modes per link and arrangement `a`.
+fn paper_sensor<const K: usize>(a: Arrangement) -> Option<LoopSensor<K>> {
     let g = DeltaGeometry::paper();
-    let Ok(shape) = LinkShape::<2>::pinned_pinned(g.lower_arm()) else {
-        return -1;
-    };
-    let Ok(sensor) = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow) else {
-        return -1;
-    };
-    // SAFETY: caller guarantees writable memory.
-    unsafe { state.write(LoopState { sensor }) };
-    0
+    let shape = LinkShape::<K>::pinned_pinned(g.lower_arm()).ok()?;
+    LoopSensor::new(g, shape, a).ok()
 }
 
 /// One cycle: `x[9]` = motor, platform-joint and elbow angles (rad, 3 each), `v[9]`, `a[9]` their
@@ -250,19 +252,14 @@ pub struct ElbowLoopState {
 /// `state` must point to writable memory for an `ElbowLoopState`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn flexkin_elbow_loop_init(state: *mut ElbowLoopState) -> i32 {
-    if state.is_null() {
-        return -1;
+    match (state.is_null(), paper_sensor::<1>(Arrangement::Elbow)) {
+        (false, Some(sensor)) => {
+            // SAFETY: caller guarantees writable memory.
+            unsafe { state.write(ElbowLoopState { sensor }) };
+            0
+        }
+        _ => -1,
     }
-    let g = DeltaGeometry::paper();
-    let Ok(shape) = LinkShape::<1>::pinned_pinned(g.lower_arm()) else {
-        return -1;
-    };
-    let Ok(sensor) = LoopSensor::new(g, shape, Arrangement::Elbow) else {
-        return -1;
-    };
-    // SAFETY: caller guarantees writable memory.
-    unsafe { state.write(ElbowLoopState { sensor }) };
-    0
 }
 
 /// One A′ cycle, the layout of [`flexkin_loop_step`] (the platform-joint values are not read).
