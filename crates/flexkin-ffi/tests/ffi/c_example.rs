@@ -1,7 +1,8 @@
 //! `examples/c/loop_sensor.c` compiled with the system `cc` against the static library, run on
 //! the joint readings of a short reference simulation, agrees with the Rust API's
 //! `LoopSensor::estimate_or_hold` on the same readings to round-off (it is the same code; the
-//! test checks the ABI: layouts, argument order, the text round trip of 17 digits).
+//! test checks the ABI: layouts, argument order, the text round trip of 17 digits; the bound
+//! allows for libm's last digit against std's, see the assertion).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -168,7 +169,13 @@ fn c_example_matches_the_rust_api_on_a_recorded_run() {
         } else {
             run!(2)
         }
-        assert!(worst <= 1e-15, "C vs Rust differ by {worst:e} ({arr:?})");
+        // Bit-level agreement (measured ≤ 1e-15) holds when cargo unifies `flexkin`'s features
+        // for the library and this test (the workspace build). Built alone (`-p flexkin-ffi`)
+        // the library gets `flexkin` without `std`, whose sines and cosines are libm's, while
+        // this test's side gets `std`'s through the dev-dependencies: a last-digit difference
+        // that the loop's Newton solve carries to 9.6e-13 relative. Round-off either way; an
+        // ABI mistake (a swapped field, a lost digit) would be ≥ 1e-6.
+        assert!(worst <= 1e-11, "C vs Rust differ by {worst:e} ({arr:?})");
     }
     let _ = std::fs::remove_dir_all(&tmp);
 }
