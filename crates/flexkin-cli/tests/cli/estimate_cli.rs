@@ -269,6 +269,15 @@ fn join(lines: &[String]) -> String {
     lines.join("\n") + "\n"
 }
 
+/// The 60-row log with cell `column` of row line `row` (0 = header) replaced by `value`.
+fn with_cell(row: usize, column: usize, value: &str) -> String {
+    let mut l = lines();
+    let mut c: Vec<String> = l[row].split(',').map(str::to_string).collect();
+    c[column] = value.into();
+    l[row] = c.join(",");
+    join(&l)
+}
+
 #[test]
 fn a_log_with_a_gap_needs_resampling() {
     let mut l = lines();
@@ -304,29 +313,17 @@ fn each_bad_log_class_gives_its_one_error() {
     assert!(e.contains("missing column \"t\" (time, s)"), "{e}");
 
     // Non-numeric cell and a non-integer count.
-    let mut l = lines();
-    let mut c: Vec<String> = l[20].split(',').map(str::to_string).collect();
-    c[1] = "abc".into();
-    l[20] = c.join(",");
-    let e = error_of("nonnumeric", &join(&l));
+    let e = error_of("nonnumeric", &with_cell(20, 1, "abc"));
     assert!(
         e.contains("log.csv:21: column \"q_a1\": \"abc\" is not an integer encoder count"),
         "{e}"
     );
-    let mut l = lines();
-    let mut c: Vec<String> = l[20].split(',').map(str::to_string).collect();
-    c[4] = "12.5".into();
-    l[20] = c.join(",");
-    let e = error_of("fraction", &join(&l));
+    let e = error_of("fraction", &with_cell(20, 4, "12.5"));
     assert!(
         e.contains("log.csv:21: column \"phi1\": \"12.5\" is not an integer encoder count"),
         "{e}"
     );
-    let mut l = lines();
-    let mut c: Vec<String> = l[20].split(',').map(str::to_string).collect();
-    c[0] = "nan".into();
-    l[20] = c.join(",");
-    let e = error_of("nan_time", &join(&l));
+    let e = error_of("nan_time", &with_cell(20, 0, "nan"));
     assert!(
         e.contains("log.csv:21: column \"t\": \"nan\" is not a finite time in s"),
         "{e}"

@@ -822,6 +822,22 @@ struct State {
     k1_at: Option<f64>,
 }
 
+impl State {
+    /// The model at rest (`η = η̇ = 0`) with empty RK4 scratch.
+    fn at_rest(model: ReducedDelta) -> Self {
+        let n = 3 * model.m;
+        State {
+            model,
+            eta: vec![0.0; n],
+            etad: vec![0.0; n],
+            e: vec![0.0; n],
+            ed: vec![0.0; n],
+            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            k1_at: None,
+        }
+    }
+}
+
 impl Stepper for State {
     /// Records the state; the closure and `η̈` computed on the way serve the next step's first
     /// stage.
@@ -906,16 +922,7 @@ pub(crate) fn simulate(
         .iter()
         .map(|w| w / std::f64::consts::TAU)
         .collect();
-    let n = 3 * model.m;
-    let mut state = State {
-        model,
-        eta: vec![0.0; n],
-        etad: vec![0.0; n],
-        e: vec![0.0; n],
-        ed: vec![0.0; n],
-        k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-        k1_at: None,
-    };
+    let mut state = State::at_rest(model);
     let every = (1.0 / (cfg.reduced_dt * cfg.sample_rate)).round() as u64;
     let (cols, wall) = run_stepper(
         &mut state,
@@ -1057,16 +1064,7 @@ mod tests {
             ..Default::default()
         };
         let model = ReducedDelta::new(&cfg).unwrap();
-        let n = 3 * model.m;
-        let mut st = State {
-            model,
-            eta: vec![0.0; n],
-            etad: vec![0.0; n],
-            e: vec![0.0; n],
-            ed: vec![0.0; n],
-            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-            k1_at: None,
-        };
+        let mut st = State::at_rest(model);
         let dt = cfg.reduced_dt;
         let mut stopped = None;
         for step in 0..600 {
