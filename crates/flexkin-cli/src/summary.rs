@@ -320,7 +320,8 @@ pub struct SensorGuidePart {
 pub struct GuideRow {
     /// The variant's label (A1, A'1, B1, B2, C1).
     pub variant: &'static str,
-    /// `exact`, `2^20, real time` or `2^16, real time`.
+    /// `exact`, `2^20, real time`, `2^16, real time` (differentiated readings) or `2^20, real
+    /// time, observer`, `2^16, real time, observer` (the observer in the loop).
     pub inputs: &'static str,
     /// Encoder counts per revolution on every joint (`null`: exact readings).
     pub counts_per_rev: Option<u64>,

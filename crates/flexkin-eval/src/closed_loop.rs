@@ -8,8 +8,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use flexkin::closed_loop::{
-    Arrangement, JointReadings, LinkShape, LoopError, LoopSensor, SampleStatus,
+    Arrangement, JointReadings, LinkShape, LoopError, LoopEstimate, LoopObserver, LoopSensor,
+    SampleStatus, amplitude_variances,
 };
+use flexkin::encoder::ModeObserver;
 use flexkin::encoder::{Encoder, EncoderChannel, SavitzkyGolay};
 use flexkin_sim::{DeltaConfig, Record};
 use serde::Serialize;
@@ -350,16 +352,42 @@ pub fn encoder_inputs(
     Ok((inp, truth(rec, from, to)?, delay))
 }
 
+fn sensor_for<const K: usize>(
+    cfg: &DeltaConfig,
+    variant: Variant,
+) -> Result<LoopSensor<K>, StudyError> {
+    let kin = kinematics_for(&cfg.geometry, &cfg.link)?;
+    let err = |e: LoopError| StudyError(format!("{}: {e}", variant.label));
+    let shape = LinkShape::<K>::pinned_pinned(cfg.link.length).map_err(err)?;
+    LoopSensor::new(kin, shape, variant.arrangement).map_err(err)
+}
+
 fn run_variant<const K: usize>(
     cfg: &DeltaConfig,
     variant: Variant,
     inp: &LoopInputs,
     truth: &LoopTruth,
 ) -> Result<VariantErrors, StudyError> {
-    let kin = kinematics_for(&cfg.geometry, &cfg.link)?;
-    let err = |e: flexkin::closed_loop::LoopError| StudyError(format!("{}: {e}", variant.label));
-    let shape = LinkShape::<K>::pinned_pinned(cfg.link.length).map_err(err)?;
-    let mut sensor = LoopSensor::new(kin, shape, variant.arrangement).map_err(err)?;
+    let mut sensor = sensor_for::<K>(cfg, variant)?;
+    run_cycles(cfg, variant, inp, truth, 0, |r, d, a| {
+        sensor.estimate_or_hold(r, d, a)
+    })
+}
+
+/// Runs `cycle` on every sample of `inp` and compares the estimates from sample `skip` on
+/// with the truth.
+fn run_cycles<const K: usize>(
+    cfg: &DeltaConfig,
+    variant: Variant,
+    inp: &LoopInputs,
+    truth: &LoopTruth,
+    skip: usize,
+    mut cycle: impl FnMut(
+        &JointReadings,
+        &JointReadings,
+        &JointReadings,
+    ) -> Result<(LoopEstimate<K>, SampleStatus), LoopError>,
+) -> Result<VariantErrors, StudyError> {
     let n = inp.value.len();
     let mut est: [[Vec<f64>; 3]; 3] = Default::default();
     let mut tcp: [Vec<f64>; 3] = Default::default();
@@ -372,15 +400,16 @@ fn run_variant<const K: usize>(
     let mut conditions = Vec::with_capacity(n);
     for k in 0..n {
         // Never stop on a failed cycle: hold the last good estimate and count the sample.
-        let (e, status) = sensor
-            .estimate_or_hold(&inp.value[k], &inp.rate[k], &inp.acc[k])
-            .map_err(|e| {
-                StudyError(format!(
-                    "{} at sample {k} (no good estimate yet to hold): {e}",
-                    variant.label
-                ))
-            })?;
+        let (e, status) = cycle(&inp.value[k], &inp.rate[k], &inp.acc[k]).map_err(|e| {
+            StudyError(format!(
+                "{} at sample {k} (no good estimate yet to hold): {e}",
+                variant.label
+            ))
+        })?;
         quality.record(k as f64 / cfg.sample_rate, &e, &status, &mut conditions);
+        if k < skip {
+            continue;
+        }
         for i in 0..3 {
             est[i][0].push(e.deflection[i]);
             est[i][1].push(e.deflection_rate[i]);
@@ -406,11 +435,13 @@ fn run_variant<const K: usize>(
     }
     let wall = started.elapsed().as_secs_f64() / n.max(1) as f64;
     quality.finish(conditions);
+    let cut = |v: &[f64]| v[skip.min(v.len())..].to_vec();
     let links = (0..3)
-        .map(|i| link_errors(&est[i], &truth.links[i]))
+        .map(|i| link_errors(&est[i], &truth.links[i].clone().map(|v| cut(&v))))
         .collect::<Result<Vec<_>, _>>()?;
     let axis = |a: usize| {
-        axis_error(&tcp[a], &truth.tcp[a]).map_err(|e| StudyError(format!("TCP axis {a}: {e}")))
+        axis_error(&tcp[a], &cut(&truth.tcp[a]))
+            .map_err(|e| StudyError(format!("TCP axis {a}: {e}")))
     };
     Ok(VariantErrors {
         variant,
@@ -424,7 +455,7 @@ fn run_variant<const K: usize>(
             (0..3)
                 .map(|i| {
                     let mx = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                    let tl = &truth.links[i];
+                    let tl = truth.links[i].clone().map(|v| cut(&v));
                     [
                         share[i][0] / mx(&tl[0]),
                         share[i][1] / share[i][2],
@@ -435,6 +466,147 @@ fn run_variant<const K: usize>(
                 .collect()
         }),
     })
+}
+
+/// Forcing-noise intensities the observer design chooses from, m²/s⁷ (half decades).
+pub const FORCING_NOISE_GRID: [f64; 11] = [
+    1e6, 3.16e6, 1e7, 3.16e7, 1e8, 3.16e8, 1e9, 3.16e9, 1e10, 3.16e10, 1e11,
+];
+
+/// Start-up time excluded from the observer's errors, s: its state starts at rest (rate and
+/// force zero) while the robot may already move.
+pub const OBSERVER_SETTLE_S: f64 = 0.2;
+
+/// How [`evaluate_observed`] designed the observers of one variant.
+#[derive(Clone, Debug, Serialize)]
+pub struct ObserverDesign {
+    /// Per mode: circular frequency ω_k of the link's pinned-pinned mode k, rad/s.
+    pub omega: Vec<f64>,
+    /// Per mode: damping ratio ζ_k (the config's damping law).
+    pub zeta: Vec<f64>,
+    /// Per link and mode: measurement variance of the solved amplitude, m² (quantisation
+    /// through the sensor, [`amplitude_variances`]).
+    pub measurement_variance: Vec<Vec<f64>>,
+    /// Per mode: the forcing-noise intensity chosen, m²/s⁷.
+    pub forcing_noise: Vec<f64>,
+}
+
+/// The pinned-pinned mode `k` (0-based) of the config's link: `ω_k = ((k+1)π/L)² √(EI/ρA)`
+/// and `ζ_k = damping_ratio · ω_k / ω_1,cf` (the simulator's stiffness-proportional law, the
+/// link's damping as a user of this robot would state it).
+pub fn pinned_pinned_mode(cfg: &DeltaConfig, k: usize) -> (f64, f64) {
+    let l = &cfg.link;
+    let beta = (k as f64 + 1.0) * std::f64::consts::PI / l.length;
+    let omega = beta * beta * (l.ei() / l.rho_a()).sqrt();
+    (omega, cfg.damping_ratio * omega / l.clamped_free_omega(0))
+}
+
+/// Negative log-likelihood of the innovations of observers with forcing noise `q` on the
+/// amplitudes `amps[sample][link][mode]`, mode `m`, summed over links, from sample `skip` on.
+fn innovation_nll<const K: usize>(
+    amps: &[[[f64; K]; 3]],
+    m: usize,
+    (omega, zeta): (f64, f64),
+    var: &[[f64; K]; 3],
+    sample_rate: f64,
+    q: f64,
+    skip: usize,
+) -> Option<f64> {
+    let mut nll = 0.0;
+    for i in 0..3 {
+        let mut o = ModeObserver::new(omega, zeta, sample_rate, var[i][m], q).ok()?;
+        let s = o.innovation_variance();
+        for (k, a) in amps.iter().enumerate() {
+            let nu = o.update(a[i][m]).ok()?.innovation;
+            if k >= skip {
+                nll += 0.5 * (nu * nu / s + s.ln());
+            }
+        }
+    }
+    nll.is_finite().then_some(nll)
+}
+
+fn run_observed<const K: usize>(
+    cfg: &DeltaConfig,
+    variant: Variant,
+    inp: &LoopInputs,
+    truth: &LoopTruth,
+    quantum: f64,
+) -> Result<(VariantErrors, ObserverDesign), StudyError> {
+    let err = |e: LoopError| StudyError(format!("{} observer: {e}", variant.label));
+    let sensor = sensor_for::<K>(cfg, variant)?;
+    let first = inp
+        .value
+        .first()
+        .ok_or_else(|| StudyError("no samples".into()))?;
+    let var = amplitude_variances(&sensor, first, quantum).map_err(err)?;
+    // The design uses the run's own measurements only: the sensor's amplitudes, and the
+    // forcing noise whose innovations are most likely (never the truth).
+    let mut s = sensor;
+    let mut amps = Vec::with_capacity(inp.value.len());
+    for k in 0..inp.value.len() {
+        let (e, _) = s
+            .estimate_or_hold(&inp.value[k], &inp.rate[k], &inp.acc[k])
+            .map_err(err)?;
+        amps.push(e.amplitudes);
+    }
+    let skip = (OBSERVER_SETTLE_S * cfg.sample_rate).round() as usize;
+    let modes: Vec<(f64, f64)> = (0..K).map(|k| pinned_pinned_mode(cfg, k)).collect();
+    let mut chosen = [0.0; K];
+    for m in 0..K {
+        chosen[m] = FORCING_NOISE_GRID
+            .iter()
+            .filter_map(|&q| {
+                innovation_nll(&amps, m, modes[m], &var, cfg.sample_rate, q, skip).map(|v| (q, v))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .ok_or_else(|| StudyError(format!("{}: no observer design", variant.label)))?
+            .0;
+    }
+    let enc = |e: flexkin::encoder::EncoderError| StudyError(format!("{}: {e}", variant.label));
+    let mut obs = [[None; K]; 3];
+    for i in 0..3 {
+        for m in 0..K {
+            let (w, z) = modes[m];
+            obs[i][m] =
+                Some(ModeObserver::new(w, z, cfg.sample_rate, var[i][m], chosen[m]).map_err(enc)?);
+        }
+    }
+    let obs = obs.map(|row| row.map(|o| o.expect("every observer built")));
+    let mut lo = LoopObserver::new(sensor, obs);
+    let errors = run_cycles(cfg, variant, inp, truth, skip, |r, d, a| {
+        lo.estimate_or_hold(r, d, a)
+    })?;
+    Ok((
+        errors,
+        ObserverDesign {
+            omega: modes.iter().map(|m| m.0).collect(),
+            zeta: modes.iter().map(|m| m.1).collect(),
+            measurement_variance: var.iter().map(|v| v.to_vec()).collect(),
+            forcing_noise: chosen.to_vec(),
+        },
+    ))
+}
+
+/// Evaluates one variant with the observer in the loop ([`LoopObserver`]): the sensor solves
+/// positions from the readings of `inp` (encoders of `quantum` rad), one [`ModeObserver`] per
+/// link and mode gives the deflection rates and accelerations at the newest sample. Errors are
+/// compared with the truth from [`OBSERVER_SETTLE_S`] on.
+pub fn evaluate_observed(
+    cfg: &DeltaConfig,
+    variant: Variant,
+    inp: &LoopInputs,
+    truth: &LoopTruth,
+    quantum: f64,
+) -> Result<(VariantErrors, ObserverDesign), StudyError> {
+    match variant.modes {
+        1 => run_observed::<1>(cfg, variant, inp, truth, quantum),
+        2 => run_observed::<2>(cfg, variant, inp, truth, quantum),
+        m => Err(StudyError(format!(
+            "{}: {m} modes not supported",
+            variant.label
+        ))),
+    }
 }
 
 /// The inputs of `inp` with the second pinned-pinned mode, as B2 estimates it from the same

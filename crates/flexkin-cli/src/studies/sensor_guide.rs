@@ -14,11 +14,16 @@ use flexkin_sim::{DeltaConfig, Record};
 use crate::plan::{GRAVITY_OFF, Options, PAPER, Run, headline_run};
 use crate::studies::study::{Context, Study, StudyOutput};
 use crate::summary::{GuideRow, PaperValues, Part, SensorGuidePart};
-use flexkin_eval::closed_loop::{VARIANTS, VariantErrors, encoder_inputs, evaluate, exact_inputs};
+use flexkin_eval::closed_loop::{
+    VARIANTS, VariantErrors, encoder_inputs, evaluate, evaluate_observed, exact_inputs,
+};
 use flexkin_eval::evaluation::{StudyError, worst};
 
 /// Encoder resolutions of the guide's real-time rows, counts per revolution.
 pub const GUIDE_COUNTS: [u64; 2] = [1 << 20, 1 << 16];
+
+/// The `inputs` of the rows with the observer in the loop, per [`GUIDE_COUNTS`].
+pub const OBSERVER_INPUTS: [&str; 2] = ["2^20, real time, observer", "2^16, real time, observer"];
 
 /// The sensor-guide study.
 pub struct SensorGuideStudy;
@@ -124,6 +129,16 @@ pub fn guide_rows(
             rows.push(row(&evaluate(cfg, v, &inp, &tr)?, inputs, Some(c), gravity));
         }
     }
+    // The same encoders with the observer in the loop: positions from the sensor, rates and
+    // accelerations from a mode observer per link and mode.
+    for (c, inputs) in GUIDE_COUNTS.into_iter().zip(OBSERVER_INPUTS) {
+        let (inp, tr, _) = encoder_inputs(rec, c, cfg.sample_rate, 0, false)?;
+        let quantum = std::f64::consts::TAU / c as f64;
+        for v in VARIANTS {
+            let (e, _) = evaluate_observed(cfg, v, &inp, &tr, quantum)?;
+            rows.push(row(&e, inputs, Some(c), gravity));
+        }
+    }
     Ok(rows)
 }
 
@@ -207,24 +222,32 @@ pub fn recommend(rows: &[GuideRow], t: &PaperValues) -> String {
         100.0 * t.tip_deflection_rate.relative_error,
         100.0 * t.tip_deflection_acc.relative_error
     );
-    let inputs: [(Option<u64>, &str); 3] = [
+    let inputs: [(&str, &str); 5] = [
         (
-            None,
+            "exact",
             "with exact joint readings and rates (the sensors' own limit)",
         ),
         (
-            Some(GUIDE_COUNTS[0]),
-            "in real time with 2^20-count encoders at 1 kHz",
+            "2^20, real time",
+            "in real time with 2^20-count encoders at 1 kHz, differentiated",
         ),
         (
-            Some(GUIDE_COUNTS[1]),
-            "in real time with 2^16-count encoders at 1 kHz",
+            "2^16, real time",
+            "in real time with 2^16-count encoders at 1 kHz, differentiated",
+        ),
+        (
+            OBSERVER_INPUTS[0],
+            "in real time with 2^20-count encoders at 1 kHz and the observer in the loop",
+        ),
+        (
+            OBSERVER_INPUTS[1],
+            "in real time with 2^16-count encoders at 1 kHz and the observer in the loop",
         ),
     ];
     for (c, words) in inputs {
         let of = |label: &str| -> Vec<&GuideRow> {
             rows.iter()
-                .filter(|r| r.counts_per_rev == c && r.variant == label)
+                .filter(|r| r.inputs == c && r.variant == label)
                 .collect()
         };
         // (label, encoders, worst deflection of the two runs, both meet, rows)
@@ -297,20 +320,25 @@ pub fn recommend(rows: &[GuideRow], t: &PaperValues) -> String {
                 }
                 let same: Vec<f64> = rows
                     .iter()
-                    .filter(|o| {
-                        o.counts_per_rev == c && o.gravity == r.gravity && o.held_samples == 0
-                    })
+                    .filter(|o| o.inputs == c && o.gravity == r.gravity && o.held_samples == 0)
                     .map(get)
                     .collect();
                 let (lo, hi) = same
                     .iter()
                     .fold((f64::INFINITY, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
                 if same.len() > 1 && hi <= 1.1 * lo {
+                    let (limit, cure) = if c.contains("observer") {
+                        ("the observer", "a higher sample rate")
+                    } else {
+                        (
+                            "the differentiator",
+                            "an observer in the loop or a higher sample rate",
+                        )
+                    };
                     let _ = write!(
                         out,
                         " Every arrangement that solves is at {:.1}–{:.1} % {name} (gravity {}): \
-                         the differentiator, not the sensors, limits it — an observer in the loop \
-                         or a higher sample rate is what would meet it.",
+                         {limit}, not the sensors, limits it — {cure} is what would meet it.",
                         100.0 * lo,
                         100.0 * hi,
                         if r.gravity { "on" } else { "off" }
@@ -327,12 +355,14 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
     let _ = writeln!(
         out,
         "\nSensor guide (closed-loop sensor on the headline runs; real time = endpoint 7-sample \
-         Savitzky–Golay fit at 1 kHz, no delay, against the truth now; worst link, max |error| in % \
-         of max |truth|, TCP in % of range, docs/design.md §5):"
+         Savitzky–Golay fit at 1 kHz, no delay, against the truth now; observer = the sensor's \
+         positions with a mode observer per link and mode for the rates, errors after its first \
+         0.2 s; worst link, max |error| in % of max |truth|, TCP in % of range, \
+         docs/design.md §5):"
     );
     let _ = writeln!(
         out,
-        "  {:<4} {:<16} {:<7} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}  {:>8}  {:>5}  sensors",
+        "  {:<4} {:<26} {:<7} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}  {:>8}  {:>5}  sensors",
         "var",
         "inputs",
         "gravity",
@@ -348,7 +378,7 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
     for r in rows {
         let _ = writeln!(
             out,
-            "  {:<4} {:<16} {:<7} {:>8.2} {:>8.2} {:>8.2}   {:>8.4} {:>8.4} {:>8.4}  {:>8.1}  {:>5}  {}",
+            "  {:<4} {:<26} {:<7} {:>8.2} {:>8.2} {:>8.2}   {:>8.4} {:>8.4} {:>8.4}  {:>8.1}  {:>5}  {}",
             r.variant,
             r.inputs,
             if r.gravity { "on" } else { "off" },
@@ -390,7 +420,11 @@ mod tests {
         let (sensors, encoders) = sensors_needed(a);
         GuideRow {
             variant,
-            inputs: "test",
+            inputs: match counts {
+                None => "exact",
+                Some(c) if c == 1 << 20 => "2^20, real time",
+                Some(_) => "2^16, real time",
+            },
             counts_per_rev: counts,
             gravity,
             tip_deflection_rel: e[0],
@@ -425,7 +459,12 @@ mod tests {
         }
         let text = recommend(&rows, &PaperValues::paper());
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines.len(), 4, "{text}");
+        // The two observer lines have no rows here.
+        assert_eq!(lines.len(), 6, "{text}");
+        assert!(
+            lines[4].contains("no real arrangement was evaluated"),
+            "{text}"
+        );
         assert!(
             lines[1].contains(": A'1 (3 motor + 3 elbow encoders)"),
             "{}",

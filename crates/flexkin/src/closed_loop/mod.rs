@@ -59,6 +59,7 @@
 //! | `reference.rs` | the reference solver: the dense LU cycle ([`LoopSolver::Dense`]) |
 //! | `linearize.rs`, `structured.rs`, `cycle.rs` | the default solver: closed-form arm blocks, the per-arm QR with the platform's Schur complement, the Newton cycle |
 //! | `sensor.rs` | the public face: construction, options, the cycle's contract ([`LoopSensor::estimate`]) |
+//! | `observer.rs` | [`LoopObserver`]: the sensor at position level with a [`crate::encoder::ModeObserver`] per link and mode for the rates; [`amplitude_variances`] |
 //!
 //! The rows are in import order: a file imports only files of its own row or the rows above
 //! (the layering test in `tests/suite/layering.rs` checks there is no circle). `LoopSensor`'s
@@ -80,6 +81,7 @@ mod error;
 mod estimate;
 mod factor;
 mod linearize;
+mod observer;
 mod options;
 mod readings;
 mod reference;
@@ -91,6 +93,7 @@ mod structured;
 
 pub use error::LoopError;
 pub use estimate::{LoopEstimate, LoopQuality, SampleStatus};
+pub use observer::{LoopObserver, amplitude_variances};
 pub use options::{COAST_SAMPLES, LoopOptions, LoopSolver, MAX_LOOP_ITERATIONS, RESIDUAL_FLOOR};
 pub use readings::{Arrangement, Channel, JointReadings, Reading, UnknownArrangement};
 pub use shape::{LinkShape, LinkTip, QUADRATURE_POINTS};

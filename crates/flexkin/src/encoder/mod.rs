@@ -16,6 +16,9 @@
 //! - [`ModalKalman`]: a steady-state Kalman observer of the angle as a sum of the link's modes
 //!   (frequencies from the modal model): no delay, `≈ 7·S` multiply-adds per sample, and per-mode
 //!   outputs that separate modes from one sensor.
+//! - [`ModeObserver`]: a steady-state Kalman observer of one modal coordinate measured directly
+//!   (a mode amplitude the closed-loop sensor solves) as an oscillator driven by an unknown,
+//!   smooth force it estimates: rate and acceleration at the newest sample.
 //! - [`required_resolution`]: the paper's open question — for a required tip-deflection,
 //!   -velocity or -acceleration accuracy, with the virtual sensor's gain and the differentiator's
 //!   noise gains (which encode its bandwidth and the sample rate), the encoder resolution needed.
@@ -60,6 +63,7 @@ mod channel;
 mod differentiator;
 mod error;
 mod kalman;
+mod mode_observer;
 mod quantiser;
 mod resolution;
 mod rng;
@@ -70,6 +74,7 @@ use differentiator::modulus;
 pub use differentiator::{Derivatives, Differentiator, NoiseCriterion, NoiseGains};
 pub use error::EncoderError;
 pub use kalman::{KalmanOutput, ModalKalman, OscillatorMode};
+pub use mode_observer::{ModeEstimate, ModeObserver};
 pub use quantiser::{Encoder, MAX_NOISE_COUNTS};
 pub use resolution::{AccuracySpec, Quantity, Resolution, required_resolution};
 pub use rng::SplitMix64;

@@ -12,6 +12,7 @@ mod delta_fused;
 mod delta_rigid;
 mod encoder_accuracy;
 mod encoder_kalman;
+mod encoder_mode_observer;
 mod encoder_pipeline;
 mod encoder_resolution;
 mod encoder_support;

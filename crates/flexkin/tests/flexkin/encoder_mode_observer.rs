@@ -1,0 +1,129 @@
+//! The forced-mode observer against analytic motions of a damped oscillator.
+//!
+//! Physics: a mode `ä + 2ζωȧ + ω²a = f` driven by a smooth force has the closed-form response
+//! `a = A sin Ωt` for `f = (ω² − Ω²) A sin Ωt + 2ζωΩ A cos Ωt`, and without force the free decay
+//! `a = e^{−ζωt} cos ω_d t`. The observer is told ω and ζ, not f; measured every sample with
+//! 2^20-count-like noise, it must give ȧ and ä at the newest sample (no delay) within a few per
+//! cent of the motion once settled, and its discretisation must be the exact one.
+
+use flexkin::encoder::{EncoderError, ModeObserver};
+
+const FS: f64 = 1000.0;
+const OMEGA: f64 = 272.0; // the paper platen's first pinned-pinned mode, rad/s
+const ZETA: f64 = 0.014;
+
+/// Deterministic noise of standard deviation `sigma` (uniform, like quantisation).
+fn noise(k: usize, sigma: f64) -> f64 {
+    let x = ((k as u64)
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407)
+        >> 11) as f64
+        / (1u64 << 53) as f64;
+    (x - 0.5) * sigma * 12f64.sqrt()
+}
+
+fn run(
+    obs: &mut ModeObserver,
+    a: impl Fn(f64) -> [f64; 3],
+    sigma: f64,
+    settle: usize,
+    n: usize,
+) -> [f64; 2] {
+    let (mut er, mut ea, mut mr, mut ma) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for k in 0..n {
+        let t = k as f64 / FS;
+        let [x, xd, xdd] = a(t);
+        let e = obs.update(x + noise(k, sigma)).unwrap();
+        mr = mr.max(xd.abs());
+        ma = ma.max(xdd.abs());
+        if k >= settle {
+            er = er.max((e.rate - xd).abs());
+            ea = ea.max((e.acceleration - xdd).abs());
+        }
+    }
+    [er / mr, ea / ma]
+}
+
+#[test]
+fn a_forced_mode_is_followed_at_the_newest_sample_without_knowing_the_force() {
+    // 20 Hz forcing of a 43 Hz mode, 1 mm: below resonance, as the robot drives its links.
+    let (amp, big) = (1e-3, 2.0 * std::f64::consts::PI * 20.0);
+    let motion = |t: f64| {
+        let (s, c) = (big * t).sin_cos();
+        [amp * s, amp * big * c, -amp * big * big * s]
+    };
+    // Noise-free the error is the observer's bias on a force it does not know (measured 2.9 %
+    // of the acceleration); with a 2^20
+    // encoder's q/√12 through the loop's ≈ 0.1 m/rad (4e-8 m) the noise it passes adds to it.
+    for (sigma, rate_tol, acc_tol) in [(4e-11, 0.002, 0.05), (4e-8, 0.01, 0.10)] {
+        let mut obs = ModeObserver::new(OMEGA, ZETA, FS, sigma * sigma, 1e8).unwrap();
+        let [r, a] = run(&mut obs, motion, sigma, 300, 2000);
+        assert!(
+            r < rate_tol && a < acc_tol,
+            "sigma {sigma:e}: rate {r:.2e}, acceleration {a:.2e}"
+        );
+    }
+}
+
+#[test]
+fn a_free_vibration_at_the_mode_frequency_is_followed_with_no_force() {
+    let wd = OMEGA * (1.0 - ZETA * ZETA).sqrt();
+    let motion = |t: f64| {
+        // a = e^{−ζωt} cos ω_d t and its exact derivatives.
+        let (s, c) = (wd * t).sin_cos();
+        let e = (-ZETA * OMEGA * t).exp() * 5e-3;
+        let zw = ZETA * OMEGA;
+        let x = e * c;
+        let xd = e * (-zw * c - wd * s);
+        let xdd = e * ((zw * zw - wd * wd) * c + 2.0 * zw * wd * s);
+        [x, xd, xdd]
+    };
+    let sigma = 4e-8;
+    let mut obs = ModeObserver::new(OMEGA, ZETA, FS, sigma * sigma, 1e8).unwrap();
+    // The first sample sets ȧ = 0 against ω·5 mm: judged after the start-up transient.
+    let [r, a] = run(&mut obs, motion, sigma, 100, 1000);
+    assert!(r < 0.01 && a < 0.01, "rate {r:.2e}, acceleration {a:.2e}");
+}
+
+#[test]
+fn with_exact_measurements_a_free_mode_leaves_no_innovation() {
+    // The discretisation is exact: a free oscillation measured without noise is predicted by
+    // the transition alone, so once the force estimate has died out the innovation is round-off.
+    let wd = OMEGA * (1.0 - ZETA * ZETA).sqrt();
+    let mut obs = ModeObserver::new(OMEGA, ZETA, FS, 1e-20, 1e2).unwrap();
+    let mut worst = 0.0f64;
+    for k in 0..3000 {
+        let t = k as f64 / FS;
+        let y = 1e-3 * (-ZETA * OMEGA * t).exp() * (wd * t).cos();
+        // Start from the exact state: the first update sets a; ȧ(0) = −ζω a(0) is small.
+        let e = obs.update(y).unwrap();
+        if k > 2000 {
+            worst = worst.max(e.innovation.abs());
+        }
+    }
+    // a(t) is ≈ 5e-5 m by then; an inexact transition would leave innovations of its error.
+    assert!(worst < 1e-12, "innovation {worst:e} m");
+}
+
+#[test]
+fn bad_parameters_are_refused_by_name() {
+    let bad = [
+        ModeObserver::new(f64::NAN, ZETA, FS, 1e-12, 1e8),
+        ModeObserver::new(OMEGA * 20.0, ZETA, FS, 1e-12, 1e8),
+        ModeObserver::new(OMEGA, 1.0, FS, 1e-12, 1e8),
+        ModeObserver::new(OMEGA, ZETA, 0.0, 1e-12, 1e8),
+        ModeObserver::new(OMEGA, ZETA, FS, 0.0, 1e8),
+        ModeObserver::new(OMEGA, ZETA, FS, 1e-12, -1.0),
+    ];
+    for (i, b) in bad.into_iter().enumerate() {
+        assert!(
+            matches!(b, Err(EncoderError::InvalidParameter(_))),
+            "case {i}: {b:?}"
+        );
+    }
+    let mut obs = ModeObserver::new(OMEGA, ZETA, FS, 1e-12, 1e8).unwrap();
+    obs.update(1e-3).unwrap();
+    assert_eq!(obs.update(f64::NAN), Err(EncoderError::NonFiniteAngle));
+    // The state was kept: the next good sample continues from it.
+    assert!(obs.update(1e-3).unwrap().value.is_finite());
+}
