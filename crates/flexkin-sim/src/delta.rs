@@ -396,7 +396,8 @@ impl Scenario for DeltaSim {
                 joint: arm.motor,
                 axis: 3,
             };
-            motor.drive(world, self.cfg.motors[i].angle(t + dt), dt);
+            let m = &self.cfg.motors[i];
+            motor.drive(world, m.angle(t + dt), m.angle(t + 2.0 * dt), dt);
         }
         for &(h, force, torque) in &self.static_loads {
             let rb = &mut world.bodies[h];

@@ -17,8 +17,9 @@
 //!
 //! (`J_b` the body Jacobian of its centre-of-mass velocity and angular velocity, `I_b` its world
 //! inertia), whose generalized force is `−Σ_b J_bᵀ M_b J_b[:, k] q̈_k = −M[:, k] q̈_k` exactly.
-//! `q̈_k` is the discrete acceleration `(v_new − v_old) / dt` of the velocity written this step,
-//! so the impulse the loads deliver over the step matches the velocity jump. The velocity-product
+//! `q̈_k` is the discrete acceleration at the step's midpoint, `(v_next − v_old) / 2dt` (the mean
+//! of the jump written at this step's start and of the next one), so the loads are centred on
+//! the step they act over (second order in `dt`) and their impulses sum to the velocity change. The velocity-product
 //! terms of the prescribed motion (centrifugal, Coriolis, gyroscopic) need nothing: rapier's
 //! recursion forms them from the actual body velocities, the kinematic DOF's included.
 //!
@@ -40,10 +41,11 @@ pub(crate) struct PrescribedJoint {
 
 impl PrescribedJoint {
     /// Writes the velocity that takes the joint to `target` at `t + dt` and adds the inertial
-    /// loads of the resulting velocity change to every body of the joint's multibody (module
-    /// docs). Forces are *added*: the caller resets the user forces once per step before any
-    /// load is applied. Returns the discrete acceleration `q̈` used, rad/s².
-    pub fn drive(&self, world: &mut PhysicsWorld, target: f64, dt: f64) -> f64 {
+    /// loads of the prescribed acceleration over the step to every body of the joint's
+    /// multibody (module docs); `next_target` is the coordinate at `t + 2 dt`. Forces are
+    /// *added*: the caller resets the user forces once per step before any load is applied.
+    /// Returns the discrete acceleration `q̈` used, rad/s².
+    pub fn drive(&self, world: &mut PhysicsWorld, target: f64, next_target: f64, dt: f64) -> f64 {
         let PhysicsWorld {
             bodies,
             multibody_joints,
@@ -60,7 +62,14 @@ impl PrescribedJoint {
         let v_old = mb.generalized_velocity()[k];
         let v_new = (target - q) / dt;
         mb.generalized_velocity_mut()[k] = v_new;
-        let acc = (v_new - v_old) / dt;
+        // The velocity written jumps at the step's start, but the loads act over the whole step
+        // (rapier sub-steps it): held at the jump's `(v_new − v_old)/dt`, the acceleration of
+        // `t`, they would lag the motion by half a step — a first-order error in `dt` (15 % of
+        // the paper run's tip-deflection rate at dt = 0.2 ms). The acceleration of the step's
+        // midpoint, the mean of this jump's and the next one's, is second order; the impulses
+        // still sum to the velocity change.
+        let v_next = (next_target - target) / dt;
+        let acc = (v_next - v_old) / (2.0 * dt);
         // The body Jacobians at the current configuration (forward kinematics refreshes them).
         mb.forward_kinematics(bodies, false);
         for lid in 0..mb.num_links() {

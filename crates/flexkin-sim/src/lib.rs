@@ -151,7 +151,7 @@ pub fn simulate_with_progress(
             "steps": (duration / numerics.dt).round(),
             "record_every_steps": every,
             "gravity_m_s2": if scenario_gravity(config) { GRAVITY } else { 0.0 },
-            "acceleration_method": "change of the state velocity over the last integrator step / dt (first sample: over the first step)",
+            "rate_method": "rates and accelerations at the sample time by fourth-order central differences over two integrator steps each side: of the positions (rapier, whose velocities lag its positions) or, for the acceleration, of the state's rates (reduced); one-sided second order at the first two samples",
         },
         "wall_time_s": wall,
         "wall_time_per_simulated_s": wall / duration,

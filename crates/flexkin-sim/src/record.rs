@@ -56,8 +56,8 @@ impl Record {
 pub(crate) enum Kind {
     /// Read from the simulation state by the scenario.
     State,
-    /// Acceleration: `(v_k − v_{k−1}) / dt` of the state column with this index, i.e. the
-    /// velocity change over the last integrator step (at t = 0, over the first step).
+    /// Acceleration of the rate column with this index, centred on the sample's time by the
+    /// runner (`runner::RateStamp`), which also centres that rate column.
     Acc(usize),
 }
 
@@ -97,21 +97,23 @@ impl Columns {
         self.specs.push(ColumnSpec::state(name, unit, desc));
     }
 
-    /// `name`, `name_rate` (exact, from the state) and `name_acc` (velocity change over the last
-    /// step). `unit` is the unit of the value; rate and acceleration get `/s`, `/s^2`.
+    /// `name`, `name_rate` and `name_acc`: the time derivatives of `name` at the sample's time,
+    /// to second order in the step (`runner::RateStamp`: rapier's from central differences of
+    /// its positions over one step, the reduced model's from its state). `unit` is the unit of
+    /// the value; rate and acceleration get `/s`, `/s^2`.
     pub fn push_with_derivatives(&mut self, name: &str, unit: &str, desc: &str) {
         self.push(name, unit, desc);
         let rate_idx = self.specs.len();
         self.push(
             format!("{name}_rate"),
             &format!("{unit}/s"),
-            format!("time derivative of {name}, exact from the body/joint velocities"),
+            format!("time derivative of {name} at t (rapier: central difference of {name} over one integrator step each side; reduced: the state's rate)"),
         );
         self.specs.push(ColumnSpec {
             name: format!("{name}_acc"),
             unit: format!("{unit}/s^2"),
             description: format!(
-                "second time derivative of {name}: change of {name}_rate over the last integrator step divided by dt"
+                "second time derivative of {name} at t (rapier: second central difference of {name} over one integrator step; reduced: central difference of {name}_rate)"
             ),
             kind: Kind::Acc(rate_idx),
         });

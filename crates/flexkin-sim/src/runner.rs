@@ -1,5 +1,5 @@
 //! The time-stepping loop shared by every scenario: steps rapier, samples the state at the
-//! recording rate and forms accelerations from the velocity change over one step.
+//! recording rate and centres each sample's rates and accelerations on its time.
 
 use std::time::Instant;
 
@@ -28,6 +28,32 @@ pub(crate) trait Scenario {
     fn measure(&mut self, world: &PhysicsWorld, t: f64, row: &mut [f64]);
 }
 
+/// Where a [`Stepper`]'s recorded rates come from. Either way the runner centres the recorded
+/// rates and accelerations on the sample's time with fourth-order differences over two steps
+/// each side (truncation `(ω dt)⁴/30`; lower-order stencils at the run's first two samples), sampling the model at those steps and stepping it
+/// twice past the end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum RateStamp {
+    /// The state's velocities are the time derivatives of its positions at its time (the
+    /// reduced model's RK4 state): the rate is the state's, the acceleration the rate's
+    /// difference.
+    AtSample,
+    /// Rate and acceleration from the positions' own differences (rapier). Rapier's velocities
+    /// are not the derivatives of its positions: a kinematic joint's velocity is the mean over
+    /// the step (half a step behind), a free one's that of the last substep, and the
+    /// loop-closure solve moves positions with velocities it then discards, so on the paper run
+    /// the tip-deflection velocity differs from the derivative of the tip deflection by 10 % of
+    /// the maximum rate (`tests/sim/recorded_rates.rs`; crates/flexkin-sim/README.md,
+    /// "Recorded rates"). The positions are the trajectory; the rates recorded are its
+    /// derivatives. (The second difference amplifies the positions' step-to-step jitter by
+    /// `64/12dt²`: at the default 0.2 ms step, a few tenths of a per cent of the paper run's
+    /// accelerations.)
+    FromPositions,
+}
+
+/// Steps each side of a sample the derivative stencils use.
+const HALF_WIDTH: u64 = 2;
+
 /// A time-stepped model the runner can record: the rapier world with its scenario, or the
 /// reduced-order Delta.
 pub(crate) trait Stepper {
@@ -35,6 +61,8 @@ pub(crate) trait Stepper {
     fn sample(&mut self, t: f64, row: &mut [f64]) -> Result<(), SimError>;
     /// Advances the state from `t` to `t + dt`.
     fn advance(&mut self, t: f64, dt: f64) -> Result<(), SimError>;
+    /// When the sampled velocities are valid.
+    fn rate_stamp(&self) -> RateStamp;
 }
 
 /// A rapier world driven by its scenario.
@@ -54,6 +82,10 @@ impl Stepper for RapierStepper<'_> {
         self.world.step();
         Ok(())
     }
+
+    fn rate_stamp(&self) -> RateStamp {
+        RateStamp::FromPositions
+    }
 }
 
 /// Runs `scenario` for `duration` s with step `dt`, recording every `every` steps.
@@ -71,7 +103,7 @@ pub(crate) fn run(
 }
 
 /// Runs `model` for `duration` s with step `dt`, recording the columns `specs` every `every`
-/// steps (accelerations: the change of the rate over the last step).
+/// steps, each sample's rates and accelerations centred on its time ([`RateStamp`]).
 pub(crate) fn run_stepper(
     model: &mut dyn Stepper,
     specs: Vec<ColumnSpec>,
@@ -82,20 +114,23 @@ pub(crate) fn run_stepper(
 ) -> Result<(Vec<Column>, f64), SimError> {
     let ncol = specs.len();
     let steps = (duration / dt).round() as u64;
+    let stamp = model.rate_stamp();
+    let w = HALF_WIDTH;
     let mut data: Vec<Vec<f64>> = vec![Vec::with_capacity((steps / every + 1) as usize); ncol];
-    let mut prev = vec![0.0; ncol];
     let mut row = vec![0.0; ncol];
-    let mut first_row: Option<Vec<f64>> = None;
+    // The rows of the last 2w + 1 steps (`None`: not sampled, no sample near it).
+    let mut window: std::collections::VecDeque<Option<Vec<f64>>> =
+        std::collections::VecDeque::with_capacity(2 * w as usize + 1);
+    let is_sample = |s: u64| s <= steps && s.is_multiple_of(every);
     let start = Instant::now();
     let report_every = (steps / 200).max(1);
     // Also at least every 0.1 s of wall time, so that a caller checking for Ctrl-C in the
     // callback (the Python binding does) stops a long run within about that.
     let mut last_report = Instant::now();
-    for k in 0..=steps {
+    for k in 0..=steps + w {
         let t = k as f64 * dt;
-        let sample = k % every == 0;
-        let needed = sample || (k + 1) % every == 0 || k == 1;
-        if needed {
+        let near = (k.saturating_sub(w)..=k + w).any(is_sample);
+        let sampled = if near {
             model.sample(t, &mut row)?;
             if let Some(bad) = row
                 .iter()
@@ -107,50 +142,45 @@ pub(crate) fn run_stepper(
                     what: bad.1.name.clone(),
                 });
             }
-            if k == 1
-                && let Some(mut r0) = first_row.take()
-            {
-                fill_acc(&specs, &mut r0, &prev, &row, dt);
-                for (c, v) in data.iter_mut().zip(&r0) {
-                    c.push(*v);
-                }
-            }
-            if sample {
-                if k == 0 {
-                    first_row = Some(row.clone());
-                } else {
-                    let mut r = row.clone();
-                    fill_acc(&specs, &mut r, &prev, &row, dt);
-                    for (c, v) in data.iter_mut().zip(&r) {
-                        c.push(*v);
-                    }
-                }
-            }
-            prev.copy_from_slice(&row);
+            Some(row.clone())
+        } else {
+            None
+        };
+        if window.len() == 2 * w as usize + 1 {
+            window.pop_front();
         }
-        if k == steps {
+        window.push_back(sampled);
+        // The sample w steps back now has its neighbours.
+        if k >= w && is_sample(k - w) {
+            let s = k - w;
+            // window[j] holds step k − (len − 1) + j; the sample sits at index len − 1 − w.
+            let len = window.len();
+            let at = |d: i64| -> Option<&[f64]> {
+                let j = (len - 1 - w as usize) as i64 + d;
+                if j < 0 || s as i64 + d < 0 {
+                    None
+                } else {
+                    window.get(j as usize).and_then(|r| r.as_deref())
+                }
+            };
+            let mut r = at(0).expect("a sample is sampled").to_vec();
+            centre_rates(&specs, stamp, &mut r, &at, dt);
+            for (c, v) in data.iter_mut().zip(&r) {
+                c.push(*v);
+            }
+        }
+        if k == steps + w {
             break;
         }
         model.advance(t, dt)?;
         if k % report_every == 0 || last_report.elapsed().as_secs_f64() >= 0.1 {
             last_report = Instant::now();
             if !progress(Progress {
-                t: t + dt,
+                t: (t + dt).min(duration),
                 duration,
             }) {
                 return Err(SimError::Cancelled);
             }
-        }
-    }
-    if let Some(mut r0) = first_row.take() {
-        // a run of a single step or less: no step to difference over
-        for s in specs.iter().enumerate() {
-            if matches!(s.1.kind, Kind::Acc(_)) {
-                r0[s.0] = 0.0;
-            }
-        }
-        for (c, v) in data.iter_mut().zip(&r0) {
-            c.push(*v);
         }
     }
     let wall = start.elapsed().as_secs_f64();
@@ -167,18 +197,49 @@ pub(crate) fn run_stepper(
     Ok((cols, wall))
 }
 
-/// Fills every `Kind::Acc` entry of `out` with the change of its rate from `before` to `after`
-/// over `dt`.
-pub(crate) fn fill_acc(
+/// Writes the rates and accelerations of the recorded row `out` of a sample from its
+/// neighbours `at(d)`, the rows `d` steps away (`None` before the run's start) ([`RateStamp`]).
+/// Every acceleration column follows its rate column, which follows its position column
+/// ([`crate::record::Columns::push_with_derivatives`]).
+pub(crate) fn centre_rates<'a>(
     specs: &[ColumnSpec],
+    stamp: RateStamp,
     out: &mut [f64],
-    before: &[f64],
-    after: &[f64],
+    at: &dyn Fn(i64) -> Option<&'a [f64]>,
     dt: f64,
 ) {
+    let rows: [Option<&[f64]>; 5] = [at(-2), at(-1), at(0), at(1), at(2)];
+    // d/dt of column c at the sample: fourth-order central, else second-order central, else
+    // second-order one-sided forward.
+    let d1 = |c: usize| -> f64 {
+        match rows {
+            [Some(m2), Some(m1), _, Some(p1), Some(p2)] => {
+                (-p2[c] + 8.0 * p1[c] - 8.0 * m1[c] + m2[c]) / (12.0 * dt)
+            }
+            [_, Some(m1), _, Some(p1), _] => (p1[c] - m1[c]) / (2.0 * dt),
+            [_, _, Some(z), Some(p1), Some(p2)] => (-3.0 * z[c] + 4.0 * p1[c] - p2[c]) / (2.0 * dt),
+            _ => 0.0,
+        }
+    };
+    let d2 = |c: usize| -> f64 {
+        match rows {
+            [Some(m2), Some(m1), Some(z), Some(p1), Some(p2)] => {
+                (-p2[c] + 16.0 * p1[c] - 30.0 * z[c] + 16.0 * m1[c] - m2[c]) / (12.0 * dt * dt)
+            }
+            [_, Some(m1), Some(z), Some(p1), _] => (p1[c] - 2.0 * z[c] + m1[c]) / (dt * dt),
+            [_, _, Some(z), Some(p1), Some(p2)] => (z[c] - 2.0 * p1[c] + p2[c]) / (dt * dt),
+            _ => 0.0,
+        }
+    };
     for (i, s) in specs.iter().enumerate() {
         if let Kind::Acc(of) = s.kind {
-            out[i] = (after[of] - before[of]) / dt;
+            match stamp {
+                RateStamp::AtSample => out[i] = d1(of),
+                RateStamp::FromPositions => {
+                    out[of] = d1(of - 1);
+                    out[i] = d2(of - 1);
+                }
+            }
         }
     }
 }

@@ -333,7 +333,12 @@ impl Scenario for SingleLink {
         reset_user_forces(world);
         match (&self.root, self.hub) {
             (Root::Hub { .. }, Some(hub)) => {
-                hub.drive(world, self.root.motion(t + dt).0, dt);
+                hub.drive(
+                    world,
+                    self.root.motion(t + dt).0,
+                    self.root.motion(t + 2.0 * dt).0,
+                    dt,
+                );
             }
             (Root::Hub { .. }, None) => self.apply_hub_loads(world, t),
             (Root::Fixed, _) => {}

@@ -35,7 +35,7 @@ use crate::energy::GRAVITY;
 use crate::error::SimError;
 use crate::glam::DVec3;
 use crate::record::{Column, quantise, row_writer};
-use crate::runner::{Progress, Stepper, run_stepper};
+use crate::runner::{Progress, RateStamp, Stepper, run_stepper};
 
 /// Angular acceleration of a motor profile at `t`, rad/s².
 fn motor_acc(p: &MotorProfile, t: f64) -> f64 {
@@ -847,6 +847,11 @@ impl Stepper for State {
             .acceleration(t, &self.eta, &self.etad, &mut self.k[0])?;
         self.k1_at = Some(t);
         self.model.measure(t, &kin, &self.eta, &self.etad, row)
+    }
+
+    /// The RK4 state's velocities are those at its time.
+    fn rate_stamp(&self) -> RateStamp {
+        RateStamp::AtSample
     }
 
     /// One classical RK4 step on `(η, η̇)`.

@@ -34,15 +34,12 @@ fn hub_config_keys_parse_and_record_has_the_issue_columns() {
     }
 }
 
-/// Recorded rates and accelerations against central differences of the recorded series, sampled
-/// at every step (Δ = dt = 2e-4 s). Damping ζ1 = 0.05 (mode 2: 0.31, mode 3: 0.88) leaves the
-/// 3 Hz drive and modes 1–2 dominant. The rate is compared with (x[k+1] − x[k−1]) / 2Δ: besides
-/// its (ωΔ)²/6 truncation, the implicit position update (x advances with the end-of-substep
-/// velocity) shifts it by ≈ ωΔ/2 relative: 6% at mode 2 (ω ≈ 600 rad/s), more at mode 3, which
-/// the chord quantities carry most; with those modes damped to a small share, 2.5% of the series'
-/// maximum (measured: ≤ 1.4%). The recorded acceleration is the mean over the last step, i.e. centred
-/// at t − Δ/2; it is compared with the mean of the centred differences of the rate at k−1 and k
-/// (second-order there), tolerance 3% of the maximum.
+/// Recorded rates and accelerations are the derivatives of the recorded series at the sample
+/// time: sampled at every step (Δ = dt = 2e-4 s), the rapier rate and acceleration are the
+/// fourth-order central differences of the recorded positions over two steps each side
+/// (`runner::RateStamp::FromPositions`: rapier's own velocities lag its positions,
+/// `recorded_rates.rs`), to round-off. Before the rates were centred, the rate matched
+/// the central difference only to 1.4 % and the acceleration was centred half a step early.
 #[test]
 fn recorded_rates_and_accelerations_match_finite_differences() {
     let c = Config::from_toml_str(&hub_toml("dt = 2e-4\n")).unwrap();
@@ -61,24 +58,21 @@ fn recorded_rates_and_accelerations_match_finite_differences() {
             continue;
         }
         let (mut ev, mut ea) = (0.0f64, 0.0f64);
-        for k in 10..x.len() - 1 {
-            ev = ev.max(((x[k + 1] - x[k - 1]) / (2.0 * dt) - v[k]).abs());
-            // the acceleration is the mean over the last step, centred at t_k − dt/2: compare with
-            // the mean of the centred differences at k−1 and k (second-order accurate there)
-            let fd = (v[k + 1] + v[k] - v[k - 1] - v[k - 2]) / (4.0 * dt);
-            ea = ea.max((fd - a[k]).abs());
+        for k in 2..x.len() - 2 {
+            let d1 = (-x[k + 2] + 8.0 * x[k + 1] - 8.0 * x[k - 1] + x[k - 2]) / (12.0 * dt);
+            let d2 = (-x[k + 2] + 16.0 * x[k + 1] - 30.0 * x[k] + 16.0 * x[k - 1] - x[k - 2])
+                / (12.0 * dt * dt);
+            ev = ev.max((d1 - v[k]).abs());
+            ea = ea.max((d2 - a[k]).abs());
         }
         eprintln!(
             "{base}: rate err {:.2e} of max, acc err {:.2e} of max",
             ev / vmax,
             ea / amax
         );
+        assert!(ev < 1e-9 * vmax, "{base}: rate mismatch {ev} (max {vmax})");
         assert!(
-            ev < 2.5e-2 * vmax,
-            "{base}: rate mismatch {ev} (max {vmax})"
-        );
-        assert!(
-            ea < 3e-2 * amax,
+            ea < 1e-6 * amax,
             "{base}: acceleration mismatch {ea} (max {amax})"
         );
         checked += 1;

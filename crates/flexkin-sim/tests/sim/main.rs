@@ -11,5 +11,6 @@ mod hub_and_output;
 mod hub_inertial_load;
 mod prescribed_drive;
 mod quasi_static;
+mod recorded_rates;
 mod reduced;
 mod reduced_singular;
