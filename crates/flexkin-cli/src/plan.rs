@@ -34,6 +34,8 @@ pub struct Options {
     /// The reference simulator's backend for every Delta run (rapier multibodies, the
     /// reference; or the reduced-order model, `crates/flexkin-sim/README.md`).
     pub backend: DeltaBackend,
+    /// rapier substeps per step of every Delta run (`None`: the preset's).
+    pub substeps: Option<usize>,
 }
 
 impl Default for Options {
@@ -51,6 +53,7 @@ impl Default for Options {
             python: Some("python3".into()),
             only: None,
             backend: DeltaBackend::Rapier,
+            substeps: None,
         }
     }
 }
@@ -99,6 +102,9 @@ pub fn delta_config(
         // converged (0.003 % against 1e-4 s; BENCHMARKS.md (h)); the simulator refuses a step
         // outside RK4's stability region.
         c.reduced_dt = 5e-4;
+    }
+    if let Some(n) = opts.substeps {
+        c.substeps = n;
     }
     if let Some(m) = motors {
         c.motors = m;

@@ -51,6 +51,11 @@ pub struct ReproduceArgs {
     /// reduced-order model, crates/flexkin-sim/README.md).
     #[arg(long, default_value = "rapier", value_parser = parse_backend)]
     pub backend: DeltaBackend,
+    /// rapier substeps per 0.2 ms step of every Delta run (default: the preset's 8). The
+    /// reference's rates converge with the substep: 16 or 32 halve or quarter their time-step
+    /// error at 2× or 4× the time (crates/flexkin-sim/README.md, "Measured").
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=256))]
+    pub substeps: Option<u64>,
 }
 
 fn parse_backend(s: &str) -> Result<DeltaBackend, String> {
@@ -95,6 +100,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), String> {
         python: (!args.no_figures).then(|| args.python.clone()),
         only: args.only.clone(),
         backend: args.backend,
+        substeps: args.substeps.map(|n| n as usize),
         ..Options::default()
     };
     reproduce::plan(&opts).map_err(|e| e.to_string())?;
