@@ -10,6 +10,10 @@
 //! garbage platform/tip-slope reading on one link every 100th sample (1 % faults: refused,
 //! held, then the coast and re-acquisition) — the failure path's cost per cycle on average.
 //!
+//! The "observer in the loop" rows run `LoopObserver::estimate_or_hold` (the sensor at
+//! position level, then one `ModeObserver` per link and mode; the sensor guide's observer rows),
+//! and one row the bare `ModeObserver::update`.
+//!
 //! Each variant runs twice in the same run: with the structured solver (the default,
 //! `LoopSolver::Structured`) and with the dense reference it replaced (`LoopSolver::Dense`).
 //! Instruction counts: see `main` (`FLEXKIN_CALLGRIND`).
@@ -25,9 +29,10 @@
 
 use criterion::{Criterion, criterion_group};
 use flexkin::closed_loop::{
-    Arrangement, JointReadings, LinkShape, LoopOptions, LoopSensor, LoopSolver,
+    Arrangement, JointReadings, LinkShape, LoopObserver, LoopOptions, LoopSensor, LoopSolver,
 };
 use flexkin::delta::DeltaGeometry;
+use flexkin::encoder::ModeObserver;
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::time::Duration;
@@ -116,6 +121,33 @@ fn run_one<const K: usize>(
     });
 }
 
+/// The sensor with the observer in the loop ([`LoopObserver`]): the cycle the sensor guide's
+/// observer rows run (positions from the readings, rates from a `ModeObserver` per link and
+/// mode; zero reading rates passed, as in a controller without differentiators).
+fn run_observed<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
+    let s = sensor::<K>(arr, LoopSolver::Structured);
+    // The paper platen's pinned-pinned ω_k = k² · 272 rad/s, ζ_k = k · 0.014; 2^20-count
+    // measurement variance through the sensor (≈ 4e-8 m rms); the forcing noise the sensor guide
+    // chooses on the paper run.
+    let base = 272.0;
+    let obs = core::array::from_fn(|_| {
+        core::array::from_fn(|k| {
+            let w = base * ((k + 1) * (k + 1)) as f64;
+            ModeObserver::new(w, 0.014 * (k + 1) as f64, 1000.0, 1.6e-15, 3.16e8).expect("observer")
+        })
+    });
+    let mut o = LoopObserver::new(s, obs);
+    let zero = JointReadings::default();
+    let mut k = 0;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let (x, _, _) = &traj[k];
+            k = (k + 1) % traj.len();
+            black_box(o.estimate_or_hold(black_box(x), &zero, &zero))
+        })
+    });
+}
+
 /// `estimate_or_hold` with 1 % garbage samples (module docs).
 fn run_held<const K: usize>(c: &mut Criterion, name: &str, arr: Arrangement, traj: &[Cycle]) {
     let mut s = sensor::<K>(arr, LoopSolver::Structured);
@@ -178,6 +210,26 @@ fn bench(c: &mut Criterion) {
         Arrangement::PlatformAndElbow,
         &traj,
     );
+    run_observed::<2>(
+        c,
+        "closed_loop/B2 observer in the loop (positions + 6 mode observers)",
+        Arrangement::PlatformAndElbow,
+        &traj,
+    );
+    run_observed::<1>(
+        c,
+        "closed_loop/A'1 observer in the loop (positions + 3 mode observers)",
+        Arrangement::Elbow,
+        &traj,
+    );
+    let mut mo = ModeObserver::new(272.0, 0.014, 1000.0, 1.6e-15, 3.16e8).expect("observer");
+    let mut k = 0;
+    c.bench_function("closed_loop/one ModeObserver update", |b| {
+        b.iter(|| {
+            k = (k + 1) % traj.len();
+            black_box(mo.update(black_box(1e-3 * traj[k].0.tip_slope[0])))
+        })
+    });
     let g = DeltaGeometry::paper();
     let mut k = 0;
     c.bench_function(

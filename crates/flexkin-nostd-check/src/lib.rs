@@ -2,13 +2,13 @@
 //! step that reads an encoder count, differentiates it and runs the virtual sensor, with no heap
 //! and no `std`; and the Delta robot's flexible direct kinematics from three tip-slope readings
 //!; and the closed-loop sensor of arrangement B from platform and
-//! elbow encoder readings. Gains are stored numbers, as on a motion controller without the FEM
+//! elbow encoder readings, also with the observer in the loop. Gains are stored numbers, as on a motion controller without the FEM
 //! code.
 #![no_std]
 
-use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSensor};
+use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopObserver, LoopSensor};
 use flexkin::delta::DeltaGeometry;
-use flexkin::encoder::{ModalKalman, OscillatorMode, SavitzkyGolay};
+use flexkin::encoder::{ModalKalman, ModeObserver, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, TipSensor};
 
 /// Tip-deflection gain of the platen (docs/design.md §3, 3 elements, clamped-free), m/rad.
@@ -281,6 +281,84 @@ pub unsafe extern "C" fn flexkin_elbow_loop_step(
     };
     // SAFETY: forwarded from the caller.
     unsafe { loop_step(&mut s.sensor, x, v, a, out) }
+}
+
+/// Closed-loop sensor with the observer in the loop (B2: rates from a mode observer per link
+/// and mode, 1 kHz, 2^20-count encoders).
+#[repr(C)]
+pub struct ObservedLoopState {
+    observer: LoopObserver<2>,
+}
+
+/// Initialises `state` for the paper's Delta, B2 with the observer in the loop. The mode
+/// observers are designed here, in `no_std` (exact discretisation and Riccati iteration):
+/// `ω_k = k² · 272 rad/s`, `ζ_k = k · 0.014`, measurement variance 1.6e-15 m², forcing noise
+/// 3.16e8 m²/s⁷ (the sensor guide's design on the paper run). Returns 0, or −1 on a null
+/// pointer or bad model.
+///
+/// # Safety
+/// `state` must point to writable memory for an `ObservedLoopState`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_observed_loop_init(state: *mut ObservedLoopState) -> i32 {
+    let Some(sensor) = paper_sensor::<2>(Arrangement::PlatformAndElbow) else {
+        return -1;
+    };
+    let mode = |k: usize| ModeObserver::new(272.0 * (k * k) as f64, 0.014 * k as f64, 1000.0, 1.6e-15, 3.16e8);
+    let (Ok(m1), Ok(m2)) = (mode(1), mode(2)) else {
+        return -1;
+    };
+    if state.is_null() {
+        return -1;
+    }
+    let observer = LoopObserver::new(sensor, [[m1, m2]; 3]);
+    // SAFETY: caller guarantees writable memory.
+    unsafe { state.write(ObservedLoopState { observer }) };
+    0
+}
+
+/// One B2 cycle with the observer: `x[9]` as [`flexkin_loop_step`] (angles only; no rates
+/// needed) → `out[9]` = tip deflections (m), their rates (m/s) and accelerations (m/s²) at this
+/// sample. Returns 0, or −1 on bad input / no solution.
+///
+/// # Safety
+/// `state` initialised by [`flexkin_observed_loop_init`]; `x` 9 readable `f64`; `out` 9 writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_observed_loop_step(
+    state: *mut ObservedLoopState,
+    x: *const f64,
+    out: *mut f64,
+) -> i32 {
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return -1;
+    };
+    if x.is_null() || out.is_null() {
+        return -1;
+    }
+    let mut r = JointReadings::default();
+    for i in 0..3 {
+        // SAFETY: caller guarantees 9 readable values.
+        unsafe {
+            r.motor[i] = *x.add(i);
+            r.platform[i] = *x.add(3 + i);
+            r.elbow[i] = *x.add(6 + i);
+        }
+    }
+    let zero = JointReadings::default();
+    match s.observer.estimate_or_hold(&r, &zero, &zero) {
+        Ok((e, _)) => {
+            for i in 0..3 {
+                // SAFETY: caller guarantees 9 writable values.
+                unsafe {
+                    out.add(i).write(e.deflection[i]);
+                    out.add(3 + i).write(e.deflection_rate[i]);
+                    out.add(6 + i).write(e.deflection_acc[i]);
+                }
+            }
+            0
+        }
+        Err(_) => -1,
+    }
 }
 
 /// The cycle both loop states run.
