@@ -232,13 +232,24 @@ fn short_reproduce_writes_a_consistent_study() {
         totals[0] > 0 && totals.iter().all(|&t| t == totals[0]),
         "{totals:?}"
     );
-    // Sensor guide: every variant × (exact, 2^20 and 2^16 in real time) × gravity on/off, the
-    // exact rows equal to the closed-loop study's (two studies, one evaluation layer), C1 (no
-    // real sensor reads its input) never recommended.
+    // Sensor guide: every variant × (exact, 2^20 and 2^16 in real time differentiated, the same
+    // with the observer in the loop) × gravity on/off, the exact rows equal to the closed-loop
+    // study's (two studies, one evaluation layer), C1 (no real sensor reads its input) never
+    // recommended.
     let guide = &s["sensor_guide"];
     let rows = guide["rows"].as_array().expect("guide rows");
     let n_var = flexkin_eval::closed_loop::VARIANTS.len();
-    assert_eq!(rows.len(), n_var * 3 * 2);
+    assert_eq!(rows.len(), n_var * 5 * 2);
+    let observed: Vec<_> = rows
+        .iter()
+        .filter(|r| r["inputs"].as_str().unwrap().ends_with("observer"))
+        .collect();
+    assert_eq!(observed.len(), n_var * 2 * 2);
+    for r in &observed {
+        for k in ["tip_deflection_rate_rel", "tip_deflection_acc_rel"] {
+            assert!(r[k].as_f64().unwrap().is_finite(), "{r}");
+        }
+    }
     for r in rows
         .iter()
         .filter(|r| r["inputs"] == "exact" && r["gravity"] == true)
