@@ -661,6 +661,86 @@ class Differentiator:
             ``delay`` in s. The first ``window − 1`` samples give no output (nothing is padded).
         """
 
+class ModeEstimateRun(TypedDict):
+    """The series :meth:`ModeObserver.run` returns, each of shape (n,)."""
+
+    value: FloatArray
+    rate: FloatArray
+    acceleration: FloatArray
+    force: FloatArray
+    innovation: FloatArray
+
+class ModeObserver:
+    """The forced-mode observer (``flexkin::encoder::ModeObserver``, docs/design.md §6
+    "Real-time rates"): a steady-state Kalman observer of one modal coordinate ``a`` (m) measured
+    directly each sample — e.g. a mode amplitude :class:`LoopSensor` solves from the encoders
+    (``LoopEstimate["amplitudes"]``) — with the model ``ä = −ω² a − 2ζω ȧ + f``, ``f̈`` white:
+    the link's own mode driven by a force ``f`` (m/s² per unit modal mass) that it estimates, so
+    the robot's inertial, gravity and axial loads need no model. Outputs at the newest sample
+    (no delay). The continuous model is discretised exactly (Van Loan); the steady-state gain is
+    found at construction (Riccati iteration).
+
+    This is what the sensor guide's observer rows run, one per link and mode
+    (``closed_loop::LoopObserver``); ``scripts/observer_rates.py`` uses it at any sample rate.
+    """
+
+    def __init__(
+        self,
+        omega: float,
+        zeta: float,
+        sample_rate: float,
+        measurement_variance: float,
+        forcing_noise: float,
+    ) -> None:
+        """Args:
+            omega: the mode's circular frequency, rad/s (>= 0, below Nyquist: ω / sample_rate < π),
+                e.g. a pinned-pinned link's ``(kπ/L)² √(EI/ρA)``.
+            zeta: its damping ratio, ``0 <= zeta < 1``.
+            sample_rate: Hz, > 0.
+            measurement_variance: variance of the measured amplitude, m² (> 0), e.g. the
+                encoders' quantisation ``q²/12`` through the sensor's sensitivity.
+            forcing_noise: intensity of the white ``f̈``, m²/s⁷ (> 0): larger follows faster
+                forcing with more noise (the sensor guide chooses it by the innovations'
+                likelihood on the run's own readings, 1e6–1e11).
+
+        Raises:
+            InvalidParameterError: a parameter out of range (the message names it).
+            ConvergenceError: the Riccati iteration did not converge.
+        """
+
+    @property
+    def omega(self) -> float:
+        """Circular frequency, rad/s."""
+    @property
+    def zeta(self) -> float:
+        """Damping ratio."""
+    @property
+    def sample_rate(self) -> float:
+        """Hz."""
+    @property
+    def measurement_variance(self) -> float:
+        """m²."""
+    @property
+    def forcing_noise(self) -> float:
+        """m²/s⁷."""
+    @property
+    def innovation_variance(self) -> float:
+        """Steady-state innovation variance ``H P⁻ Hᵀ + r``, m²: what a consistent model's
+        innovations scatter by."""
+
+    def gain(self) -> FloatArray:
+        """Steady-state gain (4,), state order ``[a, ȧ, f, ḟ]`` (SI) per m of innovation."""
+
+    def run(self, y: ArrayLike) -> ModeEstimateRun:
+        """Runs a fresh copy of the observer (this object is not changed) over measurements ``y``
+        (m, shape (n,), float64, finite); the first sample sets ``a``, the rest of the state
+        zero. Returns the amplitude, its rate (m/s) and acceleration (m/s²), the force estimate
+        (m/s²) and the innovation (m; 0 at the first sample), each (n,).
+
+        Raises:
+            ShapeError, DtypeError, NonFiniteError: a bad ``y`` (the message names it).
+        """
+
 class ModalObserver:
     """Steady-state Kalman observer of 1–3 link modes from one encoder (``flexkin::encoder::
     ModalKalman``): each mode an oscillator ``η̈ = −ω² η − 2ζω η̇ + a``, ``a`` white modal

@@ -12,6 +12,7 @@ mod encoder;
 mod errors;
 mod estimate;
 mod link;
+mod mode_observer;
 mod sensor;
 mod sim;
 mod sweep;
@@ -28,6 +29,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<encoder::PyEncoder>()?;
     m.add_class::<encoder::PyDifferentiator>()?;
     m.add_class::<encoder::ModalObserver>()?;
+    m.add_class::<mode_observer::ModeObserver>()?;
     m.add_function(wrap_pyfunction!(encoder::required_resolution, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_validate, m)?)?;
