@@ -15,7 +15,8 @@ use pyo3::types::PyDict;
 use crate::arrays::{F64Arg, array};
 use crate::errors::{Kind, err};
 
-fn enc_err(context: &str, e: &EncoderError) -> PyErr {
+/// An encoder or observer error as the package's typed exception, prefixed with `context`.
+pub(crate) fn enc_err(context: &str, e: &EncoderError) -> PyErr {
     let kind = match e {
         EncoderError::NonFiniteAngle => Kind::NonFinite,
         EncoderError::DesignNotConverged => Kind::Convergence,

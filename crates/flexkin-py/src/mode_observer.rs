@@ -7,7 +7,6 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::{F64Arg, array};
-use crate::errors::{Kind, err};
 
 /// The forced-mode observer (see the stub).
 #[pyclass(module = "flexkin", name = "ModeObserver", frozen)]
@@ -21,12 +20,7 @@ pub struct ModeObserver {
 }
 
 fn obs_err(e: &EncoderError) -> PyErr {
-    let kind = match e {
-        EncoderError::NonFiniteAngle => Kind::NonFinite,
-        EncoderError::DesignNotConverged => Kind::Convergence,
-        _ => Kind::InvalidParameter,
-    };
-    err(kind, format!("ModeObserver: {e}"))
+    crate::encoder::enc_err("ModeObserver", e)
 }
 
 #[pymethods]
