@@ -46,8 +46,8 @@ pub(crate) enum RateStamp {
     /// the maximum rate (`tests/sim/recorded_rates.rs`; crates/flexkin-sim/README.md,
     /// "Recorded rates"). The positions are the trajectory; the rates recorded are its
     /// derivatives. (The second difference amplifies the positions' step-to-step jitter by
-    /// `64/12dt²`: at the default 0.2 ms step, a few tenths of a per cent of the paper run's
-    /// accelerations.)
+    /// `64/12dt²`; on the paper run the recorded acceleration agrees with the recorded rate's
+    /// own difference to 1.8–4.3 % of its maximum, `tests/sim/recorded_rates.rs`.)
     FromPositions,
 }
 
