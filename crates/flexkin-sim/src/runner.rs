@@ -47,7 +47,7 @@ pub(crate) enum RateStamp {
     /// "Recorded rates"). The positions are the trajectory; the rates recorded are its
     /// derivatives. (The second difference amplifies the positions' step-to-step jitter by
     /// `64/12dt²`; on the paper run the recorded acceleration agrees with the recorded rate's
-    /// own difference to 1.8–4.3 % of its maximum, `tests/sim/recorded_rates.rs`.)
+    /// own difference to 1.3–4.6 % of its maximum, `tests/sim/recorded_rates.rs`.)
     FromPositions,
 }
 

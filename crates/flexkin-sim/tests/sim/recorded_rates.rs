@@ -9,8 +9,9 @@
 //!
 //! - the motors are prescribed, `q = A sin ωt`: the recorded rate and acceleration must be
 //!   `Aω cos ωt`, `−Aω² sin ωt` at the sample time to the stencils' truncation,
-//!   `(ω dt)⁴/30 ≈ 1e-12` relative for the rate (measured ≤ 1.4e-11; 1.9e-3 before) and the
-//!   acceleration to ≤ 6e-7 (3.8e-3 before);
+//!   `(ω dt)⁴/30 ≈ 1e-12` relative for the rate (measured ≤ 1.4e-11; 1.9e-3 before) and
+//!   `(ω dt)⁴/90` for the acceleration, amplified by the round-off of a second difference over
+//!   one step (measured ≤ 4.7e-10; 3.8e-3 before);
 //! - every link's tip deflection `δ` recorded at 2.5 kHz (two steps per sample), differenced
 //!   with the fourth-order central stencil (truncation `(ω h)⁴/30`: 0.1 % at the second
 //!   pinned-pinned mode, `h = 0.4 ms`), must equal its recorded rate, and the rate's difference
@@ -67,7 +68,7 @@ fn prescribed_motor_rates_are_the_derivatives_at_the_sample_time() {
                 i + 1
             );
             assert!(
-                er < 1e-8 && ea < 2e-6,
+                er < 1e-8 && ea < 1e-8,
                 "{backend:?} motor {}: rate error {er:.2e}, acceleration error {ea:.2e} of the amplitude",
                 i + 1
             );
