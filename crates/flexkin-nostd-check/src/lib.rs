@@ -335,29 +335,46 @@ pub unsafe extern "C" fn flexkin_observed_loop_step(
     if x.is_null() || out.is_null() {
         return -1;
     }
+    // SAFETY: forwarded from the caller.
+    let r = unsafe { read9(x) };
+    let zero = JointReadings::default();
+    match s.observer.estimate_or_hold(&r, &zero, &zero) {
+        Ok((e, _)) => {
+            // SAFETY: forwarded from the caller.
+            unsafe { write9(out, [e.deflection, e.deflection_rate, e.deflection_acc]) };
+            0
+        }
+        Err(_) => -1,
+    }
+}
+
+/// Motor, platform-joint and elbow values (3 each) from `p`.
+///
+/// # Safety
+/// `p` 9 readable `f64`.
+unsafe fn read9(p: *const f64) -> JointReadings {
     let mut r = JointReadings::default();
     for i in 0..3 {
         // SAFETY: caller guarantees 9 readable values.
         unsafe {
-            r.motor[i] = *x.add(i);
-            r.platform[i] = *x.add(3 + i);
-            r.elbow[i] = *x.add(6 + i);
+            r.motor[i] = *p.add(i);
+            r.platform[i] = *p.add(3 + i);
+            r.elbow[i] = *p.add(6 + i);
         }
     }
-    let zero = JointReadings::default();
-    match s.observer.estimate_or_hold(&r, &zero, &zero) {
-        Ok((e, _)) => {
-            for i in 0..3 {
-                // SAFETY: caller guarantees 9 writable values.
-                unsafe {
-                    out.add(i).write(e.deflection[i]);
-                    out.add(3 + i).write(e.deflection_rate[i]);
-                    out.add(6 + i).write(e.deflection_acc[i]);
-                }
-            }
-            0
+    r
+}
+
+/// Three per-link triples into `out[0..9]`.
+///
+/// # Safety
+/// `out` 9 writable `f64`.
+unsafe fn write9(out: *mut f64, v: [[f64; 3]; 3]) {
+    for (k, triple) in v.iter().enumerate() {
+        for (i, x) in triple.iter().enumerate() {
+            // SAFETY: caller guarantees 9 writable values.
+            unsafe { out.add(3 * k + i).write(*x) };
         }
-        Err(_) => -1,
     }
 }
 
@@ -375,28 +392,13 @@ unsafe fn loop_step<const K: usize>(
     if x.is_null() || v.is_null() || a.is_null() || out.is_null() {
         return -1;
     }
-    let read = |p: *const f64| {
-        let mut r = JointReadings::default();
-        for i in 0..3 {
-            // SAFETY: caller guarantees 9 readable values.
-            unsafe {
-                r.motor[i] = *p.add(i);
-                r.platform[i] = *p.add(3 + i);
-                r.elbow[i] = *p.add(6 + i);
-            }
-        }
-        r
-    };
-    match sensor.estimate(&read(x), &read(v), &read(a)) {
+    // SAFETY: forwarded from the caller.
+    let (x, v, a) = unsafe { (read9(x), read9(v), read9(a)) };
+    match sensor.estimate(&x, &v, &a) {
         Ok(e) => {
-            for i in 0..3 {
-                // SAFETY: caller guarantees 9 writable values.
-                unsafe {
-                    out.add(i).write(e.deflection[i]);
-                    out.add(3 + i).write(e.tcp[i]);
-                    out.add(6 + i).write(e.platform_rotation[i]);
-                }
-            }
+            let (p, r) = (e.tcp, e.platform_rotation);
+            // SAFETY: forwarded from the caller.
+            unsafe { write9(out, [e.deflection, [p.x, p.y, p.z], [r.x, r.y, r.z]]) };
             0
         }
         Err(_) => -1,
