@@ -315,10 +315,10 @@ pub(crate) fn delta_columns(cfg: &DeltaConfig) -> Vec<ColumnSpec> {
         );
     }
     for a in ["x", "y", "z"] {
-        c.push(
-            format!("platform_rot_{a}"),
+        c.push_with_derivatives(
+            &format!("platform_rot_{a}"),
             "rad",
-            format!("platform rotation vector (axis·angle) {a} component, world frame"),
+            &format!("platform rotation vector (axis·angle) {a} component, world frame"),
         );
     }
     c.push(
@@ -381,6 +381,9 @@ pub(crate) fn delta_columns(cfg: &DeltaConfig) -> Vec<ColumnSpec> {
         "J",
         "kinetic + spring + gravity (not conserved: the motors do work)",
     );
+    // A platform IMU at the platform centre, axes along the platform's (docs/design.md §4).
+    let g = if cfg.gravity { GRAVITY } else { 0.0 };
+    c.push_imu("imu_", "platform_rot", "tcp", g, "platform");
     c.specs
 }
 
@@ -417,9 +420,12 @@ impl Scenario for DeltaSim {
             put(v[k], true);
         }
         let rv = crate::geometry::rotation_vector(*p.rotation());
-        put(rv.x, false);
-        put(rv.y, false);
-        put(rv.z, false);
+        // The rates are replaced by the positions' differences (`runner::RateStamp`).
+        let rvd = crate::geometry::rotation_vector_rate(rv, p.angvel());
+        for k in 0..3 {
+            put(rv[k], false);
+            put(rvd[k], true);
+        }
         put(rv.length(), false);
         self.max_platform_rotation = self.max_platform_rotation.max(rv.length());
         let mut spring = 0.0;

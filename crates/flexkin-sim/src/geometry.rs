@@ -5,6 +5,8 @@
 //! Frames: world z up, base centre at the origin; arm i at `β_i = 2π i / 3`;
 //! `T_0^{i4} = Rz(β_i) Ry(q_a,i) Ry(q_na,i) Rz(α_i)` with `Ry(q) = [[c,0,s],[0,1,0],[−s,0,c]]`
 //! (positive `q_a` moves the elbow down). The platform only translates; `p` is its centre (TCP).
+//! Also the rotation-vector kinematics the recorder uses for the platform ([`body_rate`],
+//! [`rotation_vector_rate`]).
 
 use crate::glam::{DQuat, DVec3};
 
@@ -50,6 +52,38 @@ pub fn rotation_vector(q: DQuat) -> DVec3 {
         return 2.0 * v;
     }
     v * (2.0 * n.atan2(q.w) / n)
+}
+
+/// Body angular velocity `ω_b = J_r(ρ) ρ̇` (rad/s, in the rotated body's own frame) of the
+/// rotation `R = exp([ρ]×)` whose rotation vector `ρ` (rad, world frame) changes at `ρ̇`:
+/// `Rᵀ Ṙ = [ω_b]×`, with the right Jacobian of the exponential map
+/// `J_r = I − (1 − cos θ)/θ² [ρ]× + (θ − sin θ)/θ³ [ρ]×²`, `θ = |ρ|` (series below 1e-4 rad).
+pub fn body_rate(rv: DVec3, rv_rate: DVec3) -> DVec3 {
+    let t2 = rv.length_squared();
+    let (a, b) = if t2 < 1e-8 {
+        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
+    } else {
+        let t = t2.sqrt();
+        ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
+    };
+    let c = rv.cross(rv_rate);
+    rv_rate - a * c + b * rv.cross(c)
+}
+
+/// Rate `ρ̇` (rad/s) of the rotation vector `ρ` (rad, world frame) of a body turning at the
+/// world-frame angular velocity `ω` (rad/s): `ρ̇ = J_l(ρ)⁻¹ ω`,
+/// `J_l⁻¹ = I − ½ [ρ]× + (1/θ² − (1 + cos θ)/(2θ sin θ)) [ρ]×²` (series below 1e-4 rad); the
+/// inverse of [`body_rate`] after `ω_b = Rᵀ ω`. Valid for `θ < π`.
+pub fn rotation_vector_rate(rv: DVec3, omega_world: DVec3) -> DVec3 {
+    let t2 = rv.length_squared();
+    let c2 = if t2 < 1e-8 {
+        1.0 / 12.0 + t2 / 720.0
+    } else {
+        let t = t2.sqrt();
+        1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    let c = rv.cross(omega_world);
+    omega_world - 0.5 * c + c2 * rv.cross(c)
 }
 
 /// `Rz(β) v`.

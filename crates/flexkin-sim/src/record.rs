@@ -59,6 +59,20 @@ pub(crate) enum Kind {
     /// Acceleration of the rate column with this index, centred on the sample's time by the
     /// runner (`runner::RateStamp`), which also centres that rate column.
     Acc(usize),
+    /// Component `axis` of the body angular velocity ([`crate::geometry::body_rate`]) of the
+    /// rotation vector in the columns `rot` (each followed by its rate), filled by the runner
+    /// once the rates are centred: what a gyroscope fixed to the body reads, in its frame.
+    BodyRate { rot: [usize; 3], axis: usize },
+    /// Component `axis` of the specific force `Rᵀ (a − g)` (m/s², body frame) of the point whose
+    /// world acceleration is in the columns `acc`, for the rotation vector in the columns `rot`
+    /// and gravity `−gravity ẑ`: what an accelerometer fixed to the body at that point reads.
+    /// Filled by the runner after the accelerations.
+    SpecificForce {
+        rot: [usize; 3],
+        acc: [usize; 3],
+        gravity: f64,
+        axis: usize,
+    },
 }
 
 /// Column description used while recording.
@@ -121,6 +135,53 @@ impl Columns {
 }
 
 impl Columns {
+    /// Index of the column `name` pushed so far.
+    fn index(&self, name: &str) -> usize {
+        self.specs
+            .iter()
+            .position(|s| s.name == name)
+            .unwrap_or_else(|| panic!("column {name} is pushed before the IMU columns"))
+    }
+
+    /// An IMU fixed to the body whose rotation vector is in the columns `{rot}_{x,y,z}` (pushed
+    /// with derivatives), at the point whose position is in `{pos}_{x,y,z}` (with derivatives):
+    /// `{prefix}gyro_{x,y,z}` (rad/s) and `{prefix}accel_{x,y,z}` (m/s²), both in the body's
+    /// frame ([`Kind::BodyRate`], [`Kind::SpecificForce`]), exact (no noise, no bias).
+    pub fn push_imu(&mut self, prefix: &str, rot: &str, pos: &str, gravity: f64, who: &str) {
+        let rot_cols = ["x", "y", "z"].map(|a| self.index(&format!("{rot}_{a}")));
+        let acc_cols = ["x", "y", "z"].map(|a| self.index(&format!("{pos}_{a}_acc")));
+        for (axis, a) in ["x", "y", "z"].into_iter().enumerate() {
+            self.specs.push(ColumnSpec {
+                name: format!("{prefix}gyro_{a}"),
+                unit: "rad/s".into(),
+                description: format!(
+                    "{who} angular velocity {a} component in the {who}'s own frame (an ideal \
+                     gyroscope: J_r({rot}) {rot}_rate)"
+                ),
+                kind: Kind::BodyRate {
+                    rot: rot_cols,
+                    axis,
+                },
+            });
+        }
+        for (axis, a) in ["x", "y", "z"].into_iter().enumerate() {
+            self.specs.push(ColumnSpec {
+                name: format!("{prefix}accel_{a}"),
+                unit: "m/s^2".into(),
+                description: format!(
+                    "specific force (acceleration minus gravity) of {pos}, {a} component in the \
+                     {who}'s own frame (an ideal accelerometer at {pos}: Rᵀ ({pos}_acc − g))"
+                ),
+                kind: Kind::SpecificForce {
+                    rot: rot_cols,
+                    acc: acc_cols,
+                    gravity,
+                    axis,
+                },
+            });
+        }
+    }
+
     /// The recorded link columns, in the order [`crate::chain::NodeQuantities::record_row`]
     /// writes them: `{prefix}tip_deflection`, `{prefix}tip_slope`, then per FEM node `j = 0..=n`
     /// `{prefix}w_base_j`, `theta_base_j`, `w_chord_j`, `theta_chord_j`, each with `_rate` and

@@ -242,6 +242,29 @@ pub(crate) fn centre_rates<'a>(
             }
         }
     }
+    // The IMU columns, from the centred rates and accelerations.
+    let rv = |out: &[f64], rot: &[usize; 3], d: usize| {
+        crate::glam::DVec3::new(out[rot[0] + d], out[rot[1] + d], out[rot[2] + d])
+    };
+    for (i, s) in specs.iter().enumerate() {
+        match s.kind {
+            Kind::BodyRate { rot, axis } => {
+                out[i] = crate::geometry::body_rate(rv(out, &rot, 0), rv(out, &rot, 1))[axis];
+            }
+            Kind::SpecificForce {
+                rot,
+                acc,
+                gravity,
+                axis,
+            } => {
+                let a = crate::glam::DVec3::new(out[acc[0]], out[acc[1]], out[acc[2]]);
+                let r = crate::glam::DQuat::from_scaled_axis(rv(out, &rot, 0));
+                let f = r.inverse() * (a + crate::glam::DVec3::new(0.0, 0.0, gravity));
+                out[i] = f[axis];
+            }
+            Kind::State | Kind::Acc(_) => {}
+        }
+    }
 }
 
 /// Integration parameters for step `dt` with `substeps` solver iterations and

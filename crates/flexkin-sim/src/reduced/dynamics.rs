@@ -753,9 +753,11 @@ impl ReducedDelta {
             put(ud[12 + k], true);
         }
         let rv = log(sc.r_p);
-        put(rv.x, false);
-        put(rv.y, false);
-        put(rv.z, false);
+        let rvd = crate::geometry::rotation_vector_rate(rv, DVec3::new(ud[15], ud[16], ud[17]));
+        for k in 0..3 {
+            put(rv[k], false);
+            put(rvd[k], true);
+        }
         put(rv.length(), false);
         let mut spring = 0.0;
         for arm in 0..3 {

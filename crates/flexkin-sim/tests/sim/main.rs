@@ -9,6 +9,7 @@ mod delta;
 mod hardening_sim;
 mod hub_and_output;
 mod hub_inertial_load;
+mod imu;
 mod prescribed_drive;
 mod quasi_static;
 mod recorded_rates;
