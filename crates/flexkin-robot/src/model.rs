@@ -411,13 +411,18 @@ impl Robot {
 }
 
 /// The readings arrangement `a` needs on every link (`JointReadings`' docs: the motor always,
-/// the platform joint for A and B, the elbow for A′ and B, the tip slope for C).
+/// the platform joint for A, B and D, the elbow for A′ and B, the tip slope for C, the platform
+/// rotation for D and E — which robot files refuse, see [`Robot`]'s loading).
 pub fn readings_of(a: Arrangement) -> &'static [Reading] {
     match a {
         Arrangement::PlatformJoint => &[Reading::Motor, Reading::Platform],
         Arrangement::Elbow => &[Reading::Motor, Reading::Elbow],
         Arrangement::PlatformAndElbow => &[Reading::Motor, Reading::Platform, Reading::Elbow],
         Arrangement::RootTangentSlope => &[Reading::Motor, Reading::TipSlope],
+        Arrangement::PlatformJointAndImu => {
+            &[Reading::Motor, Reading::Platform, Reading::PlatformRotation]
+        }
+        Arrangement::Imu => &[Reading::Motor, Reading::PlatformRotation],
     }
 }
 
@@ -428,6 +433,7 @@ pub fn reading_name(r: Reading) -> &'static str {
         Reading::Platform => "platform",
         Reading::Elbow => "elbow",
         Reading::TipSlope => "tip_slope",
+        Reading::PlatformRotation => "platform_rotation",
         _ => "unknown",
     }
 }
@@ -526,6 +532,20 @@ fn build(raw: RawRobot, src: Source) -> Result<Robot, RobotError> {
             format!("unknown arrangement \"{}\": {e}", raw.sensor.arrangement),
         )
     })?;
+    if arrangement.measures_platform_rotation() {
+        // A robot file's channels are encoders; the IMU's gyroscope channels and their log
+        // columns are not part of the schema yet.
+        return Err(src.error(
+            &sp.key("arrangement"),
+            ErrorKind::Invalid,
+            format!(
+                "arrangement {} ({}) reads a platform IMU, which robot files do not describe \
+                 yet: use A, A′, B or C",
+                arrangement.letter(),
+                arrangement
+            ),
+        ));
+    }
     let modes = raw.sensor.modes;
     if !(1..=2).contains(&modes) {
         return Err(src.error(

@@ -12,7 +12,8 @@
 //! | [`encoder`] | encoder quantisation model, online differentiator, resolution requirements | yes |
 //! | [`delta`] | Delta robot kinematics, rigid and flexible (paper eq. 41–42) | yes |
 //! | [`online`] | the one per-sample convention (`step(&mut self, input) -> Result<Output, Error>`) of every online part | yes |
-//! | [`closed_loop`] | the closed-loop sensor: loop closure with pinned-pinned link modes from real joint readings (arrangements A/B/C) | yes |
+//! | [`closed_loop`] | the closed-loop sensor: loop closure with pinned-pinned link modes from real joint readings (arrangements A, A′, B, C, D, E) | yes |
+//! | [`imu`] | the platform IMU of arrangements D and E: gyroscope model, attitude, rotation-vector rates | yes |
 //!
 //! Units are SI throughout (m, rad, s, kg, N). Nodal DOF layout of a link with nodes `j = 0..=n`
 //! (node 0 at the root, `x_j` measured from the root along the undeformed link): DOF `2j` is the
@@ -30,6 +31,7 @@ pub mod encoder;
 pub mod estimator;
 #[cfg(feature = "std")]
 pub mod fem;
+pub mod imu;
 mod math;
 #[cfg(feature = "std")]
 pub mod modal;

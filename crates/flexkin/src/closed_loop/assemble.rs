@@ -82,6 +82,11 @@ impl<const K: usize> LoopSensor<K> {
                     reading: Reading::Motor,
                     link: s - 24,
                 }
+            } else if s < 6 {
+                Channel {
+                    reading: Reading::PlatformRotation,
+                    link: s - 3,
+                }
             } else {
                 let (link, k) = ((s - 6) / 6, (s - 6) % 6);
                 let reading = match k {

@@ -18,43 +18,77 @@ pub enum Arrangement {
     PlatformAndElbow,
     /// (C) the paper's idealised input: the root-tangent-relative tip slope `θ_i` itself.
     RootTangentSlope,
+    /// (D) one platform encoder per link (`φ_i`, as A) and a platform IMU: the platform's
+    /// rotation vector `ρ` from the IMU's attitude ([`JointReadings::platform_rotation`],
+    /// [`crate::imu`]). One mode per link: 15 unknowns, least squares; two: 18 × 18. Bending
+    /// about the link's axis tilts the platform by `θ sin α` (module docs), so the two-mode
+    /// sensor loses its second mode's observability as `α → 0` on every arm and says so
+    /// through its condition estimate.
+    PlatformJointAndImu,
+    /// (E) the motor encoders and the platform IMU only (no passive-joint encoder, as on an
+    /// industrial Delta): `ρ` is the only reading of the links' bending, one mode per link. The
+    /// platform tilts by `θ_i sin α_i` per arm, so at `α = 0` on every arm (the home pose and
+    /// the vertical plane through each arm) bending does not tilt the platform at all: the loop
+    /// is singular there and the sensor refuses ([`super::LoopError::Singular`]) or flags
+    /// ([`super::SampleStatus::IllConditioned`]) instead of guessing.
+    Imu,
 }
 
 impl Arrangement {
-    /// Every arrangement, in the order A, A′, B, C.
-    pub const ALL: [Self; 4] = [
+    /// Every arrangement, in the order A, A′, B, C, D, E.
+    pub const ALL: [Self; 6] = [
         Self::PlatformJoint,
         Self::Elbow,
         Self::PlatformAndElbow,
         Self::RootTangentSlope,
+        Self::PlatformJointAndImu,
+        Self::Imu,
     ];
 
-    /// The text name: `platform-joint`, `elbow`, `platform-and-elbow`, `root-tangent-slope`.
+    /// The text name: `platform-joint`, `elbow`, `platform-and-elbow`, `root-tangent-slope`,
+    /// `platform-joint-and-imu`, `imu`.
     pub fn name(self) -> &'static str {
         match self {
             Self::PlatformJoint => "platform-joint",
             Self::Elbow => "elbow",
             Self::PlatformAndElbow => "platform-and-elbow",
             Self::RootTangentSlope => "root-tangent-slope",
+            Self::PlatformJointAndImu => "platform-joint-and-imu",
+            Self::Imu => "imu",
         }
     }
 
-    /// The letter of docs/design.md §4: `A`, `A′`, `B`, `C` (parsed also as ASCII `A'`).
+    /// The letter of docs/design.md §4: `A`, `A′`, `B`, `C`, `D`, `E` (parsed also as ASCII
+    /// `A'`).
     pub fn letter(self) -> &'static str {
         match self {
             Self::PlatformJoint => "A",
             Self::Elbow => "A′",
             Self::PlatformAndElbow => "B",
             Self::RootTangentSlope => "C",
+            Self::PlatformJointAndImu => "D",
+            Self::Imu => "E",
         }
     }
 
+    /// Whether the platform's rotation is measured (by the IMU: D, E) rather than solved.
+    pub fn measures_platform_rotation(self) -> bool {
+        matches!(self, Self::PlatformJointAndImu | Self::Imu)
+    }
+
     pub(super) fn unknowns(self, modes: usize) -> usize {
-        6 + 3 * match self {
-            Self::PlatformJoint | Self::Elbow => 3 + modes,
-            Self::PlatformAndElbow => 2 + modes,
-            Self::RootTangentSlope => 4,
-        }
+        let platform = if self.measures_platform_rotation() {
+            3
+        } else {
+            6
+        };
+        platform
+            + 3 * match self {
+                Self::PlatformJoint | Self::Elbow | Self::PlatformJointAndImu => 3 + modes,
+                Self::PlatformAndElbow => 2 + modes,
+                Self::RootTangentSlope => 4,
+                Self::Imu => 4 + modes,
+            }
     }
 }
 
@@ -73,8 +107,8 @@ impl fmt::Display for UnknownArrangement {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(
             "an arrangement is 'A' / 'platform-joint', 'A′' (or \"A'\") / 'elbow', 'B' / \
-             'platform-and-elbow' or 'C' / 'root-tangent-slope' (case-insensitive, '_' or ' ' \
-             for '-')",
+             'platform-and-elbow', 'C' / 'root-tangent-slope', 'D' / 'platform-joint-and-imu' \
+             or 'E' / 'imu' (case-insensitive, '_' or ' ' for '-')",
         )
     }
 }
@@ -84,7 +118,7 @@ impl core::error::Error for UnknownArrangement {}
 impl FromStr for Arrangement {
     type Err = UnknownArrangement;
 
-    /// The letter (`A`, `A′` or `A'`, `B`, `C`) or the name ([`Arrangement::name`]),
+    /// The letter (`A`, `A′` or `A'`, `B`, `C`, `D`, `E`) or the name ([`Arrangement::name`]),
     /// case-insensitive, with `_` or a space accepted for `-`, surrounding white space ignored.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let t = text.trim();
@@ -121,6 +155,11 @@ pub struct JointReadings {
     pub elbow: [f64; 3],
     /// Root-tangent-relative tip slopes `θ_i` (C).
     pub tip_slope: [f64; 3],
+    /// The platform's rotation vector `ρ` (axis · angle, rad, world frame; zero for a rigid
+    /// robot) from the platform IMU's attitude (D, E), as [`super::LoopEstimate::platform_rotation`].
+    /// Its rate and acceleration are `ρ̇`, `ρ̈` — not the gyroscope's body rate:
+    /// [`crate::imu::rotation_vector_rates`] converts.
+    pub platform_rotation: [f64; 3],
 }
 
 /// One measured joint channel: which reading and which link (0, 1, 2).
@@ -144,6 +183,8 @@ pub enum Reading {
     Elbow,
     /// Root-tangent tip slope `θ_i`.
     TipSlope,
+    /// Platform rotation vector component ([`Channel::link`] is the axis: 0 x, 1 y, 2 z).
+    PlatformRotation,
 }
 
 impl fmt::Display for Channel {
@@ -153,6 +194,10 @@ impl fmt::Display for Channel {
             Reading::Platform => "platform",
             Reading::Elbow => "elbow",
             Reading::TipSlope => "tip_slope",
+            Reading::PlatformRotation => {
+                let axis = ["x", "y", "z"].get(self.link).copied().unwrap_or("?");
+                return write!(f, "platform_rotation channel, axis {axis}");
+            }
         };
         write!(f, "{name} channel of link {}", self.link + 1)
     }
@@ -179,9 +224,11 @@ mod tests {
             "ROOT-TANGENT-SLOPE".parse(),
             Ok(Arrangement::RootTangentSlope)
         );
+        assert_eq!("d".parse(), Ok(Arrangement::PlatformJointAndImu));
+        assert_eq!(" IMU ".parse(), Ok(Arrangement::Imu));
         for bad in [
             "",
-            "D",
+            "F",
             "platform",
             "a1",
             "platform-joint-x",

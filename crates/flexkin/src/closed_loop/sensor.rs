@@ -20,8 +20,8 @@ use crate::math::abs;
 impl<const K: usize> LoopSensor<K> {
     /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
     /// `arrangement`. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
-    /// modes (A: `K` = 1; B: `K` ≤ 2; C: `K` = 1), [`LoopError::InvalidParameter`] for a length
-    /// mismatch or `K` > 2.
+    /// modes (A, A′: `K` = 1; B: `K` ≤ 2; C: `K` = 1; D: `K` ≤ 2; E: `K` = 1),
+    /// [`LoopError::InvalidParameter`] for a length mismatch or `K` > 2.
     pub fn new(
         geometry: DeltaGeometry,
         shape: LinkShape<K>,
@@ -59,7 +59,8 @@ impl<const K: usize> LoopSensor<K> {
         let mut active = [false; NZ];
         let mut scale = [1.0; NZ];
         for s in 0..6 {
-            active[s] = true;
+            // D and E read the platform's rotation (slots 3..6) from the IMU.
+            active[s] = s < 3 || !arrangement.measures_platform_rotation();
         }
         for s in 0..3 {
             scale[s] = l;
@@ -73,13 +74,15 @@ impl<const K: usize> LoopSensor<K> {
                 scale[leg_slot(i, 4 + k)] = l / PI;
             }
             match arrangement {
-                Arrangement::PlatformJoint => active[leg_slot(i, 3)] = false,
+                Arrangement::PlatformJoint | Arrangement::PlatformJointAndImu => {
+                    active[leg_slot(i, 3)] = false
+                }
                 Arrangement::Elbow => active[leg_slot(i, 0)] = false,
                 Arrangement::PlatformAndElbow => {
                     active[leg_slot(i, 3)] = false;
                     active[leg_slot(i, 0)] = false;
                 }
-                Arrangement::RootTangentSlope => {}
+                Arrangement::RootTangentSlope | Arrangement::Imu => {}
             }
         }
         let mut act = [0usize; NR];
@@ -91,15 +94,19 @@ impl<const K: usize> LoopSensor<K> {
             }
         }
         debug_assert_eq!(n_active, unknowns);
+        // The structured solver's arm blocks (3 or 4 own unknowns, the whole platform pose
+        // unknown); D and E, with the platform's rotation measured, use the dense solver.
         let mut own = [0usize; 4];
         let mut n_own = 0;
-        for k in 0..6 {
-            if active[leg_slot(0, k)] {
-                own[n_own] = k;
-                n_own += 1;
+        if !arrangement.measures_platform_rotation() {
+            for k in 0..6 {
+                if active[leg_slot(0, k)] {
+                    own[n_own] = k;
+                    n_own += 1;
+                }
             }
+            debug_assert_eq!(6 + 3 * n_own, n_active);
         }
-        debug_assert_eq!(6 + 3 * n_own, n_active);
         let rz = [
             geometry.arm_frame(0)?,
             geometry.arm_frame(1)?,
@@ -159,6 +166,13 @@ impl<const K: usize> LoopSensor<K> {
         }
         self.options = options;
         Ok(self)
+    }
+
+    /// Whether cycles run the dense solver: when the options ask for it, and always for the
+    /// arrangements that measure the platform's rotation (D, E), which the structured solver's
+    /// arm blocks (the whole platform pose unknown) do not cover.
+    pub fn dense(&self) -> bool {
+        self.options.solver == LoopSolver::Dense || self.arrangement.measures_platform_rotation()
     }
 
     /// The sensing arrangement.
@@ -229,6 +243,17 @@ impl<const K: usize> LoopSensor<K> {
                     out[leg_slot(i, 4)] = u.tip_slope[i] / per;
                 }
             }
+            Arrangement::PlatformJointAndImu => {
+                Self::check(&u.platform, what)?;
+                for i in 0..3 {
+                    out[leg_slot(i, 3)] = u.platform[i];
+                }
+            }
+            Arrangement::Imu => {}
+        }
+        if self.arrangement.measures_platform_rotation() {
+            Self::check(&u.platform_rotation, what)?;
+            out[3..6].copy_from_slice(&u.platform_rotation);
         }
         Ok(())
     }
@@ -282,7 +307,7 @@ impl<const K: usize> LoopSensor<K> {
         self.inputs(acc, &mut udd, "acceleration")?;
         // The dense solver keeps its factor across cycles; the structured one refactors each
         // cycle (saving the 5 kB dense factor would cost it a copy per cycle).
-        let dense = self.options.solver == LoopSolver::Dense;
+        let dense = self.dense();
         let (saved, saved_warm) = (self.z, self.warm);
         let saved_factor = if dense { self.factor } else { None };
         // Cold start on the first cycle and when re-acquiring after more than COAST_SAMPLES
@@ -296,9 +321,10 @@ impl<const K: usize> LoopSensor<K> {
             self.factor = None;
             self.hist_len = 0;
         }
-        let result = match self.options.solver {
-            LoopSolver::Structured => self.solve_structured(&zin, &ud, &udd),
-            LoopSolver::Dense => self.solve_dense(&zin, &ud, &udd),
+        let result = if dense {
+            self.solve_dense(&zin, &ud, &udd)
+        } else {
+            self.solve_structured(&zin, &ud, &udd)
         };
         match &result {
             Ok(e) => {
@@ -389,6 +415,7 @@ mod tests {
                     platform: [0, 1, 2].map(|i| q[i] + pa[i].q_na),
                     elbow: [0, 1, 2].map(|i| pa[i].q_na),
                     tip_slope: [0.0; 3],
+                    platform_rotation: [0.0; 3],
                 };
                 s.reset();
                 let zero = JointReadings::default();

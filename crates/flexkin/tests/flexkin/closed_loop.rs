@@ -13,7 +13,9 @@
 //!   the elbow joints (about the arm's `y` and the link's `z`) cannot take its component along
 //!   the elbow frame's `x`, `θ sin α`, so the platform must: `ρ · x_F = θ sin α` per arm.
 //! * Arrangements agree: the readings C's solution implies (φ, q_na) fed to A, A′ and B give
-//!   back the same amplitudes and TCP.
+//!   back the same amplitudes and TCP; with its platform rotation (an ideal IMU), D and E too.
+//! * The IMU alone (E) sees bending only through the tilt `θ sin α`: singular at α = 0 on every
+//!   arm (the TCP on the robot's axis), its condition growing as `1/sin α` toward it.
 //! * What one encoder reads of two modes (A vs A′): the chord is fixed by the motors to first
 //!   order, the elbow encoder turns with the root tangent and the platform encoder with the tip
 //!   tangent. Relative to the chord, mode 1 turns the root by `πa₁/L` and the tip by `−πa₁/L`,
@@ -193,6 +195,7 @@ fn arrangements_recover_the_same_state() {
         platform: [0, 1, 2].map(|i| ec.joints[i][3]),
         elbow: [0, 1, 2].map(|i| ec.joints[i][0]),
         tip_slope: [0.0; 3],
+        platform_rotation: [0.0; 3],
     };
     let mut a = sensor::<1>(Arrangement::PlatformJoint);
     let mut a_elbow = sensor::<1>(Arrangement::Elbow);
@@ -258,6 +261,7 @@ fn the_elbow_encoder_reads_the_tip_deflection_of_two_modes_the_platform_encoder_
         platform: [0, 1, 2].map(|i| ec.joints[i][3]),
         elbow: [0, 1, 2].map(|i| ec.joints[i][0] + 1.5e-3),
         tip_slope: [0.0; 3],
+        platform_rotation: [0.0; 3],
     };
     let mut b2 = sensor::<2>(Arrangement::PlatformAndElbow);
     let truth = b2.estimate(&readings, &zero, &zero).unwrap();
@@ -286,6 +290,164 @@ fn the_elbow_encoder_reads_the_tip_deflection_of_two_modes_the_platform_encoder_
             -2.0 * d2
         );
     }
+}
+
+#[test]
+fn imu_arrangements_recover_the_state_whose_readings_they_get() {
+    // Independent truth: the state C solves from given tip slopes (one mode) and the two-mode
+    // state B2 solves from turned elbow readings. Their platform rotation is what an ideal IMU
+    // reads; with it D (φ + ρ, one or two modes) and E (ρ only) must give back the same
+    // amplitudes, TCP and joints: the loop closure is the same, only the unknowns differ.
+    let q = [0.3, -0.15, 0.42];
+    let theta = [0.02, -0.03, 0.015];
+    let zero = JointReadings::default();
+    let mut c = sensor::<1>(Arrangement::RootTangentSlope);
+    let ec = c.estimate(&rd(q, theta), &zero, &zero).unwrap();
+    assert!(
+        ec.platform_rotation.amax() > 1e-3,
+        "the state tilts the platform"
+    );
+    let readings = JointReadings {
+        motor: q,
+        platform: [0, 1, 2].map(|i| ec.joints[i][3]),
+        platform_rotation: ec.platform_rotation.into(),
+        ..Default::default()
+    };
+    let mut d1 = sensor::<1>(Arrangement::PlatformJointAndImu);
+    let mut e1 = sensor::<1>(Arrangement::Imu);
+    assert_eq!((d1.unknowns(), e1.unknowns()), (15, 18));
+    assert!(d1.dense() && e1.dense(), "D and E run the dense solver");
+    let ed = d1.estimate(&readings, &zero, &zero).unwrap();
+    let ee = e1.estimate(&readings, &zero, &zero).unwrap();
+    for (name, e) in [("D1", &ed), ("E", &ee)] {
+        for i in 0..3 {
+            assert!(
+                (e.tip_slope[i] - theta[i]).abs() < 1e-9,
+                "{name}: {:?}",
+                e.tip_slope
+            );
+            for k in 0..4 {
+                assert!((e.joints[i][k] - ec.joints[i][k]).abs() < 1e-9, "{name}");
+            }
+        }
+        assert!((e.tcp - ec.tcp).amax() < 1e-10, "{name}");
+        assert_eq!(
+            e.platform_rotation, ec.platform_rotation,
+            "{name}: ρ is read"
+        );
+    }
+    assert!(
+        ed.residual < 1e-10,
+        "consistent readings fit exactly: {}",
+        ed.residual
+    );
+
+    // Two modes: B2's state from a turned elbow reading (≈ 0.3 mm in mode 2).
+    let mut b2 = sensor::<2>(Arrangement::PlatformAndElbow);
+    let two = JointReadings {
+        elbow: [0, 1, 2].map(|i| ec.joints[i][0] + 1.5e-3),
+        ..readings
+    };
+    let truth = b2.estimate(&two, &zero, &zero).unwrap();
+    let mut d2 = sensor::<2>(Arrangement::PlatformJointAndImu);
+    let e2 = d2
+        .estimate(
+            &JointReadings {
+                platform_rotation: truth.platform_rotation.into(),
+                ..two
+            },
+            &zero,
+            &zero,
+        )
+        .unwrap();
+    for i in 0..3 {
+        assert!(truth.amplitudes[i][1].abs() > 1e-5, "mode 2 is excited");
+        for k in 0..2 {
+            assert!(
+                (e2.amplitudes[i][k] - truth.amplitudes[i][k]).abs() < 1e-10,
+                "D2 link {i} mode {k}: {:?} vs {:?}",
+                e2.amplitudes,
+                truth.amplitudes
+            );
+        }
+    }
+    // E has one reading per platform axis: a second mode would be 21 unknowns.
+    assert!(matches!(
+        LoopSensor::new(
+            DeltaGeometry::paper(),
+            LinkShape::<2>::pinned_pinned(L).unwrap(),
+            Arrangement::Imu,
+        ),
+        Err(LoopError::Underdetermined { unknowns: 21, .. })
+    ));
+}
+
+#[test]
+fn the_imu_alone_cannot_see_bending_that_does_not_tilt_the_platform() {
+    // Theory (module docs, tilt at first order): arm i's bending turns the tip about the link's
+    // axis, and only its component θ_i sin α_i along the elbow frame's x reaches the platform.
+    // With α = 0 on every arm — the TCP on the robot's axis, any equal motor angles — the IMU
+    // reads nothing of the bending: E's loop is singular there, and its condition grows as
+    // 1/sin α approaching it. D with one mode keeps the platform encoders and stays well
+    // conditioned; D with two modes loses its second mode the same way E does.
+    let zero = JointReadings::default();
+    let cond = |arr: Arrangement, k2: bool, q: [f64; 3]| -> f64 {
+        let r = JointReadings {
+            motor: q,
+            ..Default::default()
+        };
+        // The rigid state's readings: φ = q_a + q_na, no tilt.
+        let g = DeltaGeometry::paper();
+        let p = g.forward(q).unwrap();
+        let pa = g.passive_angles(q, [0.0; 3], &p).unwrap();
+        let r = JointReadings {
+            platform: [0, 1, 2].map(|i| q[i] + pa[i].q_na),
+            ..r
+        };
+        let out = if k2 {
+            let mut s = sensor::<2>(arr);
+            s.estimate(&r, &zero, &zero).map(|e| e.quality.condition)
+        } else {
+            let mut s = sensor::<1>(arr);
+            s.estimate(&r, &zero, &zero).map(|e| e.quality.condition)
+        };
+        match out {
+            Ok(c) => c,
+            Err(LoopError::Singular) => f64::INFINITY,
+            Err(e) => panic!("{arr:?} at {q:?}: {e}"),
+        }
+    };
+    let limit = flexkin::closed_loop::LoopOptions::default().condition_limit;
+    let base = [0.3, -0.15, 0.42];
+    let mut prev = None;
+    for s in [1.0, 0.1, 0.01] {
+        // Off the axis by s: α shrinks with s.
+        let q = [0, 1, 2].map(|i| 0.1 + s * base[i]);
+        let ke = cond(Arrangement::Imu, false, q);
+        let kd = cond(Arrangement::PlatformJointAndImu, false, q);
+        let kd2 = cond(Arrangement::PlatformJointAndImu, true, q);
+        eprintln!("s {s}: condition E {ke:.3e}, D1 {kd:.3e}, D2 {kd2:.3e}");
+        assert!(kd < 1e4, "D1 stays well conditioned: {kd:e}");
+        if let Some((pe, pd2)) = prev {
+            // Ten times closer to the axis, about ten times worse conditioned.
+            let (re, rd2) = (ke / pe, kd2 / pd2);
+            assert!((5.0..20.0).contains(&re), "E: ×{re}");
+            assert!((5.0..20.0).contains(&rd2), "D2: ×{rd2}");
+        }
+        prev = Some((ke, kd2));
+    }
+    // On the axis: refused or flagged, never a silent estimate.
+    for (arr, k2) in [
+        (Arrangement::Imu, false),
+        (Arrangement::PlatformJointAndImu, true),
+    ] {
+        let k = cond(arr, k2, [0.1; 3]);
+        assert!(
+            k > limit,
+            "{arr:?} on the axis: condition {k:e} within the limit {limit:e}"
+        );
+    }
+    assert!(cond(Arrangement::PlatformJointAndImu, false, [0.1; 3]) < 1e4);
 }
 
 #[test]

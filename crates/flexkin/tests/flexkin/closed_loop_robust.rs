@@ -499,6 +499,7 @@ mod properties {
             platform: [0, 1, 2].map(|i| e.joints[i][3]),
             elbow: [0, 1, 2].map(|i| e.joints[i][0]),
             tip_slope: theta,
+            platform_rotation: [0.0; 3],
         };
         Some((r, e.deflection, [e.tcp.x, e.tcp.y, e.tcp.z]))
     }
