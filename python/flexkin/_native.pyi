@@ -843,6 +843,7 @@ class LoopReadings(TypedDict, total=False):
     platform: ArrayLike
     elbow: ArrayLike
     tip_slope: ArrayLike
+    platform_rotation: ArrayLike
 
 class LoopEstimate(TypedDict):
     """One control cycle of :meth:`LoopSensor.estimate`; ``K`` is :attr:`LoopSensor.modes`.
@@ -961,7 +962,20 @@ class LoopSensor:
     ``"C"``/``"root-tangent-      ``tip_slope``: the root-tangent-        1         18
     slope"``                      relative tip slope ``θ_i`` (the
                                   paper's idealised input)
+    ``"D"``/``"platform-joint-    ``platform`` ``φ_i`` and                1 or 2    15 (least
+    and-imu"``                    ``platform_rotation`` ``ρ`` (the                  squares), 18
+                                  platform IMU's attitude)
+    ``"E"``/``"imu"``             ``platform_rotation`` ``ρ`` only (no     1         18
+                                  passive-joint encoder)
     ============================  ======================================  ========  =========
+
+    D and E read the platform's rotation vector ``ρ`` (rad, world frame, as
+    ``LoopEstimate["platform_rotation"]``) from an IMU's attitude; its rates are ``ρ̇``, ``ρ̈``,
+    not the gyroscope's body rate. Link ``i``'s bending reaches the platform's tilt only as
+    ``θ_i sin α_i``, so E (and D's second mode) cannot see it with the TCP in arm ``i``'s vertical
+    plane (``α_i = 0``; every arm on the robot's axis): there the cycle raises
+    :class:`SingularError` or is flagged ill-conditioned (``status`` 2), never a silent guess,
+    and near it the IMU's errors are amplified by ``1/sin α_i``. Both run the dense solver.
 
     Signs and frames: angles follow the right-hand rule of the frames of :class:`Delta`
     (docs/design.md §3–4); ``φ`` and ``q_na`` are what the reference simulator records as the
@@ -1000,10 +1014,11 @@ class LoopSensor:
 
         Args:
             arrangement: ``"A"``/``"platform-joint"``, ``"A'"``/``"A′"``/``"elbow"``,
-                ``"B"``/``"platform-and-elbow"`` or ``"C"``/``"root-tangent-slope"``
-                (case-insensitive, ``_`` or space allowed).
-            modes: modes per link, 1 or 2 (2 only with ``"B"``: one tip reading cannot see
-                mode 2, which does not turn the tip).
+                ``"B"``/``"platform-and-elbow"``, ``"C"``/``"root-tangent-slope"``,
+                ``"D"``/``"platform-joint-and-imu"`` or ``"E"``/``"imu"`` (case-insensitive,
+                ``_`` or space allowed).
+            modes: modes per link, 1 or 2 (2 only with ``"B"`` and ``"D"``: one tip reading
+                cannot see mode 2, which does not turn the tip).
             delta: the robot geometry; default :meth:`Delta.paper`.
             link: an FEM model of the lower arm whose first ``modes`` flexible modes (``ω > 0``;
                 rigid modes are skipped), seen from the root tangent and interpolated with its
@@ -1034,15 +1049,15 @@ class LoopSensor:
 
     @property
     def arrangement(self) -> str:
-        """Canonical arrangement name: ``"platform-joint"``, ``"elbow"``, ``"platform-and-elbow"``
-        or ``"root-tangent-slope"``."""
+        """Canonical arrangement name: ``"platform-joint"``, ``"elbow"``, ``"platform-and-elbow"``,
+        ``"root-tangent-slope"``, ``"platform-joint-and-imu"`` or ``"imu"``."""
     @property
     def modes(self) -> int:
         """Modes per link ``K``."""
     @property
     def unknowns(self) -> int:
-        """Unknowns of the loop-closure system of 18 equations (15 for ``"B"`` with one mode:
-        solved in the least-squares sense)."""
+        """Unknowns of the loop-closure system of 18 equations (15 for ``"B"`` and ``"D"`` with
+        one mode: solved in the least-squares sense)."""
     @property
     def delta(self) -> Delta:
         """The robot geometry."""
@@ -1076,6 +1091,7 @@ class LoopSensor:
         elbow: ArrayLike | None = None,
         tip_slope: ArrayLike | None = None,
         *,
+        platform_rotation: ArrayLike | None = None,
         rates: LoopReadings | None = None,
         accelerations: LoopReadings | None = None,
     ) -> LoopEstimate:
@@ -1086,8 +1102,10 @@ class LoopSensor:
             platform: platform-joint angles ``φ_i``, rad, (3,) (needed by A and B).
             elbow: elbow angles ``q_na,i``, rad, (3,) (needed by B).
             tip_slope: root-tangent-relative tip slopes ``θ_i``, rad, (3,) (needed by C).
-            rates: the readings' rates, rad/s, e.g. ``{"motor": qdot, "platform": phidot}``;
-                missing ones are zero.
+            platform_rotation: the platform's rotation vector ``ρ`` from the IMU's attitude
+                (x, y, z), rad, world frame, (3,) (needed by D and E).
+            rates: the readings' rates, rad/s, e.g. ``{"motor": qdot, "platform": phidot}``
+                (``"platform_rotation"``: ``ρ̇``); missing ones are zero.
             accelerations: the readings' accelerations, rad/s², likewise.
 
         Readings the arrangement does not use may be given; they are validated and ignored.
@@ -1114,6 +1132,7 @@ class LoopSensor:
         elbow: ArrayLike | None = None,
         tip_slope: ArrayLike | None = None,
         *,
+        platform_rotation: ArrayLike | None = None,
         rates: LoopReadings | None = None,
         accelerations: LoopReadings | None = None,
         on_failure: str = "raise",

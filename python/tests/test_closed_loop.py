@@ -122,6 +122,36 @@ def test_arrangements_recover_the_same_state() -> None:
             assert r["residual"] < 1e-10  # a consistent reading is fitted exactly
 
 
+def test_imu_arrangements_recover_the_state_and_refuse_the_robots_axis() -> None:
+    # C's state's platform rotation is what an ideal IMU reads: D (platform encoders + IMU) and
+    # E (IMU only) give the state back. With the TCP on the robot's axis (equal motor angles,
+    # α = 0 on every arm) bending does not tilt the platform: E cannot see it and says so.
+    q = np.array([0.3, -0.15, 0.42])
+    theta = np.array([0.02, -0.03, 0.015])
+    c = flexkin.LoopSensor("C").estimate(q, tip_slope=theta)
+    rho, phi = c["platform_rotation"], c["joints"][:, 3]
+    for arrangement in ("D", "platform-joint-and-imu", "E", "imu"):
+        s = flexkin.LoopSensor(arrangement)
+        r = s.estimate(q, platform=phi, platform_rotation=rho)
+        np.testing.assert_allclose(r["tip_slope"], theta, rtol=0, atol=1e-9, err_msg=arrangement)
+        np.testing.assert_allclose(r["tcp"], c["tcp"], rtol=0, atol=1e-10, err_msg=arrangement)
+        np.testing.assert_array_equal(r["platform_rotation"], rho)
+    assert flexkin.LoopSensor("D").unknowns == 15
+    assert flexkin.LoopSensor("D", 2).unknowns == 18
+    assert flexkin.LoopSensor("E").arrangement == "imu"
+    with pytest.raises(flexkin.InvalidParameterError, match="platform_rotation"):
+        flexkin.LoopSensor("E").estimate(q)
+    with pytest.raises(flexkin.InvalidParameterError):
+        flexkin.LoopSensor("E", 2)
+    axis = np.full(3, 0.1)
+    try:
+        r = flexkin.LoopSensor("E").estimate(axis, platform_rotation=np.zeros(3))
+    except flexkin.SingularError:
+        pass
+    else:
+        assert r["status"] == 2, r["condition"]
+
+
 def trajectory(n: int, dt: float = 1e-3) -> dict[str, np.ndarray]:
     """Motor angles and tip slopes as sines (rad), with their exact rates and accelerations."""
     t = np.arange(n)[:, None] * dt

@@ -318,7 +318,7 @@ pub struct SensorGuidePart {
 /// One row of the sensor guide: a closed-loop variant on one kind of input and one run.
 #[derive(Clone, Debug, Serialize)]
 pub struct GuideRow {
-    /// The variant's label (A1, A'1, B1, B2, C1).
+    /// The variant's label (A1, A'1, B1, B2, C1, D1, D2, E1).
     pub variant: &'static str,
     /// `exact`, `2^20, real time`, `2^16, real time` (differentiated readings) or `2^20, real
     /// time, observer`, `2^16, real time, observer` (the observer in the loop).
@@ -339,10 +339,19 @@ pub struct GuideRow {
     pub sensors: &'static str,
     /// Encoders needed (`null` for C1: no encoder reads its input).
     pub encoders: Option<usize>,
+    /// Whether a platform IMU (3-axis gyroscope) is needed too (D, E); in real time its
+    /// attitude is integrated from a gyro of 0.01 °/s/√Hz and 0.05 °/s bias calibrated at rest.
+    pub imu: bool,
     /// Mean wall time per cycle in this run, s (not a benchmark).
     pub wall_time_per_cycle_s: f64,
     /// Samples whose estimate was held (the sensor could not solve them).
     pub held_samples: usize,
+    /// Fraction of the samples held or flagged ill-conditioned: where the sensor says it cannot
+    /// see (E and D2 near the robot's axis, where bending does not tilt the platform).
+    pub flagged_fraction: f64,
+    /// Worst link's tip deflection / rate / acceleration relative error over the samples the
+    /// sensor vouches for (not held, not flagged), normalised as the full-run errors, fraction.
+    pub unflagged_rel: [f64; 3],
 }
 
 /// `closed_loop`.

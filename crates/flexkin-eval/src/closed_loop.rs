@@ -1,8 +1,9 @@
 //! The closed-loop sensor evaluated on records: every sensing arrangement and link model of
 //! [`flexkin::closed_loop`] evaluated on a reference Delta record, from the joint angles the
 //! simulator records (`l{i}_motor_angle`, `l{i}_platform_joint_y`, `l{i}_elbow_q_na`,
-//! `l{i}_tip_slope`, each with `_rate` and `_acc`), exact or through quantised encoders and the
-//! Savitzky–Golay differentiator.
+//! `l{i}_tip_slope`, each with `_rate` and `_acc`) and the platform IMU (`platform_rot_*` with
+//! its rates for exact inputs, `imu_gyro_*` through a gyroscope model otherwise), exact or through
+//! quantised encoders and the Savitzky–Golay differentiator.
 
 // Index loops read parallel per-link arrays.
 #![allow(clippy::needless_range_loop)]
@@ -13,6 +14,7 @@ use flexkin::closed_loop::{
 };
 use flexkin::encoder::ModeObserver;
 use flexkin::encoder::{Encoder, EncoderChannel, SavitzkyGolay};
+use flexkin::imu::{Gyro, GyroAttitude, ImuChannel, ImuSample};
 use flexkin_sim::{DeltaConfig, Record};
 use serde::Serialize;
 
@@ -22,9 +24,9 @@ use crate::metrics::{AxisError, axis_error};
 /// One variant of the closed-loop sensor: arrangement and number of pinned-pinned modes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Variant {
-    /// Short label (A1, A'1, B1, B2, C1).
+    /// Short label (A1, A'1, B1, B2, C1, D1, D2, E1).
     pub label: &'static str,
-    /// Arrangement A, A′, B or C (docs/design.md §4).
+    /// Arrangement A, A′, B, C, D or E (docs/design.md §4).
     #[serde(skip)]
     pub arrangement: Arrangement,
     /// What is measured, in words.
@@ -33,8 +35,9 @@ pub struct Variant {
     pub modes: usize,
 }
 
-/// The variants `reproduce` evaluates: the single-encoder arrangements (A, A′) first.
-pub const VARIANTS: [Variant; 5] = [
+/// The variants `reproduce` evaluates: the single-encoder arrangements (A, A′) first, the
+/// platform-IMU ones (D, E) last.
+pub const VARIANTS: [Variant; 8] = [
     Variant {
         label: "A1",
         arrangement: Arrangement::PlatformJoint,
@@ -65,7 +68,75 @@ pub const VARIANTS: [Variant; 5] = [
         measured: "root-tangent tip slope θ_i (the paper's idealised input)",
         modes: 1,
     },
+    Variant {
+        label: "D1",
+        arrangement: Arrangement::PlatformJointAndImu,
+        measured: "platform-joint encoder φ_i (one per link) and the platform IMU's attitude, least squares",
+        modes: 1,
+    },
+    Variant {
+        label: "D2",
+        arrangement: Arrangement::PlatformJointAndImu,
+        measured: "platform-joint encoder φ_i (one per link) and the platform IMU's attitude",
+        modes: 2,
+    },
+    Variant {
+        label: "E1",
+        arrangement: Arrangement::Imu,
+        measured: "the platform IMU's attitude only (motor encoders, no passive-joint encoder)",
+        modes: 1,
+    },
 ];
+
+/// The platform IMU's gyroscope in the real-time inputs: rate noise density, rad/s/√Hz (a
+/// mid-range MEMS part, 0.01 °/s/√Hz).
+pub const GYRO_NOISE_DENSITY: f64 = 0.01 * std::f64::consts::PI / 180.0;
+
+/// The gyroscope's constant bias per axis, rad/s (0.05 °/s, signs mixed).
+pub const GYRO_BIAS: [f64; 3] = [
+    0.05 * std::f64::consts::PI / 180.0,
+    -0.05 * std::f64::consts::PI / 180.0,
+    0.05 * std::f64::consts::PI / 180.0,
+];
+
+/// Seconds of gyro samples at standstill before the run from which the bias is calibrated
+/// ([`GyroAttitude::calibrate_at_rest`]): the residual bias is `N/√T` ≈ 0.003 °/s, so the
+/// attitude drifts by ≈ 0.3 mrad over the 5 s run.
+pub const GYRO_CALIBRATION_S: f64 = 10.0;
+
+/// Seed of the gyroscope's noise.
+pub const GYRO_SEED: u64 = 0x1a2b_3c4d;
+
+/// The IMU channel of the real-time inputs for every sample of `rec` at `sample_rate`: the
+/// recorded body rate (`imu_gyro_*`) read by a [`Gyro`] ([`GYRO_NOISE_DENSITY`], [`GYRO_BIAS`]),
+/// the bias calibrated on [`GYRO_CALIBRATION_S`] of standstill first, the attitude integrated
+/// from the rigid start (zero rotation, as the reference starts) by an [`ImuChannel`].
+pub fn imu_samples(rec: &Record, sample_rate: f64) -> Result<Vec<ImuSample>, StudyError> {
+    let e = |x: flexkin::imu::ImuError| StudyError(format!("platform IMU: {x}"));
+    let w: Vec<&[f64]> = ["x", "y", "z"]
+        .iter()
+        .map(|a| col(rec, &format!("imu_gyro_{a}")))
+        .collect::<Result<_, _>>()?;
+    let mut gyro = Gyro::new(GYRO_NOISE_DENSITY, GYRO_BIAS, sample_rate, GYRO_SEED).map_err(e)?;
+    let rest = (GYRO_CALIBRATION_S * sample_rate).round() as usize;
+    let still: Vec<[f64; 3]> = (0..rest)
+        .map(|_| gyro.read([0.0; 3]))
+        .collect::<Result<_, _>>()
+        .map_err(e)?;
+    let mut att = GyroAttitude::new([0.0; 3], sample_rate).map_err(e)?;
+    att.calibrate_at_rest(&still).map_err(e)?;
+    let mut ch = ImuChannel::new(att);
+    (0..w[0].len())
+        .map(|k| ch.read(gyro.read([w[0][k], w[1][k], w[2][k]])?))
+        .collect::<Result<_, _>>()
+        .map_err(e)
+}
+
+/// Per-sample variance (rad²) of each platform-rotation component the observer design
+/// ([`amplitude_variances`]) assumes: the attitude's random-walk increment `N² / f_s`.
+fn rotation_variance(sample_rate: f64) -> f64 {
+    GYRO_NOISE_DENSITY * GYRO_NOISE_DENSITY / sample_rate
+}
 
 /// Not a sensor: arrangement A fed with its platform readings minus the part B2 attributes to
 /// the second pinned-pinned mode ([`second_mode_removed`]), to show how much of A1's error that
@@ -121,6 +192,13 @@ pub struct VariantErrors {
     pub second_mode_share: Option<Vec<[f64; 4]>>,
     /// What the sensor's self-checks reported over the run.
     pub quality: RunQuality,
+    /// The errors where the sensor vouches for its estimate: worst link's tip deflection, rate
+    /// and acceleration, max |error| over the samples solved and not flagged (status ok or
+    /// unchecked: no hold, condition within the limit) over max |truth| of all samples
+    /// (docs/design.md §5's denominator); zero when no sample qualifies.
+    pub unflagged: [f64; 3],
+    /// Fraction of the evaluated samples held or flagged ill-conditioned.
+    pub flagged_fraction: f64,
 }
 
 /// Per-run record of the sensor's self-checks: how many samples had each status
@@ -247,8 +325,8 @@ fn set(r: &mut JointReadings, channel: usize, link: usize, v: f64) {
     }
 }
 
-/// Exact inputs (the simulator's joint angles and their exact rates and accelerations) and the
-/// truth, all samples.
+/// Exact inputs (the simulator's joint angles and platform rotation with their exact rates and
+/// accelerations) and the truth, all samples.
 pub fn exact_inputs(rec: &Record) -> Result<(LoopInputs, LoopTruth), StudyError> {
     let n = col(rec, "t")?.len();
     let mut inp = LoopInputs {
@@ -267,6 +345,18 @@ pub fn exact_inputs(rec: &Record) -> Result<(LoopInputs, LoopTruth), StudyError>
                 for (k, v) in col(rec, &format!("{base}{suffix}"))?.iter().enumerate() {
                     set(&mut dst[k], c, i, *v);
                 }
+            }
+        }
+    }
+    for (i, a) in ["x", "y", "z"].iter().enumerate() {
+        for (suffix, dst) in [
+            ("", &mut inp.value),
+            ("_rate", &mut inp.rate),
+            ("_acc", &mut inp.acc),
+        ] {
+            let name = format!("platform_rot_{a}{suffix}");
+            for (k, v) in col(rec, &name)?.iter().enumerate() {
+                dst[k].platform_rotation[i] = *v;
             }
         }
     }
@@ -296,8 +386,9 @@ pub const SG_ORDER: usize = 4;
 /// undelayed endpoint fit). `aligned`: angles, rates and accelerations all refer to
 /// `k − lag` and are compared with the truth there (the estimator's accuracy with real data,
 /// delay reported separately); otherwise the newest quantised angle with the delayed rates and
-/// accelerations, compared with the truth now (what a controller gets). Returns the inputs, the
-/// matching truth and the differentiator delay (s).
+/// accelerations, compared with the truth now (what a controller gets). The platform rotation
+/// is the IMU's ([`imu_samples`], no delay: taken at the same sample as the angles). Returns the
+/// inputs, the matching truth and the differentiator delay (s).
 pub fn encoder_inputs(
     rec: &Record,
     counts: u64,
@@ -349,6 +440,12 @@ pub fn encoder_inputs(
     } else {
         (first, n)
     };
+    let imu = imu_samples(rec, sample_rate)?;
+    for (s, smp) in imu[from..to].iter().enumerate() {
+        inp.value[s].platform_rotation = smp.rotation;
+        inp.rate[s].platform_rotation = smp.rotation_rate;
+        inp.acc[s].platform_rotation = smp.rotation_acc;
+    }
     Ok((inp, truth(rec, from, to)?, delay))
 }
 
@@ -398,6 +495,8 @@ fn run_cycles<const K: usize>(
     let started = std::time::Instant::now();
     let mut quality = RunQuality::default();
     let mut conditions = Vec::with_capacity(n);
+    // Per evaluated sample: whether the sensor vouches for it.
+    let mut vouched = Vec::with_capacity(n);
     for k in 0..n {
         // Never stop on a failed cycle: hold the last good estimate and count the sample.
         let (e, status) = cycle(&inp.value[k], &inp.rate[k], &inp.acc[k]).map_err(|e| {
@@ -410,6 +509,7 @@ fn run_cycles<const K: usize>(
         if k < skip {
             continue;
         }
+        vouched.push(matches!(status, SampleStatus::Ok | SampleStatus::Unchecked));
         for i in 0..3 {
             est[i][0].push(e.deflection[i]);
             est[i][1].push(e.deflection_rate[i]);
@@ -439,6 +539,24 @@ fn run_cycles<const K: usize>(
     let links = (0..3)
         .map(|i| link_errors(&est[i], &truth.links[i].clone().map(|v| cut(&v))))
         .collect::<Result<Vec<_>, _>>()?;
+    let mut unflagged = [0.0f64; 3];
+    for i in 0..3 {
+        for q in 0..3 {
+            let t = cut(&truth.links[i][q]);
+            let peak = t.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let worst = est[i][q]
+                .iter()
+                .zip(&t)
+                .zip(&vouched)
+                .filter(|(_, ok)| **ok)
+                .fold(0.0f64, |m, ((e, t), _)| m.max((e - t).abs()));
+            if peak > 0.0 {
+                unflagged[q] = unflagged[q].max(worst / peak);
+            }
+        }
+    }
+    let flagged_fraction =
+        vouched.iter().filter(|ok| !**ok).count() as f64 / vouched.len().max(1) as f64;
     let axis = |a: usize| {
         axis_error(&tcp[a], &cut(&truth.tcp[a]))
             .map_err(|e| StudyError(format!("TCP axis {a}: {e}")))
@@ -451,6 +569,8 @@ fn run_cycles<const K: usize>(
         max_iterations: iters,
         wall_time_per_cycle_s: wall,
         quality,
+        unflagged,
+        flagged_fraction,
         second_mode_share: (K == 2).then(|| {
             (0..3)
                 .map(|i| {
@@ -484,8 +604,8 @@ pub struct ObserverDesign {
     pub omega: Vec<f64>,
     /// Per mode: damping ratio ζ_k (the config's damping law).
     pub zeta: Vec<f64>,
-    /// Per link and mode: measurement variance of the solved amplitude, m² (quantisation
-    /// through the sensor, [`amplitude_variances`]).
+    /// Per link and mode: measurement variance of the solved amplitude, m² (quantisation and,
+    /// for D and E, the attitude's noise through the sensor, [`amplitude_variances`]).
     pub measurement_variance: Vec<Vec<f64>>,
     /// Per mode: the forcing-noise intensity chosen, m²/s⁷.
     pub forcing_noise: Vec<f64>,
@@ -539,7 +659,8 @@ fn run_observed<const K: usize>(
         .value
         .first()
         .ok_or_else(|| StudyError("no samples".into()))?;
-    let var = amplitude_variances(&sensor, first, quantum).map_err(err)?;
+    let var = amplitude_variances(&sensor, first, quantum, rotation_variance(cfg.sample_rate))
+        .map_err(err)?;
     // The design uses the run's own measurements only: the sensor's amplitudes, and the
     // forcing noise whose innovations are most likely (never the truth).
     let mut s = sensor;

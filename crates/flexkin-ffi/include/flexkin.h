@@ -31,6 +31,18 @@
 #define FLEXKIN_ARRANGEMENT_ELBOW 3
 
 /*
+ One platform-joint encoder per link (`φ_i`) and a platform IMU's attitude
+ (`platform_rotation`) (arrangement D; one mode, least squares, or two).
+ */
+#define FLEXKIN_ARRANGEMENT_PLATFORM_JOINT_AND_IMU 4
+
+/*
+ The motor encoders and a platform IMU's attitude only (arrangement E; one mode; singular
+ with the TCP on the robot's axis, where bending does not tilt the platform).
+ */
+#define FLEXKIN_ARRANGEMENT_IMU 5
+
+/*
  Sample status of a loop-sensor cycle: solved, checked against the prediction, well
  conditioned.
  */
@@ -113,6 +125,12 @@ typedef struct FlexkinReadings {
    Root-tangent tip slopes `θ_i` (arrangement C).
    */
   double tip_slope[3];
+  /*
+   The platform's rotation vector `ρ` (rad, world frame) from the platform IMU's attitude
+   (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate
+   (`flexkin::imu::rotation_vector_rates` converts).
+   */
+  double platform_rotation[3];
 } FlexkinReadings;
 
 /*

@@ -14,6 +14,12 @@ pub const FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW: u32 = 1;
 pub const FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE: u32 = 2;
 /// One elbow encoder per link (`q_na,i`), mounted near the base (arrangement A′; one mode).
 pub const FLEXKIN_ARRANGEMENT_ELBOW: u32 = 3;
+/// One platform-joint encoder per link (`φ_i`) and a platform IMU's attitude
+/// (`platform_rotation`) (arrangement D; one mode, least squares, or two).
+pub const FLEXKIN_ARRANGEMENT_PLATFORM_JOINT_AND_IMU: u32 = 4;
+/// The motor encoders and a platform IMU's attitude only (arrangement E; one mode; singular
+/// with the TCP on the robot's axis, where bending does not tilt the platform).
+pub const FLEXKIN_ARRANGEMENT_IMU: u32 = 5;
 
 /// The Delta robot's dimensions (docs/design.md §3), m and rad.
 #[repr(C)]
@@ -44,6 +50,10 @@ pub struct FlexkinReadings {
     pub elbow: [f64; 3],
     /// Root-tangent tip slopes `θ_i` (arrangement C).
     pub tip_slope: [f64; 3],
+    /// The platform's rotation vector `ρ` (rad, world frame) from the platform IMU's attitude
+    /// (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate
+    /// (`flexkin::imu::rotation_vector_rates` converts).
+    pub platform_rotation: [f64; 3],
 }
 
 impl From<&FlexkinReadings> for JointReadings {
@@ -53,6 +63,7 @@ impl From<&FlexkinReadings> for JointReadings {
             platform: r.platform,
             elbow: r.elbow,
             tip_slope: r.tip_slope,
+            platform_rotation: r.platform_rotation,
         }
     }
 }
@@ -76,10 +87,12 @@ pub(crate) fn arrangement(code: u32) -> Result<Arrangement, FlexkinStatus> {
         FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW => Ok(Arrangement::PlatformAndElbow),
         FLEXKIN_ARRANGEMENT_ROOT_TANGENT_SLOPE => Ok(Arrangement::RootTangentSlope),
         FLEXKIN_ARRANGEMENT_ELBOW => Ok(Arrangement::Elbow),
+        FLEXKIN_ARRANGEMENT_PLATFORM_JOINT_AND_IMU => Ok(Arrangement::PlatformJointAndImu),
+        FLEXKIN_ARRANGEMENT_IMU => Ok(Arrangement::Imu),
         _ => Err(fail(
             FLEXKIN_STATUS_INVALID_ARGUMENT,
             "arrangement",
-            &format_args!("{code} is not a FLEXKIN_ARRANGEMENT_* value (0, 1, 2 or 3)"),
+            &format_args!("{code} is not a FLEXKIN_ARRANGEMENT_* value (0 to 5)"),
         )),
     }
 }

@@ -2,14 +2,16 @@
 //! step that reads an encoder count, differentiates it and runs the virtual sensor, with no heap
 //! and no `std`; and the Delta robot's flexible direct kinematics from three tip-slope readings
 //!; and the closed-loop sensor of arrangement B from platform and
-//! elbow encoder readings, also with the observer in the loop. Gains are stored numbers, as on a motion controller without the FEM
-//! code.
+//! elbow encoder readings, also with the observer in the loop, and of arrangements D and E with
+//! the platform IMU's gyro integrated in the loop. Gains are stored numbers, as on a motion
+//! controller without the FEM code.
 #![no_std]
 
 use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopObserver, LoopSensor};
 use flexkin::delta::DeltaGeometry;
 use flexkin::encoder::{ModalKalman, ModeObserver, OscillatorMode, SavitzkyGolay};
 use flexkin::estimator::{Estimator, Sample, TipSensor};
+use flexkin::imu::{GyroAttitude, ImuChannel};
 
 /// Tip-deflection gain of the platen (docs/design.md §3, 3 elements, clamped-free), m/rad.
 const TIP_GAIN: f64 = 0.290_59;
@@ -348,6 +350,90 @@ pub unsafe extern "C" fn flexkin_observed_loop_step(
     }
 }
 
+/// Closed-loop sensor with the platform IMU (one mode per link): arrangement D (platform
+/// encoders + IMU) or E (IMU only), the gyro integrated at 1 kHz from the rigid start.
+#[repr(C)]
+pub struct ImuLoopState {
+    sensor: LoopSensor<1>,
+    imu: ImuChannel,
+}
+
+/// Initialises `state` for the paper's Delta: arrangement D when `platform_encoders` is
+/// non-zero, else E; `bias[3]` the gyro bias calibrated at rest (rad/s). Returns 0, or −1 on a
+/// null pointer or bad model.
+///
+/// # Safety
+/// `state` must point to writable memory for an `ImuLoopState`; `bias` to 3 readable `f64`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_imu_loop_init(
+    state: *mut ImuLoopState,
+    platform_encoders: i32,
+    bias: *const f64,
+) -> i32 {
+    let a = if platform_encoders != 0 {
+        Arrangement::PlatformJointAndImu
+    } else {
+        Arrangement::Imu
+    };
+    let (Some(sensor), Ok(mut att)) = (paper_sensor::<1>(a), GyroAttitude::new([0.0; 3], 1000.0))
+    else {
+        return -1;
+    };
+    if state.is_null() || bias.is_null() {
+        return -1;
+    }
+    // SAFETY: caller guarantees 3 readable values.
+    let b = unsafe { [*bias, *bias.add(1), *bias.add(2)] };
+    if att.calibrate_at_rest(&[b]).is_err() {
+        return -1;
+    }
+    // SAFETY: caller guarantees writable memory.
+    unsafe {
+        state.write(ImuLoopState {
+            sensor,
+            imu: ImuChannel::new(att),
+        })
+    };
+    0
+}
+
+/// One D or E cycle: `x[9]`, `v[9]`, `a[9]` as [`flexkin_loop_step`] (the elbow values are not
+/// read; E reads only the motors), `gyro[3]` the gyro's sample (rad/s, platform frame) →
+/// `out[9]` as [`flexkin_loop_step`]. Returns 0, or −1 on bad input / no solution.
+///
+/// # Safety
+/// `state` initialised by [`flexkin_imu_loop_init`]; `x`, `v`, `a` 9 readable `f64`; `gyro` 3
+/// readable; `out` 9 writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_imu_loop_step(
+    state: *mut ImuLoopState,
+    x: *const f64,
+    v: *const f64,
+    a: *const f64,
+    gyro: *const f64,
+    out: *mut f64,
+) -> i32 {
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return -1;
+    };
+    if [x, v, a, gyro].iter().any(|p| p.is_null()) || out.is_null() {
+        return -1;
+    }
+    // SAFETY: forwarded from the caller.
+    let w = unsafe { [*gyro, *gyro.add(1), *gyro.add(2)] };
+    let Ok(imu) = s.imu.read(w) else {
+        return -1;
+    };
+    // SAFETY: forwarded from the caller.
+    let (mut xr, mut vr, mut ar) = unsafe { (read9(x), read9(v), read9(a)) };
+    xr.platform_rotation = imu.rotation;
+    vr.platform_rotation = imu.rotation_rate;
+    ar.platform_rotation = imu.rotation_acc;
+    // SAFETY: forwarded from the caller.
+    unsafe { solve_into(&mut s.sensor, &xr, &vr, &ar, out) }
+}
+
 /// Motor, platform-joint and elbow values (3 each) from `p`.
 ///
 /// # Safety
@@ -394,7 +480,23 @@ unsafe fn loop_step<const K: usize>(
     }
     // SAFETY: forwarded from the caller.
     let (x, v, a) = unsafe { (read9(x), read9(v), read9(a)) };
-    match sensor.estimate(&x, &v, &a) {
+    // SAFETY: forwarded from the caller.
+    unsafe { solve_into(sensor, &x, &v, &a, out) }
+}
+
+/// One cycle of `sensor` on readings `x`, rates `v`, accelerations `a` → `out[9]` as
+/// [`flexkin_loop_step`]. Returns 0, or −1 with no solution.
+///
+/// # Safety
+/// `out` 9 writable `f64`.
+unsafe fn solve_into<const K: usize>(
+    sensor: &mut LoopSensor<K>,
+    x: &JointReadings,
+    v: &JointReadings,
+    a: &JointReadings,
+    out: *mut f64,
+) -> i32 {
+    match sensor.estimate(x, v, a) {
         Ok(e) => {
             let (p, r) = (e.tcp, e.platform_rotation);
             // SAFETY: forwarded from the caller.

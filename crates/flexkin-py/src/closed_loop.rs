@@ -48,27 +48,36 @@ fn loop_err(context: &str, e: &LoopError) -> PyErr {
 
 /// The readings of [`JointReadings`], in the order of the arrays below and of `estimate`'s
 /// positional arguments.
-const READINGS: [&str; 4] = ["motor", "platform", "elbow", "tip_slope"];
+const READINGS: [&str; 5] = [
+    "motor",
+    "platform",
+    "elbow",
+    "tip_slope",
+    "platform_rotation",
+];
 /// Argument names of the rates and accelerations, for messages.
-const RATE_NAMES: [&str; 4] = [
+const RATE_NAMES: [&str; 5] = [
     "rates['motor']",
     "rates['platform']",
     "rates['elbow']",
     "rates['tip_slope']",
+    "rates['platform_rotation']",
 ];
-const ACC_NAMES: [&str; 4] = [
+const ACC_NAMES: [&str; 5] = [
     "accelerations['motor']",
     "accelerations['platform']",
     "accelerations['elbow']",
     "accelerations['tip_slope']",
+    "accelerations['platform_rotation']",
 ];
 
 /// What each reading is, for the message when one the arrangement needs is missing.
-const READING_DOCS: [&str; 4] = [
+const READING_DOCS: [&str; 5] = [
     "motor angles q_a, rad",
     "platform-joint angles phi about each arm's y, rad",
     "elbow angles q_na, rad",
     "root-tangent-relative tip slopes theta, rad",
+    "the platform IMU's rotation vector rho (x, y, z), rad, world frame",
 ];
 
 fn parse_arrangement(name: &str) -> PyResult<Arrangement> {
@@ -87,6 +96,8 @@ fn needed(a: Arrangement) -> &'static [usize] {
         Arrangement::Elbow => &[0, 2],
         Arrangement::PlatformAndElbow => &[0, 1, 2],
         Arrangement::RootTangentSlope => &[0, 3],
+        Arrangement::PlatformJointAndImu => &[0, 1, 4],
+        Arrangement::Imu => &[0, 4],
     }
 }
 
@@ -115,19 +126,20 @@ pub struct PyLoopSensor {
 
 /// Array arguments per level (0 readings, 1 rates, 2 accelerations) and reading (as
 /// [`READINGS`]); `None` when not given (zeros).
-type Args<'py> = [[Option<F64Arg<'py>>; 4]; 3];
+type Args<'py> = [[Option<F64Arg<'py>>; 5]; 3];
 
 /// Their C-order data, `3` values per sample.
-type Data<'a> = [[Option<Cow<'a, [f64]>>; 4]; 3];
+type Data<'a> = [[Option<Cow<'a, [f64]>>; 5]; 3];
 
 /// One sample's readings of one level; absent readings are zeros.
-fn joint(data: &[Option<Cow<'_, [f64]>>; 4], i: usize) -> JointReadings {
+fn joint(data: &[Option<Cow<'_, [f64]>>; 5], i: usize) -> JointReadings {
     let get = |f: usize| data[f].as_ref().map_or([0.0; 3], |d| row3(d, i));
     JointReadings {
         motor: get(0),
         platform: get(1),
         elbow: get(2),
         tip_slope: get(3),
+        platform_rotation: get(4),
     }
 }
 
@@ -135,8 +147,8 @@ fn joint(data: &[Option<Cow<'_, [f64]>>; 4], i: usize) -> JointReadings {
 fn mapping<'py>(
     obj: Option<&Bound<'py, PyAny>>,
     arg: &str,
-    names: &'static [&'static str; 4],
-    out: &mut [Option<F64Arg<'py>>; 4],
+    names: &'static [&'static str; 5],
+    out: &mut [Option<F64Arg<'py>>; 5],
 ) -> PyResult<()> {
     let Some(obj) = obj else { return Ok(()) };
     let d = obj.cast::<PyDict>().map_err(|_| {
@@ -144,7 +156,7 @@ fn mapping<'py>(
             Kind::InvalidParameter,
             format!(
                 "argument '{arg}' must be a dict mapping reading names ('motor', 'platform', \
-                 'elbow', 'tip_slope') to arrays, got {}",
+                 'elbow', 'tip_slope', 'platform_rotation') to arrays, got {}",
                 obj.get_type()
                     .name()
                     .map(|n| n.to_string())
@@ -164,7 +176,7 @@ fn mapping<'py>(
                 Kind::InvalidParameter,
                 format!(
                     "argument '{arg}' has an unknown key {key:?} (expected 'motor', 'platform', \
-                     'elbow' or 'tip_slope')"
+                     'elbow', 'tip_slope' or 'platform_rotation')"
                 ),
             )
         })?;
@@ -381,6 +393,7 @@ impl PyLoopSensor {
         platform: Option<&Bound<'py, PyAny>>,
         elbow: Option<&Bound<'py, PyAny>>,
         tip_slope: Option<&Bound<'py, PyAny>>,
+        platform_rotation: Option<&Bound<'py, PyAny>>,
         rates: Option<&Bound<'py, PyAny>>,
         accelerations: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Args<'py>, Option<usize>)> {
@@ -392,7 +405,12 @@ impl PyLoopSensor {
             (true, _) => return Err(motor.shape_err("(n, 3)")),
         };
         args[0][0] = Some(motor);
-        for (f, obj) in [(1, platform), (2, elbow), (3, tip_slope)] {
+        for (f, obj) in [
+            (1, platform),
+            (2, elbow),
+            (3, tip_slope),
+            (4, platform_rotation),
+        ] {
             if let Some(o) = obj {
                 args[0][f] = Some(F64Arg::new(o, READINGS[f])?);
             }
@@ -622,7 +640,7 @@ impl PyLoopSensor {
     }
 
     /// One control cycle; see the stub.
-    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None))]
+    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, platform_rotation = None, rates = None, accelerations = None))]
     #[allow(clippy::too_many_arguments)]
     fn estimate<'py>(
         &self,
@@ -631,6 +649,7 @@ impl PyLoopSensor {
         platform: Option<&Bound<'py, PyAny>>,
         elbow: Option<&Bound<'py, PyAny>>,
         tip_slope: Option<&Bound<'py, PyAny>>,
+        platform_rotation: Option<&Bound<'py, PyAny>>,
         rates: Option<&Bound<'py, PyAny>>,
         accelerations: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
@@ -642,6 +661,7 @@ impl PyLoopSensor {
             platform,
             elbow,
             tip_slope,
+            platform_rotation,
             rates,
             accelerations,
         )?;
@@ -657,7 +677,7 @@ impl PyLoopSensor {
     }
 
     /// A whole run, state carried from sample to sample; see the stub.
-    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, rates = None, accelerations = None, on_failure = "raise"))]
+    #[pyo3(signature = (motor, platform = None, elbow = None, tip_slope = None, *, platform_rotation = None, rates = None, accelerations = None, on_failure = "raise"))]
     #[allow(clippy::too_many_arguments)]
     fn estimate_run<'py>(
         &self,
@@ -666,6 +686,7 @@ impl PyLoopSensor {
         platform: Option<&Bound<'py, PyAny>>,
         elbow: Option<&Bound<'py, PyAny>>,
         tip_slope: Option<&Bound<'py, PyAny>>,
+        platform_rotation: Option<&Bound<'py, PyAny>>,
         rates: Option<&Bound<'py, PyAny>>,
         accelerations: Option<&Bound<'py, PyAny>>,
         on_failure: &str,
@@ -679,6 +700,7 @@ impl PyLoopSensor {
             platform,
             elbow,
             tip_slope,
+            platform_rotation,
             rates,
             accelerations,
         )?;

@@ -76,7 +76,8 @@ impl Study for SensorGuideStudy {
 }
 
 /// What the arrangement needs mounted on the robot, in words, and how many encoders (`None`:
-/// not a real sensor).
+/// not a real sensor); whether it needs the platform IMU is
+/// [`Arrangement::measures_platform_rotation`].
 pub fn sensors_needed(a: Arrangement) -> (&'static str, Option<usize>) {
     match a {
         Arrangement::PlatformJoint => ("3 motor + 3 platform-joint encoders", Some(6)),
@@ -86,6 +87,28 @@ pub fn sensors_needed(a: Arrangement) -> (&'static str, Option<usize>) {
             "3 motor encoders + the root-tangent tip slope (idealised: no encoder reads it)",
             None,
         ),
+        Arrangement::PlatformJointAndImu => (
+            "3 motor + 3 platform-joint encoders + a platform IMU (3-axis gyro)",
+            Some(6),
+        ),
+        Arrangement::Imu => ("3 motor encoders + a platform IMU (3-axis gyro)", Some(3)),
+    }
+}
+
+/// The sensors counted for "fewest first": the encoders, and the IMU as one more.
+fn sensor_count(a: Arrangement) -> Option<usize> {
+    sensors_needed(a)
+        .1
+        .map(|n| n + usize::from(a.measures_platform_rotation()))
+}
+
+/// "6 encoders", or "3 encoders + IMU".
+fn count_words(a: Arrangement) -> String {
+    let n = sensors_needed(a).1.unwrap_or(0);
+    if a.measures_platform_rotation() {
+        format!("{n} encoders + IMU")
+    } else {
+        format!("{n} encoders")
     }
 }
 
@@ -102,8 +125,11 @@ fn row(e: &VariantErrors, inputs: &'static str, counts: Option<u64>, gravity: bo
         tcp_rel: e.tcp.map(|a| a.relative_error),
         sensors,
         encoders,
+        imu: e.variant.arrangement.measures_platform_rotation(),
         wall_time_per_cycle_s: e.wall_time_per_cycle_s,
         held_samples: e.quality.held_total(),
+        flagged_fraction: e.flagged_fraction,
+        unflagged_rel: e.unflagged,
     }
 }
 
@@ -210,7 +236,8 @@ fn misses(rs: &[&GuideRow], t: &PaperValues) -> String {
 }
 
 /// The recommendation: for exact readings and each real-time resolution, the real arrangements
-/// meeting the paper's link errors `t` on both runs (no held sample), fewest encoders first, then
+/// meeting the paper's link errors `t` on both runs (no held sample), fewest sensors first (the
+/// encoders, a platform IMU counting as one more), then
 /// the smallest worst deflection error; what each cheaper one misses; and when none meets them,
 /// whether the miss is the sensors' or the differentiator's (every arrangement within 10 % of
 /// the same error on the failing quantity: the differentiator's).
@@ -250,11 +277,11 @@ pub fn recommend(rows: &[GuideRow], t: &PaperValues) -> String {
                 .filter(|r| r.inputs == c && r.variant == label)
                 .collect()
         };
-        // (label, encoders, worst deflection of the two runs, both meet, rows)
+        // (label, sensors, worst deflection of the two runs, both meet, rows)
         let mut cands: Vec<(&str, usize, f64, bool, Vec<&GuideRow>)> = VARIANTS
             .iter()
             .filter_map(|v| {
-                let n = sensors_needed(v.arrangement).1?;
+                let n = sensor_count(v.arrangement)?;
                 let rs = of(v.label);
                 if rs.is_empty() {
                     return None;
@@ -279,11 +306,16 @@ pub fn recommend(rows: &[GuideRow], t: &PaperValues) -> String {
         if let Some(best) = cands.iter().find(|c| c.3) {
             let _ = write!(out, "{} ({}): {}.", best.0, sensors(best.0), runs(&best.4));
             for cheaper in cands.iter().filter(|x| x.1 <= best.1 && !x.3) {
+                let arrangement = VARIANTS
+                    .iter()
+                    .find(|v| v.label == cheaper.0)
+                    .expect("a candidate is a variant")
+                    .arrangement;
                 let _ = write!(
                     out,
-                    " {} ({} encoders) misses: {}.",
+                    " {} ({}) misses: {}.",
                     cheaper.0,
-                    cheaper.1,
+                    count_words(arrangement),
                     misses(&cheaper.4, t)
                 );
             }
@@ -362,7 +394,7 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
     );
     let _ = writeln!(
         out,
-        "  {:<4} {:<26} {:<7} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}  {:>8}  {:>5}  sensors",
+        "  {:<4} {:<26} {:<7} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}  {:>8}  {:>5}  {:>6}  {:<22}  sensors",
         "var",
         "inputs",
         "gravity",
@@ -373,12 +405,14 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
         "TCP y %",
         "TCP z %",
         "µs/cyc",
-        "held"
+        "held",
+        "flag %",
+        "unflagged d / v / a %"
     );
     for r in rows {
         let _ = writeln!(
             out,
-            "  {:<4} {:<26} {:<7} {:>8.2} {:>8.2} {:>8.2}   {:>8.4} {:>8.4} {:>8.4}  {:>8.1}  {:>5}  {}",
+            "  {:<4} {:<26} {:<7} {:>8.2} {:>8.2} {:>8.2}   {:>8.4} {:>8.4} {:>8.4}  {:>8.1}  {:>5}  {:>6.1}  {:<22}  {}",
             r.variant,
             r.inputs,
             if r.gravity { "on" } else { "off" },
@@ -390,6 +424,13 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
             100.0 * r.tcp_rel[2],
             1e6 * r.wall_time_per_cycle_s,
             r.held_samples,
+            100.0 * r.flagged_fraction,
+            format!(
+                "{:.2} / {:.2} / {:.2}",
+                100.0 * r.unflagged_rel[0],
+                100.0 * r.unflagged_rel[1],
+                100.0 * r.unflagged_rel[2]
+            ),
             r.sensors
         );
     }
@@ -433,8 +474,11 @@ mod tests {
             tcp_rel: [0.0; 3],
             sensors,
             encoders,
+            imu: a.measures_platform_rotation(),
             wall_time_per_cycle_s: 1e-5,
             held_samples: held,
+            flagged_fraction: 0.0,
+            unflagged_rel: e,
         }
     }
 

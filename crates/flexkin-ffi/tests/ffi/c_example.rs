@@ -41,6 +41,7 @@ fn readings(rec: &Record) -> Vec<[JointReadings; 3]> {
                     platform: f("platform_joint_y"),
                     elbow: f("elbow_q_na"),
                     tip_slope: f("tip_slope"),
+                    platform_rotation: [0.0; 3],
                 }
             })
         })

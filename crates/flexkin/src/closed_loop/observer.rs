@@ -93,16 +93,19 @@ impl<const K: usize> LoopObserver<K> {
     }
 }
 
-/// Variance (m²) of each mode amplitude the sensor solves when every reading it uses carries
-/// white quantisation noise of a `quantum` (rad) encoder, `q²/12 · Σ_j (∂a_ik/∂y_j)²`, at the
-/// pose of `reading`: the sensitivities `∂a/∂y_j` are the sensor's amplitude rates for a unit
+/// Variance (m²) of each mode amplitude the sensor solves when every encoder reading it uses
+/// carries white quantisation noise of a `quantum` (rad) encoder and, for the arrangements that
+/// read the platform IMU (D, E), each platform-rotation component white noise of variance
+/// `rotation_variance` (rad²): `Σ_j σ_j² (∂a_ik/∂y_j)²` with `σ_j² = q²/12` for an encoder, at the
+/// pose of `reading`. The sensitivities `∂a/∂y_j` are the sensor's amplitude rates for a unit
 /// rate of reading `j` alone (implicit-function theorem), on a fresh copy of `sensor` (left
 /// untouched). Errors: as [`LoopSensor::estimate`] at that pose; a non-positive or non-finite
-/// quantum ([`LoopError::InvalidParameter`]).
+/// quantum, a negative or non-finite rotation variance ([`LoopError::InvalidParameter`]).
 pub fn amplitude_variances<const K: usize>(
     sensor: &LoopSensor<K>,
     reading: &JointReadings,
     quantum: f64,
+    rotation_variance: f64,
 ) -> Result<[[f64; K]; 3], LoopError> {
     if !(quantum.is_finite() && quantum > 0.0) {
         return Err(LoopError::InvalidParameter {
@@ -110,16 +113,29 @@ pub fn amplitude_variances<const K: usize>(
             value: quantum,
         });
     }
+    if !(rotation_variance.is_finite() && rotation_variance >= 0.0) {
+        return Err(LoopError::InvalidParameter {
+            parameter: "rotation_variance",
+            value: rotation_variance,
+        });
+    }
+    let w = quantum * quantum / 12.0;
+    let imu = sensor.arrangement().measures_platform_rotation();
     let mut var = [[0.0; K]; 3];
     let zero = JointReadings::default();
-    for channel in 0..4 {
+    for channel in 0..5 {
+        if channel == 4 && !imu {
+            break;
+        }
+        let weight = if channel == 4 { rotation_variance } else { w };
         for link in 0..3 {
             let mut unit = JointReadings::default();
             let slot = match channel {
                 0 => &mut unit.motor,
                 1 => &mut unit.platform,
                 2 => &mut unit.elbow,
-                _ => &mut unit.tip_slope,
+                3 => &mut unit.tip_slope,
+                _ => &mut unit.platform_rotation,
             };
             slot[link] = 1.0;
             let mut s = *sensor;
@@ -127,14 +143,10 @@ pub fn amplitude_variances<const K: usize>(
             let e = s.estimate(reading, &unit, &zero)?;
             for (v, r) in var.iter_mut().zip(e.amplitude_rates.iter()) {
                 for (vk, rk) in v.iter_mut().zip(r.iter()) {
-                    *vk += rk * rk;
+                    *vk += weight * rk * rk;
                 }
             }
         }
-    }
-    let w = quantum * quantum / 12.0;
-    for v in var.iter_mut().flatten() {
-        *v *= w;
     }
     Ok(var)
 }

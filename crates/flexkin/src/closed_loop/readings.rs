@@ -21,16 +21,18 @@ pub enum Arrangement {
     /// (D) one platform encoder per link (`φ_i`, as A) and a platform IMU: the platform's
     /// rotation vector `ρ` from the IMU's attitude ([`JointReadings::platform_rotation`],
     /// [`crate::imu`]). One mode per link: 15 unknowns, least squares; two: 18 × 18. Bending
-    /// about the link's axis tilts the platform by `θ sin α` (module docs), so the two-mode
-    /// sensor loses its second mode's observability as `α → 0` on every arm and says so
-    /// through its condition estimate.
+    /// about link i's axis tilts the platform by `θ_i sin α_i` (module docs), so the two-mode
+    /// sensor cannot separate link i's modes as `α_i → 0` (the TCP in arm i's vertical plane)
+    /// and says so through its condition estimate.
     PlatformJointAndImu,
     /// (E) the motor encoders and the platform IMU only (no passive-joint encoder, as on an
     /// industrial Delta): `ρ` is the only reading of the links' bending, one mode per link. The
-    /// platform tilts by `θ_i sin α_i` per arm, so at `α = 0` on every arm (the home pose and
-    /// the vertical plane through each arm) bending does not tilt the platform at all: the loop
-    /// is singular there and the sensor refuses ([`super::LoopError::Singular`]) or flags
-    /// ([`super::SampleStatus::IllConditioned`]) instead of guessing.
+    /// platform tilts by `θ_i sin α_i` per arm, so at `α_i = 0` — the TCP in arm i's vertical
+    /// plane; on every arm at once on the robot's axis — link i's bending does not tilt the
+    /// platform: the loop is singular there and the sensor refuses
+    /// ([`super::LoopError::Singular`]) or flags ([`super::SampleStatus::IllConditioned`])
+    /// instead of guessing. Near those planes (every time the TCP crosses one) the errors of
+    /// `ρ` are amplified by `1/sin α_i`.
     Imu,
 }
 

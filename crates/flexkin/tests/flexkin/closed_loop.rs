@@ -14,8 +14,9 @@
 //!   the elbow frame's `x`, `θ sin α`, so the platform must: `ρ · x_F = θ sin α` per arm.
 //! * Arrangements agree: the readings C's solution implies (φ, q_na) fed to A, A′ and B give
 //!   back the same amplitudes and TCP; with its platform rotation (an ideal IMU), D and E too.
-//! * The IMU alone (E) sees bending only through the tilt `θ sin α`: singular at α = 0 on every
-//!   arm (the TCP on the robot's axis), its condition growing as `1/sin α` toward it.
+//! * The IMU alone (E) sees link i's bending only through the tilt `θ_i sin α_i`: singular at
+//!   `α_i = 0` (the TCP in arm i's vertical plane; every arm on the robot's axis), its condition
+//!   growing as `1/sin α` toward it.
 //! * What one encoder reads of two modes (A vs A′): the chord is fixed by the motors to first
 //!   order, the elbow encoder turns with the root tangent and the platform encoder with the tip
 //!   tangent. Relative to the chord, mode 1 turns the root by `πa₁/L` and the tip by `−πa₁/L`,
@@ -386,10 +387,11 @@ fn imu_arrangements_recover_the_state_whose_readings_they_get() {
 fn the_imu_alone_cannot_see_bending_that_does_not_tilt_the_platform() {
     // Theory (module docs, tilt at first order): arm i's bending turns the tip about the link's
     // axis, and only its component θ_i sin α_i along the elbow frame's x reaches the platform.
-    // With α = 0 on every arm — the TCP on the robot's axis, any equal motor angles — the IMU
-    // reads nothing of the bending: E's loop is singular there, and its condition grows as
-    // 1/sin α approaching it. D with one mode keeps the platform encoders and stays well
-    // conditioned; D with two modes loses its second mode the same way E does.
+    // With α_i = 0 — the TCP in arm i's vertical plane, e.g. q₂ = q₃ for arm 1; on every arm
+    // with the TCP on the robot's axis, any equal motor angles — the IMU reads nothing of link
+    // i's bending: E's loop is singular there, and its condition grows as 1/sin α approaching
+    // it. D with one mode keeps the platform encoders and stays well conditioned; D with two
+    // modes loses link i's second mode the same way (its first mode then only from φ).
     let zero = JointReadings::default();
     let cond = |arr: Arrangement, k2: bool, q: [f64; 3]| -> f64 {
         let r = JointReadings {
@@ -448,6 +450,21 @@ fn the_imu_alone_cannot_see_bending_that_does_not_tilt_the_platform() {
         );
     }
     assert!(cond(Arrangement::PlatformJointAndImu, false, [0.1; 3]) < 1e4);
+    // One arm's plane: q₂ = q₃ puts the TCP in arm 1's plane (α₁ = 0 by symmetry) while arms 2
+    // and 3 keep their tilt. Approaching it, E's condition still grows as 1/sin α₁.
+    let mut prev = None;
+    for s in [0.1, 0.01, 0.001] {
+        let q = [0.3, 0.1 - 0.1 * s, 0.1 + 0.1 * s];
+        let ke = cond(Arrangement::Imu, false, q);
+        eprintln!("arm 1's plane, s {s}: condition E {ke:.3e}");
+        if let Some(pe) = prev {
+            let r = ke / pe;
+            assert!((5.0..20.0).contains(&r), "E near arm 1's plane: ×{r}");
+        }
+        prev = Some(ke);
+    }
+    let k = cond(Arrangement::Imu, false, [0.3, 0.1, 0.1]);
+    assert!(k > limit, "E in arm 1's plane: condition {k:e}");
 }
 
 #[test]
