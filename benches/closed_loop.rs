@@ -14,6 +14,13 @@
 //! position level, then one `ModeObserver` per link and mode; the sensor guide's observer rows),
 //! and one row the bare `ModeObserver::update`.
 //!
+//! The platform-IMU arrangements (D1, D2, E1) run the dense solver only (the structured one
+//! assumes the platform's whole pose unknown); their readings add the platform rotation of C's
+//! solution with its central-difference rates. The trajectory crosses the arms' vertical planes,
+//! where E (and D2's second mode) cannot see the bending: those cycles fail or are flagged, and
+//! their cost is in the mean. One row is the IMU channel's own cost per cycle
+//! (`ImuChannel::read`: attitude update and the rotation vector's rates).
+//!
 //! Each variant runs twice in the same run: with the structured solver (the default,
 //! `LoopSolver::Structured`) and with the dense reference it replaced (`LoopSolver::Dense`).
 //! Instruction counts: see `main` (`FLEXKIN_CALLGRIND`).
@@ -33,6 +40,7 @@ use flexkin::closed_loop::{
 };
 use flexkin::delta::DeltaGeometry;
 use flexkin::encoder::ModeObserver;
+use flexkin::imu::{GyroAttitude, ImuChannel};
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::time::Duration;
@@ -74,7 +82,20 @@ fn trajectory() -> Vec<Cycle> {
             x.platform[i] = e.joints[i][3];
             x.elbow[i] = e.joints[i][0];
         }
+        x.platform_rotation = e.platform_rotation.into();
         out.push((x, v, a));
+    }
+    // The platform rotation's rates: central differences along the trajectory (1 ms).
+    for s in 1..n - 1 {
+        for j in 0..3 {
+            let (p, m, z) = (
+                out[s + 1].0.platform_rotation[j],
+                out[s - 1].0.platform_rotation[j],
+                out[s].0.platform_rotation[j],
+            );
+            out[s].1.platform_rotation[j] = (p - m) / 2e-3;
+            out[s].2.platform_rotation[j] = (p - 2.0 * z + m) / 1e-6;
+        }
     }
     out
 }
@@ -198,6 +219,40 @@ fn bench(c: &mut Criterion) {
         Arrangement::RootTangentSlope,
         &traj,
     );
+    run_one::<1>(
+        c,
+        "closed_loop/D1 platform encoder + IMU, 1 mode (least squares) [dense]",
+        Arrangement::PlatformJointAndImu,
+        LoopSolver::Dense,
+        &traj,
+    );
+    run_one::<2>(
+        c,
+        "closed_loop/D2 platform encoder + IMU, 2 modes [dense]",
+        Arrangement::PlatformJointAndImu,
+        LoopSolver::Dense,
+        &traj,
+    );
+    run_one::<1>(
+        c,
+        "closed_loop/E1 IMU only, 1 mode [dense]",
+        Arrangement::Imu,
+        LoopSolver::Dense,
+        &traj,
+    );
+    let mut imu = ImuChannel::new(GyroAttitude::new([0.0; 3], 1000.0).expect("attitude"));
+    let mut k = 0;
+    c.bench_function("closed_loop/one ImuChannel read (attitude + rates)", |b| {
+        b.iter(|| {
+            k = (k + 1) % traj.len();
+            if k == 0 {
+                // One trajectory period integrates back near the start: re-align there.
+                imu = ImuChannel::new(GyroAttitude::new([0.0; 3], 1000.0).expect("attitude"));
+            }
+            let r = traj[k].1.platform_rotation;
+            black_box(imu.read(black_box(r)))
+        })
+    });
     run_held::<1>(
         c,
         "closed_loop/A1 held, 1 % garbage samples",
@@ -255,7 +310,8 @@ criterion_group! {
     targets = bench
 }
 
-/// `FLEXKIN_CALLGRIND=<variant>[,dense]` (A1, B1, B2, C1; `dense` for the reference solver):
+/// `FLEXKIN_CALLGRIND=<variant>[,dense]` (A1, A'1, B1, B2, C1, D1, D2, E1; `dense` for the
+/// reference solver, which D and E always use):
 /// run that variant's 4000 cycles once inside [`counted`] and exit, for
 /// `valgrind --tool=callgrind --toggle-collect='*counted*'` (instructions per cycle = the
 /// collected count / 4000).
@@ -272,6 +328,9 @@ fn main() {
             "B1" => counted::<1>(Arrangement::PlatformAndElbow, solver, &traj),
             "B2" => counted::<2>(Arrangement::PlatformAndElbow, solver, &traj),
             "C1" => counted::<1>(Arrangement::RootTangentSlope, solver, &traj),
+            "D1" => counted::<1>(Arrangement::PlatformJointAndImu, solver, &traj),
+            "D2" => counted::<2>(Arrangement::PlatformJointAndImu, solver, &traj),
+            "E1" => counted::<1>(Arrangement::Imu, solver, &traj),
             other => panic!("FLEXKIN_CALLGRIND: unknown variant {other}"),
         };
         println!("{v}: {n} cycles");
@@ -285,7 +344,8 @@ fn main() {
 fn counted<const K: usize>(arr: Arrangement, solver: LoopSolver, traj: &[Cycle]) -> usize {
     let mut s = sensor::<K>(arr, solver);
     for (x, v, a) in traj {
-        black_box(s.estimate(black_box(x), black_box(v), black_box(a))).expect("cycle");
+        // D and E fail where the trajectory crosses an arm's plane; the count is the cost.
+        let _ = black_box(s.estimate(black_box(x), black_box(v), black_box(a)));
     }
     traj.len()
 }

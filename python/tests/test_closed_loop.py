@@ -276,8 +276,8 @@ def test_properties_and_aliases() -> None:
 
 
 def test_bad_construction() -> None:
-    with pytest.raises(flexkin.InvalidParameterError, match="'arrangement'.*got \"D\""):
-        flexkin.LoopSensor("D")
+    with pytest.raises(flexkin.InvalidParameterError, match="'arrangement'.*got \"F\""):
+        flexkin.LoopSensor("F")
     with pytest.raises(ValueError, match="cannot be determined: more unknowns"):
         flexkin.LoopSensor("A", modes=2)
     with pytest.raises(

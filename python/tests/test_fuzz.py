@@ -291,7 +291,7 @@ def test_modal_observer(
 
 @FUZZ
 @given(
-    st.sampled_from(["A", "B", "C", "D", "x"]),
+    st.sampled_from(["A", "B", "C", "D", "E", "x"]),
     integer(1, 2),
     st.one_of(st.none(), integer(1, 30)),
     st.one_of(st.none(), scalar(1e-14, 1e-3)),
@@ -309,7 +309,16 @@ def test_loop_sensor(
         return
     rates = None if scale is None else {"motor": [scale, -scale, scale]}
     for _ in range(2):  # a warm start after the first cycle
-        call(s.estimate, q, platform=r, elbow=r, tip_slope=r, rates=rates, accelerations=rates)
+        call(
+            s.estimate,
+            q,
+            platform=r,
+            elbow=r,
+            tip_slope=r,
+            platform_rotation=r,
+            rates=rates,
+            accelerations=rates,
+        )
     call(s.estimate_run, np.tile(q, (3, 1)) if isinstance(q, np.ndarray) else q, tip_slope=r)
 
 
