@@ -1035,7 +1035,9 @@ class LoopSensor:
             angle_tolerance: ... and every angle step at or below this, rad, > 0 (default 1e-10).
             condition_limit: ``status`` 2 (ill-conditioned) above this condition estimate, > 0
                 (default 1e3; on the paper run A reaches 2.9e3 near t = 4.09 s, B and C stay
-                below 60).
+                below 60; 1e2 for D and E, which see bending only through the platform's tilt
+                ``θ_i sin α_i`` and amplify the IMU's errors by the condition:
+                ``flexkin::closed_loop::IMU_CONDITION_LIMIT``).
             innovation_tolerance: readings refused as inconsistent above this innovation
                 (scaled max-norm), > 0, ``math.inf`` turns the check off (default 5e-3).
             jump_tolerance: solutions refused as a branch jump further than this from the

@@ -261,6 +261,21 @@ impl RunQuality {
         }
     }
 
+    /// Records a sample that failed before any had been solved (no estimate to hold): held.
+    pub fn record_unacquired(&mut self, t: f64, err: &LoopError) {
+        self.record_held(t, err);
+    }
+
+    fn record_held(&mut self, t: f64, err: &LoopError) {
+        match err {
+            LoopError::Inconsistent { .. } => self.held.inconsistent += 1,
+            LoopError::BranchJump { .. } => self.held.branch_jump += 1,
+            LoopError::NotConverged { .. } => self.held.not_converged += 1,
+            _ => self.held.other += 1,
+        }
+        self.flag(t);
+    }
+
     /// Records one sample's status (and quality when solved).
     pub fn record<const K: usize>(
         &mut self,
@@ -271,13 +286,7 @@ impl RunQuality {
     ) {
         match status {
             SampleStatus::Held(err) => {
-                match err {
-                    LoopError::Inconsistent { .. } => self.held.inconsistent += 1,
-                    LoopError::BranchJump { .. } => self.held.branch_jump += 1,
-                    LoopError::NotConverged { .. } => self.held.not_converged += 1,
-                    _ => self.held.other += 1,
-                }
-                self.flag(t);
+                self.record_held(t, err);
                 return;
             }
             SampleStatus::IllConditioned => {
@@ -497,16 +506,31 @@ fn run_cycles<const K: usize>(
     let mut conditions = Vec::with_capacity(n);
     // Per evaluated sample: whether the sensor vouches for it.
     let mut vouched = Vec::with_capacity(n);
+    // The first solved sample; the samples before it failed with nothing to hold (an
+    // arrangement that cannot see at the run's start, E and D2 on the robot's axis): a
+    // controller waits for acquisition, so they count as held and the errors start after them.
+    let mut acquired = None;
+    let mut unacquired = 0usize;
     for k in 0..n {
         // Never stop on a failed cycle: hold the last good estimate and count the sample.
-        let (e, status) = cycle(&inp.value[k], &inp.rate[k], &inp.acc[k]).map_err(|e| {
-            StudyError(format!(
-                "{} at sample {k} (no good estimate yet to hold): {e}",
-                variant.label
-            ))
-        })?;
-        quality.record(k as f64 / cfg.sample_rate, &e, &status, &mut conditions);
-        if k < skip {
+        let t = k as f64 / cfg.sample_rate;
+        let (e, status) = match cycle(&inp.value[k], &inp.rate[k], &inp.acc[k]) {
+            Ok(v) => v,
+            Err(err) if acquired.is_none() => {
+                quality.record_unacquired(t, &err);
+                unacquired += usize::from(k >= skip);
+                continue;
+            }
+            Err(err) => {
+                return Err(StudyError(format!(
+                    "{} at sample {k} (a cycle failed after acquisition without a hold): {err}",
+                    variant.label
+                )));
+            }
+        };
+        let first = *acquired.get_or_insert(k);
+        quality.record(t, &e, &status, &mut conditions);
+        if k < skip.max(first) {
             continue;
         }
         vouched.push(matches!(status, SampleStatus::Ok | SampleStatus::Unchecked));
@@ -535,6 +559,13 @@ fn run_cycles<const K: usize>(
     }
     let wall = started.elapsed().as_secs_f64() / n.max(1) as f64;
     quality.finish(conditions);
+    let Some(first) = acquired else {
+        return Err(StudyError(format!(
+            "{}: no sample of the run could be solved",
+            variant.label
+        )));
+    };
+    let skip = skip.max(first);
     let cut = |v: &[f64]| v[skip.min(v.len())..].to_vec();
     let links = (0..3)
         .map(|i| link_errors(&est[i], &truth.links[i].clone().map(|v| cut(&v))))
@@ -555,8 +586,8 @@ fn run_cycles<const K: usize>(
             }
         }
     }
-    let flagged_fraction =
-        vouched.iter().filter(|ok| !**ok).count() as f64 / vouched.len().max(1) as f64;
+    let flagged_fraction = (vouched.iter().filter(|ok| !**ok).count() + unacquired) as f64
+        / (vouched.len() + unacquired).max(1) as f64;
     let axis = |a: usize| {
         axis_error(&tcp[a], &cut(&truth.tcp[a]))
             .map_err(|e| StudyError(format!("TCP axis {a}: {e}")))
@@ -655,21 +686,33 @@ fn run_observed<const K: usize>(
 ) -> Result<(VariantErrors, ObserverDesign), StudyError> {
     let err = |e: LoopError| StudyError(format!("{} observer: {e}", variant.label));
     let sensor = sensor_for::<K>(cfg, variant)?;
-    let first = inp
+    // The measurement variances at the first pose the sensor can solve (an arrangement that
+    // cannot see at the run's start, E or D2 on the robot's axis, waits for acquisition).
+    let rv = rotation_variance(cfg.sample_rate);
+    let mut last = LoopError::InvalidParameter {
+        parameter: "readings (none given)",
+        value: 0.0,
+    };
+    let var = inp
         .value
-        .first()
-        .ok_or_else(|| StudyError("no samples".into()))?;
-    let var = amplitude_variances(&sensor, first, quantum, rotation_variance(cfg.sample_rate))
-        .map_err(err)?;
+        .iter()
+        .find_map(|r| {
+            amplitude_variances(&sensor, r, quantum, rv)
+                .map_err(|e| last = e)
+                .ok()
+        })
+        .ok_or_else(|| err(last))?;
     // The design uses the run's own measurements only: the sensor's amplitudes, and the
     // forcing noise whose innovations are most likely (never the truth).
     let mut s = sensor;
     let mut amps = Vec::with_capacity(inp.value.len());
     for k in 0..inp.value.len() {
-        let (e, _) = s
-            .estimate_or_hold(&inp.value[k], &inp.rate[k], &inp.acc[k])
-            .map_err(err)?;
-        amps.push(e.amplitudes);
+        match s.estimate_or_hold(&inp.value[k], &inp.rate[k], &inp.acc[k]) {
+            Ok((e, _)) => amps.push(e.amplitudes),
+            // Before acquisition: nothing to design on yet.
+            Err(_) if amps.is_empty() => {}
+            Err(e) => return Err(err(e)),
+        }
     }
     let skip = (OBSERVER_SETTLE_S * cfg.sample_rate).round() as usize;
     let modes: Vec<(f64, f64)> = (0..K).map(|k| pinned_pinned_mode(cfg, k)).collect();

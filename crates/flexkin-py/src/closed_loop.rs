@@ -482,7 +482,8 @@ impl PyLoopSensor {
     ) -> PyResult<Self> {
         let arr = parse_arrangement(&arrangement)?;
         let geometry = delta.map_or_else(DeltaGeometry::paper, |d| d.geometry());
-        let mut options = LoopOptions::default();
+        // The arrangement's defaults (D and E flag at a lower condition).
+        let mut options = LoopOptions::for_arrangement(arr);
         if let Some(m) = max_iterations {
             options.max_iterations =
                 usize::try_from(m).ok().filter(|&m| m >= 1).ok_or_else(|| {

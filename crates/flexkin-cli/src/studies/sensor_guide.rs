@@ -175,6 +175,25 @@ fn meets(r: &GuideRow, t: &PaperValues) -> bool {
         && r.held_samples == 0
 }
 
+/// A relative error in %, in words: one decimal, or "over 1000 %" (an estimate that lost the
+/// robot, not a percentage to read).
+fn pct(x: f64) -> String {
+    if x > 10.0 {
+        "over 1000 %".into()
+    } else {
+        format!("{:.1} %", 100.0 * x)
+    }
+}
+
+/// A table cell of a relative error in %: two decimals, scientific beyond 99 999 %.
+fn cell(x: f64) -> String {
+    if 100.0 * x >= 1e5 {
+        format!("{:.1e}", 100.0 * x)
+    } else {
+        format!("{:.2}", 100.0 * x)
+    }
+}
+
 fn triple(r: &GuideRow) -> String {
     format!(
         "{:.2} / {:.2} / {:.2} %",
@@ -222,14 +241,20 @@ fn misses(rs: &[&GuideRow], t: &PaperValues) -> String {
         ] {
             if !(got <= target) {
                 m.push(format!(
-                    "{name} {:.1} % > {:.0} % (gravity {g})",
-                    100.0 * got,
+                    "{name} {} > {:.0} % (gravity {g})",
+                    pct(got),
                     100.0 * target
                 ));
             }
         }
         if r.held_samples > 0 {
             m.push(format!("{} samples held (gravity {g})", r.held_samples));
+        }
+        if r.flagged_fraction > 0.01 {
+            m.push(format!(
+                "{:.0} % of the run held or flagged, where it cannot see (gravity {g})",
+                100.0 * r.flagged_fraction
+            ));
         }
     }
     m.join(", ")
@@ -412,13 +437,13 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
     for r in rows {
         let _ = writeln!(
             out,
-            "  {:<4} {:<26} {:<7} {:>8.2} {:>8.2} {:>8.2}   {:>8.4} {:>8.4} {:>8.4}  {:>8.1}  {:>5}  {:>6.1}  {:<22}  {}",
+            "  {:<4} {:<26} {:<7} {:>8} {:>8} {:>8}   {:>8.4} {:>8.4} {:>8.4}  {:>8.1}  {:>5}  {:>6.1}  {:<22}  {}",
             r.variant,
             r.inputs,
             if r.gravity { "on" } else { "off" },
-            100.0 * r.tip_deflection_rel,
-            100.0 * r.tip_deflection_rate_rel,
-            100.0 * r.tip_deflection_acc_rel,
+            cell(r.tip_deflection_rel),
+            cell(r.tip_deflection_rate_rel),
+            cell(r.tip_deflection_acc_rel),
             100.0 * r.tcp_rel[0],
             100.0 * r.tcp_rel[1],
             100.0 * r.tcp_rel[2],
@@ -426,10 +451,10 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
             r.held_samples,
             100.0 * r.flagged_fraction,
             format!(
-                "{:.2} / {:.2} / {:.2}",
-                100.0 * r.unflagged_rel[0],
-                100.0 * r.unflagged_rel[1],
-                100.0 * r.unflagged_rel[2]
+                "{} / {} / {}",
+                cell(r.unflagged_rel[0]),
+                cell(r.unflagged_rel[1]),
+                cell(r.unflagged_rel[2])
             ),
             r.sensors
         );

@@ -264,6 +264,21 @@ fn short_reproduce_writes_a_consistent_study() {
         rows.iter()
             .all(|r| (r["variant"] == "C1") == r["encoders"].is_null())
     );
+    // The platform-IMU variants say they need the IMU; E1 cannot see the bending where the TCP
+    // is in an arm's vertical plane (the run starts on the robot's axis) and flags those
+    // samples, B2 flags none.
+    for r in rows {
+        let v = r["variant"].as_str().unwrap();
+        assert_eq!(r["imu"] == true, ["D1", "D2", "E1"].contains(&v), "{r}");
+        let f = r["flagged_fraction"].as_f64().unwrap();
+        if v == "E1" {
+            assert!(f > 0.0, "{r}");
+        }
+        if v == "B2" {
+            assert_eq!(f, 0.0, "{r}");
+        }
+        assert_eq!(r["unflagged_rel"].as_array().unwrap().len(), 3);
+    }
     let rec = guide["recommendation"].as_str().unwrap();
     assert!(
         rec.contains("2^20-count") && rec.contains("2^16-count"),

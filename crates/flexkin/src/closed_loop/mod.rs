@@ -30,8 +30,10 @@
 //! | (A′) [`Arrangement::Elbow`] | `q_na` | `α, ψ, φ, a₁` | 1 | 18 × 18 |
 //! | (B) [`Arrangement::PlatformAndElbow`] | `φ`, `q_na` | `α, ψ, a₁(, a₂)` | 1 or 2 | 18 × 15 (least squares) or 18 × 18 |
 //! | (C) [`Arrangement::RootTangentSlope`] | `θ_tip` (the paper's idealised input) | `q_na, α, ψ, φ` | 1 | 18 × 18 |
+//! | (D) [`Arrangement::PlatformJointAndImu`] | `φ` and the platform rotation `ρ` (IMU) | `q_na, α, ψ, a₁(, a₂)` | 1 or 2 | 18 × 15 (least squares) or 18 × 18 |
+//! | (E) [`Arrangement::Imu`] | the platform rotation `ρ` (IMU) only | `q_na, α, ψ, φ, a₁` | 1 | 18 × 18 |
 //!
-//! plus the platform position `p` and rotation vector `ρ` (6). The motor angles `q_a` are known.
+//! plus the platform position `p` and rotation vector `ρ` (6; D and E: `p` only, 3). The motor angles `q_a` are known.
 //! Newton's method (Gauss–Newton for the least-squares case) solves it, warm-started from the
 //! previous cycle (the first cycle starts from the rigid pose); rates and accelerations follow
 //! from the implicit-function theorem, `J ż = −∂R/∂u · u̇` and
@@ -94,7 +96,10 @@ mod structured;
 pub use error::LoopError;
 pub use estimate::{LoopEstimate, LoopQuality, SampleStatus};
 pub use observer::{LoopObserver, amplitude_variances};
-pub use options::{COAST_SAMPLES, LoopOptions, LoopSolver, MAX_LOOP_ITERATIONS, RESIDUAL_FLOOR};
+pub use options::{
+    COAST_SAMPLES, IMU_CONDITION_LIMIT, LoopOptions, LoopSolver, MAX_LOOP_ITERATIONS,
+    RESIDUAL_FLOOR,
+};
 pub use readings::{Arrangement, Channel, JointReadings, Reading, UnknownArrangement};
 pub use shape::{LinkShape, LinkTip, QUADRATURE_POINTS};
 pub use state::LoopSensor;

@@ -61,6 +61,28 @@ pub enum LoopSolver {
     Dense,
 }
 
+/// The default [`LoopOptions::condition_limit`] of the platform-IMU arrangements D and E: they
+/// see link i's bending only through the platform's tilt `θ_i sin α_i`, and the condition
+/// estimate is how much the IMU's and the one-mode model's errors are amplified on the way to
+/// the deflections. On the paper run (exact readings, rapier reference) E's samples vouched for
+/// at the general limit 1e3 (88 %) still had 184 % rate error, at 1e2 (36 % vouched)
+/// 1.8 / 2.2 / 9.7 % deflection / rate / acceleration; two-mode D's 0.4 / 0.4 / 0.8 % (23 %
+/// vouched). The encoder arrangements' conditions stay below 110 (A reaches 2.9e3 only where
+/// its loop nearly loses its solution), one-mode D's below 40.
+pub const IMU_CONDITION_LIMIT: f64 = 1e2;
+
+impl LoopOptions {
+    /// The defaults for `arrangement`: [`LoopOptions::default`], with the condition limit
+    /// [`IMU_CONDITION_LIMIT`] for the platform-IMU arrangements (D, E).
+    pub fn for_arrangement(arrangement: super::Arrangement) -> Self {
+        let mut o = Self::default();
+        if arrangement.measures_platform_rotation() {
+            o.condition_limit = IMU_CONDITION_LIMIT;
+        }
+        o
+    }
+}
+
 impl Default for LoopOptions {
     fn default() -> Self {
         Self {

@@ -19,7 +19,7 @@ use crate::math::abs;
 
 impl<const K: usize> LoopSensor<K> {
     /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
-    /// `arrangement`. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
+    /// `arrangement`, with the options [`LoopOptions::for_arrangement`]. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
     /// modes (A, A′: `K` = 1; B: `K` ≤ 2; C: `K` = 1; D: `K` ≤ 2; E: `K` = 1),
     /// [`LoopError::InvalidParameter`] for a length mismatch or `K` > 2.
     pub fn new(
@@ -116,7 +116,7 @@ impl<const K: usize> LoopSensor<K> {
             geometry,
             shape,
             arrangement,
-            options: LoopOptions::default(),
+            options: LoopOptions::for_arrangement(arrangement),
             active,
             scale,
             act,
