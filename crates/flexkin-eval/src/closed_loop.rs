@@ -237,7 +237,8 @@ pub struct RunQuality {
 pub struct HeldCounts {
     /// Readings inconsistent with the prediction (innovation).
     pub inconsistent: usize,
-    /// Solution jumped away from the prediction.
+    /// Solution jumped away from the prediction, or onto a branch beyond the model's range
+    /// (`LoopError::OutOfRange`).
     pub branch_jump: usize,
     /// Newton did not converge (both phases).
     pub not_converged: usize,
@@ -269,7 +270,9 @@ impl RunQuality {
     fn record_held(&mut self, t: f64, err: &LoopError) {
         match err {
             LoopError::Inconsistent { .. } => self.held.inconsistent += 1,
-            LoopError::BranchJump { .. } => self.held.branch_jump += 1,
+            LoopError::BranchJump { .. } | LoopError::OutOfRange { .. } => {
+                self.held.branch_jump += 1
+            }
             LoopError::NotConverged { .. } => self.held.not_converged += 1,
             _ => self.held.other += 1,
         }

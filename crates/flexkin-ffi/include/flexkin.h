@@ -270,6 +270,12 @@ typedef struct FlexkinPaperOutput {
 #define FLEXKIN_STATUS_PANIC 10
 
 /*
+ The solution bends a link beyond the mode model's range: another branch of the loop
+ closure, not a bent link.
+ */
+#define FLEXKIN_STATUS_OUT_OF_RANGE 11
+
+/*
  Any other failure.
  */
 #define FLEXKIN_STATUS_OTHER 99

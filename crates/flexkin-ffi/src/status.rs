@@ -34,6 +34,9 @@ pub const FLEXKIN_STATUS_BRANCH_JUMP: FlexkinStatus = 8;
 pub const FLEXKIN_STATUS_UNDERDETERMINED: FlexkinStatus = 9;
 /// A panic inside the library was caught at the boundary (a bug: please report it).
 pub const FLEXKIN_STATUS_PANIC: FlexkinStatus = 10;
+/// The solution bends a link beyond the mode model's range: another branch of the loop
+/// closure, not a bent link.
+pub const FLEXKIN_STATUS_OUT_OF_RANGE: FlexkinStatus = 11;
 /// Any other failure.
 pub const FLEXKIN_STATUS_OTHER: FlexkinStatus = 99;
 
@@ -57,6 +60,7 @@ pub(crate) fn loop_code(e: &LoopError) -> FlexkinStatus {
         LoopError::Inconsistent { .. } => FLEXKIN_STATUS_INCONSISTENT,
         LoopError::BranchJump { .. } => FLEXKIN_STATUS_BRANCH_JUMP,
         LoopError::Singular => FLEXKIN_STATUS_SINGULAR,
+        LoopError::OutOfRange { .. } => FLEXKIN_STATUS_OUT_OF_RANGE,
         LoopError::Kinematics(d) => delta_code(d),
         #[allow(unreachable_patterns)]
         _ => FLEXKIN_STATUS_OTHER,
@@ -148,6 +152,7 @@ pub extern "C" fn flexkin_status_message(status: FlexkinStatus) -> *const c_char
         FLEXKIN_STATUS_BRANCH_JUMP => b"the solution jumped to another branch\0",
         FLEXKIN_STATUS_UNDERDETERMINED => b"the arrangement cannot determine this many modes\0",
         FLEXKIN_STATUS_PANIC => b"internal error (panic caught at the boundary)\0",
+        FLEXKIN_STATUS_OUT_OF_RANGE => b"the solution bends a link beyond the model's range\0",
         FLEXKIN_STATUS_OTHER => b"other error\0",
         _ => b"unknown status\0",
     };

@@ -34,7 +34,8 @@ fn loop_kind(e: &LoopError) -> Kind {
         LoopError::NonFinite { .. } => Kind::NonFinite,
         LoopError::NotConverged { .. }
         | LoopError::Inconsistent { .. }
-        | LoopError::BranchJump { .. } => Kind::Convergence,
+        | LoopError::BranchJump { .. }
+        | LoopError::OutOfRange { .. } => Kind::Convergence,
         LoopError::Singular => Kind::Singular,
         LoopError::Kinematics(d) => delta_kind(d),
         _ => Kind::Convergence,

@@ -116,7 +116,8 @@ impl<const K: usize> LoopSensor<K> {
     }
 
     /// The estimate of a solved cycle from the state `z` and its rates and accelerations
-    /// (every slot, unscaled). Errors: [`LoopError::NonFinite`] on overflow.
+    /// (every slot, unscaled). Errors: [`LoopError::NonFinite`] on overflow,
+    /// [`LoopError::OutOfRange`] beyond the deflection limit.
     pub(super) fn assemble(
         &self,
         z: &Slots,
@@ -164,6 +165,17 @@ impl<const K: usize> LoopSensor<K> {
             est.amplitudes[i] = a;
             for m in 0..4 {
                 est.joints[i][m] = z[leg_slot(i, m)];
+            }
+        }
+        let limit = self.options.deflection_limit * self.shape.length;
+        for (link, &deflection) in est.deflection.iter().enumerate() {
+            // NaN falls through to the finiteness check below.
+            if abs(deflection) > limit {
+                return Err(LoopError::OutOfRange {
+                    link,
+                    deflection,
+                    limit,
+                });
             }
         }
         // The tip kinematics multiply rates and accelerations: inputs near the f64 range (e.g.

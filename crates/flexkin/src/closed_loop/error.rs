@@ -66,6 +66,18 @@ pub enum LoopError {
     /// The linearised loop closure is singular (a kinematic singularity, or a sensor set that
     /// does not observe a mode here).
     Singular,
+    /// The solution bends a link beyond the linear mode model's range
+    /// ([`LoopOptions::deflection_limit`](crate::closed_loop::LoopOptions::deflection_limit) ×
+    /// the link length): another solution of the loop equations, reached near a pose where the
+    /// readings do not observe the bending, not a bent link. The solution is not passed on.
+    OutOfRange {
+        /// The link (0, 1, 2).
+        link: usize,
+        /// Its solved tip deflection, m.
+        deflection: f64,
+        /// The largest accepted, m.
+        limit: f64,
+    },
     /// The rigid start pose could not be computed.
     Kinematics(DeltaError),
 }
@@ -109,6 +121,16 @@ impl fmt::Display for LoopError {
                  the prediction)"
             ),
             Self::Singular => write!(f, "the linearised loop closure is singular here"),
+            Self::OutOfRange {
+                link,
+                deflection,
+                limit,
+            } => write!(
+                f,
+                "the solution bends link {} by {deflection:e} m, beyond the mode model's range \
+                 ({limit:e} m): another solution branch of the loop closure",
+                link + 1
+            ),
             Self::Kinematics(e) => write!(f, "rigid start pose: {e}"),
         }
     }

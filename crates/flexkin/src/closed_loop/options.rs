@@ -41,6 +41,15 @@ pub struct LoopOptions {
     /// Distance of the solution from the prediction above which it is refused as a branch jump
     /// ([`LoopError::BranchJump`](crate::closed_loop::LoopError::BranchJump)), scaled max-norm; `f64::INFINITY` turns the check off.
     pub jump_tolerance: f64,
+    /// Largest tip deflection accepted, as a fraction of the link length: a solution bending a
+    /// link further is refused ([`LoopError::OutOfRange`](crate::closed_loop::LoopError::OutOfRange)). The pinned-pinned modes are a
+    /// small-deflection model (at 0.1 L the foreshortening it neglects in the shape is already
+    /// a few % of the deflection), and the loop equations have other solutions far from the
+    /// robot's — the platform-IMU arrangements reach them where they cannot see the bending
+    /// (on the paper run, two-mode D once settled on one with 0.12 m tip deflections, status
+    /// ok, condition 96). Default 0.1 (40 mm on the paper's 0.4 m link, whose peak is 10.4 mm);
+    /// `f64::INFINITY` turns the check off.
+    pub deflection_limit: f64,
     /// How each cycle solves the loop closure (both reach the same solution to within the
     /// tolerances above).
     pub solver: LoopSolver,
@@ -92,6 +101,7 @@ impl Default for LoopOptions {
             condition_limit: 1e3,
             innovation_tolerance: 5e-3,
             jump_tolerance: 5e-3,
+            deflection_limit: 0.1,
             solver: LoopSolver::Structured,
         }
     }

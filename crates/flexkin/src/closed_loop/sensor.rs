@@ -138,8 +138,8 @@ impl<const K: usize> LoopSensor<K> {
     }
 
     /// Replaces the Newton options. Errors: a tolerance or the condition limit not a positive
-    /// finite number, an innovation or jump tolerance not positive (infinity allowed: check
-    /// off), or `max_iterations` outside `1..=`[`MAX_LOOP_ITERATIONS`].
+    /// finite number, an innovation or jump tolerance or the deflection limit not positive
+    /// (infinity allowed: check off), or `max_iterations` outside `1..=`[`MAX_LOOP_ITERATIONS`].
     pub fn with_options(mut self, options: LoopOptions) -> Result<Self, LoopError> {
         for (parameter, value) in [
             ("position_tolerance", options.position_tolerance),
@@ -153,6 +153,7 @@ impl<const K: usize> LoopSensor<K> {
         for (parameter, value) in [
             ("innovation_tolerance", options.innovation_tolerance),
             ("jump_tolerance", options.jump_tolerance),
+            ("deflection_limit", options.deflection_limit),
         ] {
             if !(value > 0.0) {
                 return Err(LoopError::InvalidParameter { parameter, value });
@@ -292,7 +293,8 @@ impl<const K: usize> LoopSensor<K> {
     ///
     /// Errors: [`LoopError::NonFinite`] for a used input that is NaN/inf,
     /// [`LoopError::Inconsistent`], [`LoopError::NotConverged`], [`LoopError::BranchJump`],
-    /// [`LoopError::Singular`], [`LoopError::Kinematics`] (rigid start out of the workspace).
+    /// [`LoopError::OutOfRange`], [`LoopError::Singular`], [`LoopError::Kinematics`] (rigid
+    /// start out of the workspace).
     pub fn estimate(
         &mut self,
         reading: &JointReadings,

@@ -255,6 +255,62 @@ fn a_solution_far_from_the_prediction_is_refused_as_a_branch_jump() {
     assert_eq!(statuses[4 + COAST_SAMPLES], SampleStatus::Unchecked);
 }
 
+#[test]
+fn a_solution_bending_a_link_beyond_the_model_is_refused_and_the_state_kept() {
+    // A tip slope θ of the pinned-pinned mode 1 bends the link by δ = θ L / 2 (ratio L/2): at
+    // θ = 0.03 rad and L = 0.4 m, 6 mm = 0.015 L. With the limit at 0.01 L the solution is
+    // refused as out of the model's range, naming the link; the state stays the last good one,
+    // so a reading within range then gives what a fresh sensor gives.
+    let l = DeltaGeometry::paper().lower_arm();
+    let q = [0.3, -0.15, 0.42];
+    let zero = JointReadings::default();
+    let at = |theta: [f64; 3]| JointReadings {
+        motor: q,
+        tip_slope: theta,
+        ..Default::default()
+    };
+    let mut opts = LoopOptions::default();
+    opts.deflection_limit = 0.01;
+    let mut s = sensor::<1>(Arrangement::RootTangentSlope)
+        .with_options(opts)
+        .unwrap();
+    let small = at([0.005, -0.004, 0.003]);
+    s.estimate(&small, &zero, &zero).unwrap();
+    match s.estimate(&at([0.005, 0.03, 0.003]), &zero, &zero) {
+        Err(LoopError::OutOfRange {
+            link: 1,
+            deflection,
+            limit,
+        }) => {
+            assert!((deflection - 0.03 * l / 2.0).abs() < 1e-4, "{deflection}");
+            assert!((limit - 0.01 * l).abs() < 1e-15);
+        }
+        other => panic!("{other:?}"),
+    }
+    let kept = s.estimate(&small, &zero, &zero).unwrap();
+    let fresh = sensor::<1>(Arrangement::RootTangentSlope)
+        .estimate(&small, &zero, &zero)
+        .unwrap();
+    assert!(max_err(&kept.deflection, &fresh.deflection) < 1e-12);
+    // The default limit, 0.1 L, lets the same reading through.
+    assert!(
+        sensor::<1>(Arrangement::RootTangentSlope)
+            .estimate(&at([0.005, 0.03, 0.003]), &zero, &zero)
+            .is_ok()
+    );
+    for bad in [0.0, -1.0, f64::NAN] {
+        let mut o = LoopOptions::default();
+        o.deflection_limit = bad;
+        assert!(matches!(
+            sensor::<1>(Arrangement::RootTangentSlope).with_options(o),
+            Err(LoopError::InvalidParameter {
+                parameter: "deflection_limit",
+                ..
+            })
+        ));
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Encoder faults injected into a run.
 
