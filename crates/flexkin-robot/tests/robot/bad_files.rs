@@ -168,7 +168,7 @@ fn non_physical_value() {
     );
     let bad = PAPER.replace(
         "arrangement = \"platform-and-elbow\"",
-        "arrangement = \"D\"",
+        "arrangement = \"F\"",
     );
     let e = error(&bad);
     assert_error(
@@ -176,7 +176,20 @@ fn non_physical_value() {
         ErrorKind::Invalid,
         "sensor.arrangement",
         pos_of(&bad, "[sensor]", "arrangement"),
-        "unknown arrangement \"D\"",
+        "unknown arrangement \"F\"",
+    );
+    // A platform-IMU arrangement is known but not describable in a robot file yet.
+    let bad = PAPER.replace(
+        "arrangement = \"platform-and-elbow\"",
+        "arrangement = \"E\"",
+    );
+    let e = error(&bad);
+    assert_error(
+        &e,
+        ErrorKind::Invalid,
+        "sensor.arrangement",
+        pos_of(&bad, "[sensor]", "arrangement"),
+        "reads a platform IMU, which robot files do not describe yet",
     );
 }
 

@@ -709,7 +709,12 @@ mod properties {
                     Err(LoopError::NotConverged { iterations, step }) => {
                         prop_assert!(iterations <= 24 && !step.is_nan());
                     }
-                    Err(LoopError::Singular | LoopError::Kinematics(_)) => {}
+                    // A wildly bent solution beyond the mode model's range: refused, typed.
+                    Err(
+                        LoopError::Singular
+                        | LoopError::Kinematics(_)
+                        | LoopError::OutOfRange { .. },
+                    ) => {}
                     Err(e) => prop_assert!(false, "unexpected {e}"),
                 }
                 // A refused cycle keeps the state: the consistent reading gives the same answer
