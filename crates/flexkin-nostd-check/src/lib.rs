@@ -358,9 +358,36 @@ pub struct ImuLoopState {
     imu: ImuChannel,
 }
 
-/// Initialises `state` for the paper's Delta: arrangement D when `platform_encoders` is
-/// non-zero, else E; `bias[3]` the gyro bias calibrated at rest (rad/s). Returns 0, or −1 on a
-/// null pointer or bad model.
+/// Arrangement D with two modes per link and the platform IMU.
+#[repr(C)]
+pub struct ImuLoop2State {
+    sensor: LoopSensor<2>,
+    imu: ImuChannel,
+}
+
+/// The paper's Delta with `K` modes and arrangement `a`, and an IMU channel at 1 kHz from the
+/// rigid start with the gyro bias `bias[3]` (rad/s, calibrated at rest) removed.
+///
+/// # Safety
+/// `bias` null or 3 readable `f64`.
+unsafe fn imu_loop<const K: usize>(
+    a: Arrangement,
+    bias: *const f64,
+) -> Option<(LoopSensor<K>, ImuChannel)> {
+    if bias.is_null() {
+        return None;
+    }
+    let sensor = paper_sensor::<K>(a)?;
+    let mut att = GyroAttitude::new([0.0; 3], 1000.0).ok()?;
+    // SAFETY: caller guarantees 3 readable values.
+    let b = unsafe { [*bias, *bias.add(1), *bias.add(2)] };
+    att.calibrate_at_rest(&[b]).ok()?;
+    Some((sensor, ImuChannel::new(att)))
+}
+
+/// Initialises `state` for the paper's Delta: arrangement D (one mode, least squares) when
+/// `platform_encoders` is non-zero, else E; `bias[3]` the gyro bias calibrated at rest
+/// (rad/s). Returns 0, or −1 on a null pointer or bad model.
 ///
 /// # Safety
 /// `state` must point to writable memory for an `ImuLoopState`; `bias` to 3 readable `f64`.
@@ -375,26 +402,35 @@ pub unsafe extern "C" fn flexkin_imu_loop_init(
     } else {
         Arrangement::Imu
     };
-    let (Some(sensor), Ok(mut att)) = (paper_sensor::<1>(a), GyroAttitude::new([0.0; 3], 1000.0))
-    else {
-        return -1;
-    };
-    if state.is_null() || bias.is_null() {
-        return -1;
+    // SAFETY: forwarded from the caller.
+    match (state.is_null(), unsafe { imu_loop::<1>(a, bias) }) {
+        (false, Some((sensor, imu))) => {
+            // SAFETY: caller guarantees writable memory.
+            unsafe { state.write(ImuLoopState { sensor, imu }) };
+            0
+        }
+        _ => -1,
     }
-    // SAFETY: caller guarantees 3 readable values.
-    let b = unsafe { [*bias, *bias.add(1), *bias.add(2)] };
-    if att.calibrate_at_rest(&[b]).is_err() {
-        return -1;
+}
+
+/// Initialises `state` for the paper's Delta, arrangement D with two modes per link; `bias` as
+/// [`flexkin_imu_loop_init`]. Returns 0, or −1 on a null pointer or bad model.
+///
+/// # Safety
+/// `state` must point to writable memory for an `ImuLoop2State`; `bias` to 3 readable `f64`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_imu_loop2_init(state: *mut ImuLoop2State, bias: *const f64) -> i32 {
+    // SAFETY: forwarded from the caller.
+    match (state.is_null(), unsafe {
+        imu_loop::<2>(Arrangement::PlatformJointAndImu, bias)
+    }) {
+        (false, Some((sensor, imu))) => {
+            // SAFETY: caller guarantees writable memory.
+            unsafe { state.write(ImuLoop2State { sensor, imu }) };
+            0
+        }
+        _ => -1,
     }
-    // SAFETY: caller guarantees writable memory.
-    unsafe {
-        state.write(ImuLoopState {
-            sensor,
-            imu: ImuChannel::new(att),
-        })
-    };
-    0
 }
 
 /// One D or E cycle: `x[9]`, `v[9]`, `a[9]` as [`flexkin_loop_step`] (the elbow values are not
@@ -417,21 +453,61 @@ pub unsafe extern "C" fn flexkin_imu_loop_step(
     let Some(s) = (unsafe { state.as_mut() }) else {
         return -1;
     };
+    // SAFETY: forwarded from the caller.
+    unsafe { imu_step(&mut s.sensor, &mut s.imu, x, v, a, gyro, out) }
+}
+
+/// One two-mode D cycle, the layout of [`flexkin_imu_loop_step`].
+///
+/// # Safety
+/// `state` initialised by [`flexkin_imu_loop2_init`]; the pointers as
+/// [`flexkin_imu_loop_step`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_imu_loop2_step(
+    state: *mut ImuLoop2State,
+    x: *const f64,
+    v: *const f64,
+    a: *const f64,
+    gyro: *const f64,
+    out: *mut f64,
+) -> i32 {
+    // SAFETY: caller guarantees an initialised state.
+    let Some(s) = (unsafe { state.as_mut() }) else {
+        return -1;
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { imu_step(&mut s.sensor, &mut s.imu, x, v, a, gyro, out) }
+}
+
+/// The IMU cycle both IMU states run: the gyro sample into the attitude and its rates, then the
+/// loop.
+///
+/// # Safety
+/// `x`, `v`, `a` 9 readable `f64`, `gyro` 3 (or null: −1); `out` 9 writable.
+unsafe fn imu_step<const K: usize>(
+    sensor: &mut LoopSensor<K>,
+    imu: &mut ImuChannel,
+    x: *const f64,
+    v: *const f64,
+    a: *const f64,
+    gyro: *const f64,
+    out: *mut f64,
+) -> i32 {
     if [x, v, a, gyro].iter().any(|p| p.is_null()) || out.is_null() {
         return -1;
     }
     // SAFETY: forwarded from the caller.
     let w = unsafe { [*gyro, *gyro.add(1), *gyro.add(2)] };
-    let Ok(imu) = s.imu.read(w) else {
+    let Ok(sample) = imu.read(w) else {
         return -1;
     };
     // SAFETY: forwarded from the caller.
     let (mut xr, mut vr, mut ar) = unsafe { (read9(x), read9(v), read9(a)) };
-    xr.platform_rotation = imu.rotation;
-    vr.platform_rotation = imu.rotation_rate;
-    ar.platform_rotation = imu.rotation_acc;
+    xr.platform_rotation = sample.rotation;
+    vr.platform_rotation = sample.rotation_rate;
+    ar.platform_rotation = sample.rotation_acc;
     // SAFETY: forwarded from the caller.
-    unsafe { solve_into(&mut s.sensor, &xr, &vr, &ar, out) }
+    unsafe { solve_into(sensor, &xr, &vr, &ar, out) }
 }
 
 /// Motor, platform-joint and elbow values (3 each) from `p`.

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use super::error::{ImuError, finite};
-use crate::math::{sin_cos, sqrt};
+use crate::math::{left_jacobian, sin_cos, sqrt};
 
 /// `c(θ) = 1/θ² − (1 + cos θ)/(2θ sin θ)` of `J_r⁻¹` and its derivative `c′(θ)/θ` (series
 /// below `θ² = 1e-6`, where the closed form cancels).
@@ -68,17 +68,8 @@ pub fn rotation_vector_rates(
 /// world frame) changing at `ρ̇` (rad/s): the inverse of [`rotation_vector_rates`]'s rate,
 /// `J_r = I − (1 − cos θ)/θ² [ρ]× + (θ − sin θ)/θ³ [ρ]×²`.
 pub fn body_rate(rho: [f64; 3], rho_rate: [f64; 3]) -> [f64; 3] {
-    let (r, rd) = (Vector3::from(rho), Vector3::from(rho_rate));
-    let t2 = r.norm_squared();
-    let (a, b) = if t2 < 1e-8 {
-        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
-    } else {
-        let t = sqrt(t2);
-        let (s, co) = sin_cos(t);
-        ((1.0 - co) / t2, (t - s) / (t2 * t))
-    };
-    let c = r.cross(&rd);
-    (rd - c * a + r.cross(&c) * b).into()
+    // J_r(ρ) = J_l(−ρ).
+    (left_jacobian(&-Vector3::from(rho)) * Vector3::from(rho_rate)).into()
 }
 
 #[cfg(test)]
