@@ -656,9 +656,11 @@ pub fn pinned_pinned_mode(cfg: &DeltaConfig, k: usize) -> (f64, f64) {
 }
 
 /// Negative log-likelihood of the innovations of observers with forcing noise `q` on the
-/// amplitudes `amps[sample][link][mode]`, mode `m`, summed over links, from sample `skip` on.
+/// amplitudes `amps[sample][link][mode]`, mode `m`, summed over links, from sample `skip` on;
+/// a held sample (`None`) is coasted over, as [`LoopObserver`] does (its reset after
+/// [`flexkin::closed_loop::COAST_SAMPLES`] left out: the design only ranks the noise levels).
 fn innovation_nll<const K: usize>(
-    amps: &[[[f64; K]; 3]],
+    amps: &[Option<[[f64; K]; 3]>],
     m: usize,
     (omega, zeta): (f64, f64),
     var: &[[f64; K]; 3],
@@ -671,6 +673,10 @@ fn innovation_nll<const K: usize>(
         let mut o = ModeObserver::new(omega, zeta, sample_rate, var[i][m], q).ok()?;
         let s = o.innovation_variance();
         for (k, a) in amps.iter().enumerate() {
+            let Some(a) = a else {
+                o.predict();
+                continue;
+            };
             let nu = o.update(a[i][m]).ok()?.innovation;
             if k >= skip {
                 nll += 0.5 * (nu * nu / s + s.ln());
@@ -711,7 +717,10 @@ fn run_observed<const K: usize>(
     let mut amps = Vec::with_capacity(inp.value.len());
     for k in 0..inp.value.len() {
         match s.estimate_or_hold(&inp.value[k], &inp.rate[k], &inp.acc[k]) {
-            Ok((e, _)) => amps.push(e.amplitudes),
+            // A held sample's amplitudes are stale: coasted over, as `LoopObserver` does.
+            Ok((e, status)) => {
+                amps.push((!matches!(status, SampleStatus::Held(_))).then_some(e.amplitudes))
+            }
             // Before acquisition: nothing to design on yet.
             Err(_) if amps.is_empty() => {}
             Err(e) => return Err(err(e)),

@@ -4,7 +4,7 @@
 
 use crate::encoder::{ModeEstimate, ModeObserver};
 
-use super::{JointReadings, LoopError, LoopEstimate, LoopSensor, SampleStatus};
+use super::{COAST_SAMPLES, JointReadings, LoopError, LoopEstimate, LoopSensor, SampleStatus};
 
 /// [`LoopSensor`] at position level plus one [`ModeObserver`] per link and mode (`no_std`, no
 /// allocation).
@@ -26,6 +26,8 @@ pub struct LoopObserver<const K: usize> {
     sensor: LoopSensor<K>,
     modes: [[ModeObserver; K]; 3],
     last: [[Option<ModeEstimate>; K]; 3],
+    /// Held cycles in a row.
+    held: usize,
 }
 
 impl<const K: usize> LoopObserver<K> {
@@ -35,6 +37,7 @@ impl<const K: usize> LoopObserver<K> {
             sensor,
             modes,
             last: [[None; K]; 3],
+            held: 0,
         }
     }
 
@@ -52,12 +55,17 @@ impl<const K: usize> LoopObserver<K> {
             }
         }
         self.last = [[None; K]; 3];
+        self.held = 0;
     }
 
     /// One cycle: [`LoopSensor::estimate_or_hold`] on the readings (and the reading rates and
     /// accelerations given, used for the TCP rates only), then every mode observer corrected
-    /// with its amplitude. A held cycle does not update the observers: it returns the held
-    /// estimate with the observers' last rates. Errors: as [`LoopSensor::estimate_or_hold`].
+    /// with its amplitude (an ill-conditioned cycle's too: flagged, still the sensor's best).
+    /// On a held cycle the amplitudes are stale: the observers coast on their model
+    /// ([`ModeObserver::predict`]) for up to [`COAST_SAMPLES`] held cycles in a row, as the
+    /// sensor's own prediction does, and beyond that restart from the next solved cycle (a
+    /// steady-state gain cannot pull back a long extrapolation of the force it estimates).
+    /// Errors: as [`LoopSensor::estimate_or_hold`].
     pub fn estimate_or_hold(
         &mut self,
         reading: &JointReadings,
@@ -65,11 +73,19 @@ impl<const K: usize> LoopObserver<K> {
         acc: &JointReadings,
     ) -> Result<(LoopEstimate<K>, SampleStatus), LoopError> {
         let (mut e, status) = self.sensor.estimate_or_hold(reading, rate, acc)?;
+        let held = matches!(status, SampleStatus::Held(_));
+        self.held = if held { self.held + 1 } else { 0 };
         for i in 0..3 {
             for k in 0..K {
-                if !matches!(status, SampleStatus::Held(_)) {
+                if !held {
                     // The sensor's amplitudes are finite (it refuses otherwise).
                     self.last[i][k] = self.modes[i][k].update(e.amplitudes[i][k]).ok();
+                } else if self.held <= COAST_SAMPLES {
+                    if let Some(m) = self.modes[i][k].predict() {
+                        self.last[i][k] = Some(m);
+                    }
+                } else {
+                    self.modes[i][k].reset();
                 }
                 if let Some(m) = self.last[i][k] {
                     e.amplitude_rates[i][k] = m.rate;

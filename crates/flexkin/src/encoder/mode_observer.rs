@@ -159,6 +159,32 @@ impl ModeObserver {
         self.x = [0.0; N];
     }
 
+    /// Advances one sample with no measurement (the model's prediction, `x ← Φ x`) and returns
+    /// the estimate there, innovation 0: for a sample whose measurement is not to be trusted
+    /// (the closed-loop sensor flagged or refused it). `None` before the first measurement.
+    pub fn predict(&mut self) -> Option<ModeEstimate> {
+        if !self.started {
+            return None;
+        }
+        let mut xp = [0.0; N];
+        for (v, row) in xp.iter_mut().zip(self.phi.iter()) {
+            *v = row.iter().zip(self.x.iter()).map(|(p, x)| p * x).sum();
+        }
+        self.x = xp;
+        Some(self.estimate(0.0))
+    }
+
+    fn estimate(&self, innovation: f64) -> ModeEstimate {
+        let x = &self.x;
+        ModeEstimate {
+            value: x[0],
+            rate: x[1],
+            acceleration: self.acc[0] * x[0] + self.acc[1] * x[1] + x[2],
+            force: x[2],
+            innovation,
+        }
+    }
+
     /// Corrects with the newest measurement `y` (m) and returns the estimate at that sample.
     /// The first measurement sets `a = y`, the rest of the state zero (a start-up transient
     /// follows). A non-finite measurement is refused ([`EncoderError::NonFiniteAngle`]) and the
@@ -182,14 +208,7 @@ impl ModeObserver {
             self.started = true;
             0.0
         };
-        let x = &self.x;
-        Ok(ModeEstimate {
-            value: x[0],
-            rate: x[1],
-            acceleration: self.acc[0] * x[0] + self.acc[1] * x[1] + x[2],
-            force: x[2],
-            innovation,
-        })
+        Ok(self.estimate(innovation))
     }
 }
 

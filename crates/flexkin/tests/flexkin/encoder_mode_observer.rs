@@ -106,6 +106,33 @@ fn with_exact_measurements_a_free_mode_leaves_no_innovation() {
 }
 
 #[test]
+fn coasting_without_measurements_follows_the_free_mode() {
+    // Once locked onto a free oscillation (force estimate ≈ 0), prediction alone is the exact
+    // transition: 200 samples (0.2 s, ≈ 9 periods) with no measurement stay on the analytic
+    // decay `e^{−ζωt} cos ω_d t`, and the next measurement's innovation is as small.
+    let wd = OMEGA * (1.0 - ZETA * ZETA).sqrt();
+    let a = |t: f64| 1e-3 * (-ZETA * OMEGA * t).exp() * (wd * t).cos();
+    let mut obs = ModeObserver::new(OMEGA, ZETA, FS, 1e-20, 1e2).unwrap();
+    assert!(
+        obs.predict().is_none(),
+        "nothing to predict before a measurement"
+    );
+    for k in 0..2000 {
+        obs.update(a(k as f64 / FS)).unwrap();
+    }
+    let mut worst = 0.0f64;
+    for k in 2000..2200 {
+        let e = obs.predict().unwrap();
+        assert_eq!(e.innovation, 0.0);
+        worst = worst.max((e.value - a(k as f64 / FS)).abs());
+    }
+    let after = obs.update(a(2200.0 / FS)).unwrap();
+    // a(t) ≈ 1.5e-4 m here; a drifting prediction would be off by a fraction of that.
+    assert!(worst < 1e-11, "coasting off by {worst:e} m");
+    assert!(after.innovation.abs() < 1e-11, "{}", after.innovation);
+}
+
+#[test]
 fn bad_parameters_are_refused_by_name() {
     let bad = [
         ModeObserver::new(f64::NAN, ZETA, FS, 1e-12, 1e8),
