@@ -29,6 +29,7 @@ from flexkin._native import (
     UnreachableError,
     VirtualSensor,
     __version__,
+    imu_readings,
     required_resolution,
 )
 from flexkin._errors import _install_argument_names
@@ -60,6 +61,7 @@ __all__ = [
     "VirtualSensor",
     "__version__",
     "estimate_log",
+    "imu_readings",
     "load_run",
     "preset",
     "required_resolution",

@@ -1159,6 +1159,49 @@ class LoopSensor:
             state of the last successful sample.
         """
 
+class ImuReadings(TypedDict):
+    """What :func:`imu_readings` returns: the platform-rotation readings of
+    :meth:`LoopSensor.estimate_run` for arrangements D and E, each (n, 3) (x, y, z), world frame:
+    ``rotation`` ``ρ`` (rad), ``rotation_rate`` ``ρ̇`` (rad/s), ``rotation_acc`` ``ρ̈`` (rad/s²)."""
+
+    rotation: FloatArray
+    rotation_rate: FloatArray
+    rotation_acc: FloatArray
+
+def imu_readings(
+    omega: ArrayLike,
+    sample_rate: float,
+    *,
+    initial: ArrayLike | None = None,
+    bias: ArrayLike | None = None,
+) -> ImuReadings:
+    """The platform IMU's gyro samples as the closed-loop sensor's platform-rotation readings
+    (``flexkin::imu::ImuChannel``, docs/design.md §6 "Platform IMU").
+
+    The attitude is integrated sample by sample from ``initial`` (trapezoid rule with the
+    coning term, second order), the gyro's ``bias`` removed; the body rate is turned into the
+    rotation vector's rate ``ρ̇ = J_r(ρ)⁻¹ ω_b``, and the body angular acceleration from the
+    endpoint difference of the last three rates (no delay; 2.7 % low at 50 Hz and 1 kHz) into
+    ``ρ̈``. Integration drifts: a residual bias ``δb`` adds ``δb·t``, white noise of density
+    ``N`` a random walk ``N √t`` — calibrate the bias at standstill (the mean of the gyro
+    samples at rest) and restart at each standstill.
+
+    Args:
+        omega: gyro samples, the platform's angular velocity in its own frame (what the
+            simulator records as ``imu_gyro_x|y|z``), rad/s, shape (n, 3), finite.
+        sample_rate: Hz, > 0.
+        initial: the platform's rotation vector at the first sample, rad, (3,) (default zero:
+            the rigid start).
+        bias: the gyro bias to remove, rad/s, (3,) (default zero).
+
+    Returns:
+        :class:`ImuReadings`, each (n, 3), the first sample at ``initial``.
+
+    Raises:
+        ShapeError, DtypeError, NonFiniteError: a bad array (named).
+        InvalidParameterError: ``sample_rate`` not > 0, or an attitude beyond 3 rad.
+    """
+
 def required_resolution(
     gain: float,
     differentiator: Differentiator | ModalObserver,

@@ -504,3 +504,28 @@ def test_hold_takes_a_dropped_sample_as_a_held_one() -> None:
     assert np.all(np.isfinite(r["deflection"]))
     np.testing.assert_array_equal(r["tcp"][20], r["tcp"][19])
     assert np.all(r["status"][26:] != 3)
+
+
+def test_imu_readings_integrate_a_body_rate_into_the_loops_platform_rotation() -> None:
+    # A constant body rate turns the platform by exp([ω t]×): the rotation vector is ω t, its
+    # rate ω, its acceleration zero. From a start ρ₀ about the same axis the rotation adds.
+    fs, n = 1000.0, 501
+    w = np.array([0.2, -0.1, 0.3])
+    r = flexkin.imu_readings(np.tile(w, (n, 1)), fs)
+    t = np.arange(n)[:, None] / fs
+    np.testing.assert_allclose(r["rotation"], w * t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r["rotation_rate"], np.tile(w, (n, 1)), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r["rotation_acc"], 0.0, rtol=0, atol=1e-9)
+    r0 = flexkin.imu_readings(np.tile(w, (n, 1)), fs, initial=0.5 * w)
+    np.testing.assert_allclose(r0["rotation"], w * (t + 0.5), rtol=0, atol=1e-12)
+    # A bias removed is a rate not integrated.
+    rb = flexkin.imu_readings(np.tile(w, (n, 1)), fs, bias=w)
+    np.testing.assert_allclose(rb["rotation"], 0.0, rtol=0, atol=1e-15)
+    with pytest.raises(flexkin.ShapeError, match="omega"):
+        flexkin.imu_readings(np.zeros((4, 2)), fs)
+    with pytest.raises(flexkin.NonFiniteError, match="omega"):
+        flexkin.imu_readings(np.array([[0.0, math.nan, 0.0]]), fs)
+    with pytest.raises(flexkin.InvalidParameterError, match="sample_rate"):
+        flexkin.imu_readings(np.zeros((4, 3)), 0.0)
+    with pytest.raises(flexkin.ShapeError, match="bias"):
+        flexkin.imu_readings(np.zeros((4, 3)), fs, bias=[0.0, 0.0])

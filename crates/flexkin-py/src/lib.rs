@@ -11,6 +11,7 @@ mod delta;
 mod encoder;
 mod errors;
 mod estimate;
+mod imu;
 mod link;
 mod mode_observer;
 mod sensor;
@@ -31,6 +32,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<encoder::ModalObserver>()?;
     m.add_class::<mode_observer::ModeObserver>()?;
     m.add_function(wrap_pyfunction!(encoder::required_resolution, m)?)?;
+    m.add_function(wrap_pyfunction!(imu::imu_readings, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_validate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sim_run, m)?)?;
