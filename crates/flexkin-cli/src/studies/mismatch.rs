@@ -12,7 +12,7 @@ use std::fmt::Write;
 use flexkin_sim::{Config, DeltaConfig};
 
 use crate::plan::{Options, Run, headline_config};
-use crate::studies::study::{Context, Study, StudyOutput};
+use crate::studies::study::{Context, Study, StudyOutput, pct_cell};
 use crate::summary::{MismatchCase as Case, MismatchPart, MismatchRow as Row, Part};
 use flexkin_eval::closed_loop::{
     LoopInputs, LoopTruth, VARIANTS, VariantErrors, evaluate, exact_inputs,
@@ -209,10 +209,10 @@ fn study(ctx: &Context<'_>, out: &mut String) -> Result<MismatchPart, StudyError
             let worst =
                 |f: &dyn Fn(&LinkErrors) -> f64| v.links.iter().map(f).fold(0.0f64, f64::max);
             let cell = format!(
-                "{:.2}/{:.1}/{:.1} {:.4} h{} i{}",
-                100.0 * worst(&|l| l.tip_deflection.relative_error),
-                100.0 * worst(&|l| l.tip_deflection_rate.relative_error),
-                100.0 * worst(&|l| l.tip_deflection_acc.relative_error),
+                "{}/{}/{} {:.4} h{} i{}",
+                pct_cell(worst(&|l| l.tip_deflection.relative_error), 2),
+                pct_cell(worst(&|l| l.tip_deflection_rate.relative_error), 1),
+                pct_cell(worst(&|l| l.tip_deflection_acc.relative_error), 1),
                 100.0
                     * v.tcp
                         .iter()

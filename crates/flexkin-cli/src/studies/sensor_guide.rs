@@ -12,7 +12,7 @@ use flexkin::closed_loop::Arrangement;
 use flexkin_sim::{DeltaConfig, Record};
 
 use crate::plan::{GRAVITY_OFF, Options, PAPER, Run, headline_run};
-use crate::studies::study::{Context, Study, StudyOutput};
+use crate::studies::study::{Context, Study, StudyOutput, pct_cell};
 use crate::summary::{GuideRow, PaperValues, Part, SensorGuidePart};
 use flexkin_eval::closed_loop::{
     VARIANTS, VariantErrors, encoder_inputs, evaluate, evaluate_observed, exact_inputs,
@@ -187,11 +187,7 @@ fn pct(x: f64) -> String {
 
 /// A table cell of a relative error in %: two decimals, scientific beyond 99 999 %.
 fn cell(x: f64) -> String {
-    if 100.0 * x >= 1e5 {
-        format!("{:.1e}", 100.0 * x)
-    } else {
-        format!("{:.2}", 100.0 * x)
-    }
+    pct_cell(x, 2)
 }
 
 fn triple(r: &GuideRow) -> String {

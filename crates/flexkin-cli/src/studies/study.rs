@@ -112,3 +112,14 @@ impl<'a> Context<'a> {
             .map_err(Clone::clone)
     }
 }
+
+/// A relative error (fraction) as a report's per-cent cell: `decimals` places, or scientific
+/// notation from 99 999 % on (an estimate that lost the robot, flagged or held, whose digits
+/// are not to be read).
+pub fn pct_cell(x: f64, decimals: usize) -> String {
+    if 100.0 * x >= 1e5 {
+        format!("{:.1e}", 100.0 * x)
+    } else {
+        format!("{:.*}", decimals, 100.0 * x)
+    }
+}
