@@ -300,6 +300,29 @@ FlexkinStatus flexkin_loop_sensor_new(const struct FlexkinDeltaParams *params,
                                       struct FlexkinLoopSensor **out);
 
 /*
+ Puts the observer in the loop of `sensor` (`flexkin::closed_loop::LoopObserver`): from the
+ next cycle on, the deflection rates and accelerations come from one forced-mode observer
+ per link and mode (`flexkin::encoder::ModeObserver`) fed the sensor's mode amplitudes at
+ each sample, not from the reading rates (pass zeros for them when no TCP rates are wanted).
+ Per mode `k` (as many values as the sensor's modes): `omega[k]` the mode's circular
+ frequency (rad/s), `zeta[k]` its damping ratio, `measurement_variance[k]` the solved
+ amplitude's noise variance (m², e.g. from `flexkin::closed_loop::amplitude_variances`),
+ `forcing_noise[k]` the force's random-walk intensity (m²/s⁷); `sample_rate` in Hz. The
+ same observer design serves the three links. Errors: a null pointer, a sensor that already
+ has an observer, an observer parameter out of range (named).
+
+ # Safety
+ `sensor` null or a live handle used by one thread; each array null or with as many
+ readable `f64` as the sensor has modes.
+ */
+FlexkinStatus flexkin_loop_sensor_observe(struct FlexkinLoopSensor *sensor,
+                                          double sample_rate,
+                                          const double *omega,
+                                          const double *zeta,
+                                          const double *measurement_variance,
+                                          const double *forcing_noise);
+
+/*
  One cycle: the joint readings `value`, their rates `rate` and accelerations `acc` (rad,
  rad/s, rad/s²) in, the estimate out into `*out`. A failing cycle after a good one holds the
  last good estimate (`sample_status = FLEXKIN_SAMPLE_HELD`, `held_error` the reason) and
@@ -308,7 +331,8 @@ FlexkinStatus flexkin_loop_sensor_new(const struct FlexkinDeltaParams *params,
 
  # Safety
  `sensor` must be null or a live handle from `flexkin_loop_sensor_new`, used by one thread
- at a time; the other pointers null or valid.
+ at a time; the other pointers null or valid. With the observer in the loop
+ (`flexkin_loop_sensor_observe`) the deflection rates and accelerations are the observers'.
  */
 FlexkinStatus flexkin_loop_sensor_cycle(struct FlexkinLoopSensor *sensor,
                                         const struct FlexkinReadings *value,

@@ -1,7 +1,9 @@
 //! The closed-loop sensor (`flexkin::closed_loop::LoopSensor`) behind an opaque handle: create
-//! once, one allocation-free cycle per sample, free.
+//! once, optionally put the observer in the loop (`flexkin::closed_loop::LoopObserver`), one
+//! allocation-free cycle per sample, free.
 
-use flexkin::closed_loop::{LinkShape, LoopEstimate, LoopSensor, SampleStatus};
+use flexkin::closed_loop::{LinkShape, LoopEstimate, LoopObserver, LoopSensor, SampleStatus};
+use flexkin::encoder::ModeObserver;
 
 use crate::params::{FlexkinDeltaParams, FlexkinReadings, arrangement, geometry};
 use crate::status::{
@@ -19,6 +21,8 @@ pub struct FlexkinLoopSensor {
 enum Inner {
     One(LoopSensor<1>),
     Two(LoopSensor<2>),
+    ObservedOne(LoopObserver<1>),
+    ObservedTwo(LoopObserver<2>),
 }
 
 /// What one cycle estimates (frames and signs of `flexkin::closed_loop::LoopEstimate`).
@@ -135,6 +139,89 @@ pub unsafe extern "C" fn flexkin_loop_sensor_new(
     })
 }
 
+/// Puts the observer in the loop of `sensor` (`flexkin::closed_loop::LoopObserver`): from the
+/// next cycle on, the deflection rates and accelerations come from one forced-mode observer
+/// per link and mode (`flexkin::encoder::ModeObserver`) fed the sensor's mode amplitudes at
+/// each sample, not from the reading rates (pass zeros for them when no TCP rates are wanted).
+/// Per mode `k` (as many values as the sensor's modes): `omega[k]` the mode's circular
+/// frequency (rad/s), `zeta[k]` its damping ratio, `measurement_variance[k]` the solved
+/// amplitude's noise variance (m², e.g. from `flexkin::closed_loop::amplitude_variances`),
+/// `forcing_noise[k]` the force's random-walk intensity (m²/s⁷); `sample_rate` in Hz. The
+/// same observer design serves the three links. Errors: a null pointer, a sensor that already
+/// has an observer, an observer parameter out of range (named).
+///
+/// # Safety
+/// `sensor` null or a live handle used by one thread; each array null or with as many
+/// readable `f64` as the sensor has modes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_loop_sensor_observe(
+    sensor: *mut FlexkinLoopSensor,
+    sample_rate: f64,
+    omega: *const f64,
+    zeta: *const f64,
+    measurement_variance: *const f64,
+    forcing_noise: *const f64,
+) -> FlexkinStatus {
+    guard("flexkin_loop_sensor_observe", || {
+        // SAFETY: null or a live handle by the contract.
+        let Some(s) = (unsafe { sensor.as_mut() }) else {
+            return fail(FLEXKIN_STATUS_NULL_POINTER, "sensor", &"is null");
+        };
+        for (name, p) in [
+            ("omega", omega),
+            ("zeta", zeta),
+            ("measurement_variance", measurement_variance),
+            ("forcing_noise", forcing_noise),
+        ] {
+            if p.is_null() {
+                return fail(FLEXKIN_STATUS_NULL_POINTER, name, &"is null");
+            }
+        }
+        let modes = match &s.inner {
+            Inner::One(_) => 1,
+            Inner::Two(_) => 2,
+            _ => {
+                return fail(
+                    FLEXKIN_STATUS_INVALID_ARGUMENT,
+                    "sensor",
+                    &"already has an observer in the loop",
+                );
+            }
+        };
+        let mut observers = [None; 2];
+        for (k, slot) in observers.iter_mut().take(modes).enumerate() {
+            // SAFETY: the caller provides as many values as the sensor has modes.
+            let (w, z, r, q) = unsafe {
+                (
+                    *omega.add(k),
+                    *zeta.add(k),
+                    *measurement_variance.add(k),
+                    *forcing_noise.add(k),
+                )
+            };
+            match ModeObserver::new(w, z, sample_rate, r, q) {
+                Ok(o) => *slot = Some(o),
+                Err(e) => {
+                    return fail(
+                        FLEXKIN_STATUS_INVALID_ARGUMENT,
+                        "flexkin_loop_sensor_observe",
+                        &format_args!("mode {}: {e}", k + 1),
+                    );
+                }
+            }
+        }
+        let [Some(m1), m2] = observers else {
+            unreachable!("at least one mode")
+        };
+        s.inner = match (&s.inner, m2) {
+            (Inner::One(x), _) => Inner::ObservedOne(LoopObserver::new(*x, [[m1]; 3])),
+            (Inner::Two(x), Some(m2)) => Inner::ObservedTwo(LoopObserver::new(*x, [[m1, m2]; 3])),
+            _ => unreachable!("checked above"),
+        };
+        FLEXKIN_STATUS_OK
+    })
+}
+
 /// One cycle: the joint readings `value`, their rates `rate` and accelerations `acc` (rad,
 /// rad/s, rad/s²) in, the estimate out into `*out`. A failing cycle after a good one holds the
 /// last good estimate (`sample_status = FLEXKIN_SAMPLE_HELD`, `held_error` the reason) and
@@ -143,7 +230,8 @@ pub unsafe extern "C" fn flexkin_loop_sensor_new(
 ///
 /// # Safety
 /// `sensor` must be null or a live handle from `flexkin_loop_sensor_new`, used by one thread
-/// at a time; the other pointers null or valid.
+/// at a time; the other pointers null or valid. With the observer in the loop
+/// (`flexkin_loop_sensor_observe`) the deflection rates and accelerations are the observers'.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn flexkin_loop_sensor_cycle(
     sensor: *mut FlexkinLoopSensor,
@@ -183,6 +271,12 @@ pub unsafe extern "C" fn flexkin_loop_sensor_cycle(
                 .estimate_or_hold(&v, &r, &a)
                 .map(|(e, st)| fill(&e, &st, o)),
             Inner::Two(x) => x
+                .estimate_or_hold(&v, &r, &a)
+                .map(|(e, st)| fill(&e, &st, o)),
+            Inner::ObservedOne(x) => x
+                .estimate_or_hold(&v, &r, &a)
+                .map(|(e, st)| fill(&e, &st, o)),
+            Inner::ObservedTwo(x) => x
                 .estimate_or_hold(&v, &r, &a)
                 .map(|(e, st)| fill(&e, &st, o)),
         };

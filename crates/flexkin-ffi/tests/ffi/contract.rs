@@ -224,3 +224,110 @@ fn the_paper_sensor_gives_the_eq_42_pose_and_refuses_bad_gains() {
     // SAFETY: live handle, freed once.
     unsafe { flexkin_paper_sensor_free(s) };
 }
+
+#[test]
+fn the_observer_in_the_loop_is_the_cores_and_allocates_nothing() {
+    // Second method: the core's `LoopObserver` on the same readings gives the same rates, bit
+    // for bit; the boundary adds only checks. Readings of a consistent robot: arrangement C's
+    // solution (core) for motor sines and a 43 Hz tip-slope oscillation, read as B's φ, q_na.
+    use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopObserver, LoopSensor};
+    use flexkin::encoder::ModeObserver;
+    let p = paper();
+    let g = flexkin::delta::DeltaGeometry::new(
+        p.base_radius,
+        p.upper_arm_length,
+        p.lower_arm_length,
+        p.platform_radius,
+        p.arm_angles,
+    )
+    .unwrap();
+    let l = g.lower_arm();
+    let (w, z, r, q) = ([272.0, 1088.0], [0.014, 0.028], [1.6e-15; 2], [3.16e8; 2]);
+    let (code, s) = new(&p, FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW, 2);
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    // Refusals: null arrays, a bad observer parameter (named), a second observer.
+    // SAFETY: a live handle; null arrays are part of the contract.
+    let code = unsafe {
+        flexkin_loop_sensor_observe(
+            s,
+            1000.0,
+            std::ptr::null(),
+            z.as_ptr(),
+            r.as_ptr(),
+            q.as_ptr(),
+        )
+    };
+    assert_eq!(code, FLEXKIN_STATUS_NULL_POINTER);
+    assert!(last_error().contains("omega"), "{}", last_error());
+    let bad = [-1.0, 1088.0];
+    // SAFETY: a live handle and two readable values per array.
+    let code = unsafe {
+        flexkin_loop_sensor_observe(s, 1000.0, bad.as_ptr(), z.as_ptr(), r.as_ptr(), q.as_ptr())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_INVALID_ARGUMENT);
+    assert!(last_error().contains("mode 1"), "{}", last_error());
+    // SAFETY: as above.
+    let code = unsafe {
+        flexkin_loop_sensor_observe(s, 1000.0, w.as_ptr(), z.as_ptr(), r.as_ptr(), q.as_ptr())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_OK, "{}", last_error());
+    // SAFETY: as above.
+    let code = unsafe {
+        flexkin_loop_sensor_observe(s, 1000.0, w.as_ptr(), z.as_ptr(), r.as_ptr(), q.as_ptr())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_INVALID_ARGUMENT);
+    assert!(last_error().contains("already"), "{}", last_error());
+
+    let mode = |k: usize| ModeObserver::new(w[k], z[k], 1000.0, r[k], q[k]).unwrap();
+    let b2 = LoopSensor::new(
+        g,
+        LinkShape::<2>::pinned_pinned(l).unwrap(),
+        Arrangement::PlatformAndElbow,
+    )
+    .unwrap();
+    let mut core = LoopObserver::new(b2, [[mode(0), mode(1)]; 3]);
+    let mut c = LoopSensor::new(
+        g,
+        LinkShape::<1>::pinned_pinned(l).unwrap(),
+        Arrangement::RootTangentSlope,
+    )
+    .unwrap();
+    let zero_core = JointReadings::default();
+    let zero = FlexkinReadings::default();
+    let mut out = FlexkinLoopOutput::default();
+    let f = [3.0, 2.25, 3.6];
+    let mut moved = 0.0f64;
+    for k in 0..300 {
+        let t = k as f64 * 1e-3;
+        let mut x = JointReadings::default();
+        for i in 0..3 {
+            x.motor[i] = 0.3 * (std::f64::consts::TAU * f[i] * t).sin();
+            x.tip_slope[i] = 0.01 * (std::f64::consts::TAU * 43.0 * t + i as f64).sin();
+        }
+        let e = c.estimate(&x, &zero_core, &zero_core).unwrap();
+        for i in 0..3 {
+            x.platform[i] = e.joints[i][3];
+            x.elbow[i] = e.joints[i][0];
+        }
+        let (expect, _) = core.estimate_or_hold(&x, &zero_core, &zero_core).unwrap();
+        let v = FlexkinReadings {
+            motor: x.motor,
+            platform: x.platform,
+            elbow: x.elbow,
+            ..FlexkinReadings::default()
+        };
+        ARMED.with(|a| a.set(true));
+        // SAFETY: valid pointers and handle.
+        let code = unsafe { flexkin_loop_sensor_cycle(s, &v, &zero, &zero, &mut out) };
+        ARMED.with(|a| a.set(false));
+        assert_eq!(code, FLEXKIN_STATUS_OK, "{}", last_error());
+        assert_eq!(out.deflection_rate, expect.deflection_rate, "sample {k}");
+        assert_eq!(out.deflection_acc, expect.deflection_acc, "sample {k}");
+        moved = moved.max(out.deflection_rate[0].abs());
+    }
+    // The rates are the observer's (the reading rates passed were zero).
+    assert!(moved > 1e-3, "{moved}");
+    assert_eq!(COUNT.with(Cell::get), 0, "a cycle allocated");
+    // SAFETY: live handle, freed once.
+    unsafe { flexkin_loop_sensor_free(s) };
+}
