@@ -300,8 +300,8 @@ fn the_observer_in_the_loop_is_the_cores_and_allocates_nothing() {
     for k in 0..300 {
         let t = k as f64 * 1e-3;
         let mut x = JointReadings::default();
-        for i in 0..3 {
-            x.motor[i] = 0.3 * (std::f64::consts::TAU * f[i] * t).sin();
+        for (i, fi) in f.iter().enumerate() {
+            x.motor[i] = 0.3 * (std::f64::consts::TAU * fi * t).sin();
             x.tip_slope[i] = 0.01 * (std::f64::consts::TAU * 43.0 * t + i as f64).sin();
         }
         let e = c.estimate(&x, &zero_core, &zero_core).unwrap();
