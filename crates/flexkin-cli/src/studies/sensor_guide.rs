@@ -2,9 +2,11 @@
 //! ([`VARIANTS`]) on the headline runs, gravity on and off, fed exact joint readings and then
 //! what a controller has now from real encoders at the recording rate (2^20 and 2^16 counts per
 //! revolution on every joint, the undelayed 7-sample endpoint Savitzky–Golay fit, compared with
-//! the truth at the newest sample); one row per variant × inputs × gravity, and a recommendation
-//! in plain words: the fewest encoders that meet the paper's errors (docs/design.md §5) in real
-//! time on both runs.
+//! the truth at the newest sample; the platform IMU of D and E through a mid-range gyro model,
+//! bias calibrated at rest); one row per variant × inputs × gravity, with the share of the run
+//! each variant flags or holds and its errors where it vouches, and a recommendation in plain
+//! words: the fewest sensors (an IMU counting as one) that meet the paper's errors
+//! (docs/design.md §5) in real time on both runs.
 
 use std::fmt::Write;
 
