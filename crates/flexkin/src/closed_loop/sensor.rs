@@ -19,9 +19,10 @@ use crate::math::abs;
 
 impl<const K: usize> LoopSensor<K> {
     /// A sensor for `geometry` (its lower-arm length must equal the shape's link length) and
-    /// `arrangement`, with the options [`LoopOptions::for_arrangement`]. Errors: [`LoopError::Underdetermined`] when the arrangement cannot fix `K`
-    /// modes (A, A′: `K` = 1; B: `K` ≤ 2; C: `K` = 1; D: `K` ≤ 2; E: `K` = 1),
-    /// [`LoopError::InvalidParameter`] for a length mismatch or `K` > 2.
+    /// `arrangement`, with the options [`LoopOptions::for_arrangement`]. Errors:
+    /// [`LoopError::Underdetermined`] when the arrangement cannot fix `K` modes (A, A′: `K` = 1;
+    /// B: `K` ≤ 2; C: `K` = 1; D: `K` ≤ 2; E: `K` = 1), [`LoopError::InvalidParameter`] for a
+    /// length mismatch or `K` > 2.
     pub fn new(
         geometry: DeltaGeometry,
         shape: LinkShape<K>,
@@ -137,7 +138,8 @@ impl<const K: usize> LoopSensor<K> {
         })
     }
 
-    /// Replaces the Newton options. Errors: a tolerance or the condition limit not a positive
+    /// Replaces the Newton options (start from [`LoopOptions::for_arrangement`] to keep the
+    /// arrangement's defaults: D and E flag at a lower condition). Errors: a tolerance or the condition limit not a positive
     /// finite number, an innovation or jump tolerance or the deflection limit not positive
     /// (infinity allowed: check off), or `max_iterations` outside `1..=`[`MAX_LOOP_ITERATIONS`].
     pub fn with_options(mut self, options: LoopOptions) -> Result<Self, LoopError> {
