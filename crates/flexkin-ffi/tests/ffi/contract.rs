@@ -60,6 +60,19 @@ fn last_error() -> String {
         .into_owned()
 }
 
+/// The core's kinematics of the same dimensions (the second method the boundary is checked
+/// against).
+fn core_geometry(p: &FlexkinDeltaParams) -> flexkin::delta::DeltaGeometry {
+    flexkin::delta::DeltaGeometry::new(
+        p.base_radius,
+        p.upper_arm_length,
+        p.lower_arm_length,
+        p.platform_radius,
+        p.arm_angles,
+    )
+    .unwrap()
+}
+
 fn new(
     params: &FlexkinDeltaParams,
     arr: u32,
@@ -192,14 +205,7 @@ fn the_paper_sensor_gives_the_eq_42_pose_and_refuses_bad_gains() {
     let code =
         unsafe { flexkin_paper_sensor_cycle(s, &q, &[0.0; 3], &[0.0; 3], &[0.0; 3], &mut out) };
     assert_eq!(code, FLEXKIN_STATUS_OK);
-    let g = flexkin::delta::DeltaGeometry::new(
-        p.base_radius,
-        p.upper_arm_length,
-        p.lower_arm_length,
-        p.platform_radius,
-        p.arm_angles,
-    )
-    .unwrap();
+    let g = core_geometry(&p);
     let rigid = g.forward(q).unwrap();
     for k in 0..3 {
         assert!(
@@ -233,14 +239,7 @@ fn the_observer_in_the_loop_is_the_cores_and_allocates_nothing() {
     use flexkin::closed_loop::{Arrangement, JointReadings, LinkShape, LoopObserver, LoopSensor};
     use flexkin::encoder::ModeObserver;
     let p = paper();
-    let g = flexkin::delta::DeltaGeometry::new(
-        p.base_radius,
-        p.upper_arm_length,
-        p.lower_arm_length,
-        p.platform_radius,
-        p.arm_angles,
-    )
-    .unwrap();
+    let g = core_geometry(&p);
     let l = g.lower_arm();
     let (w, z, r, q) = ([272.0, 1088.0], [0.014, 0.028], [1.6e-15; 2], [3.16e8; 2]);
     let (code, s) = new(&p, FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW, 2);
