@@ -187,11 +187,6 @@ fn pct(x: f64) -> String {
     }
 }
 
-/// A table cell of a relative error in %: two decimals, scientific beyond 99 999 %.
-fn cell(x: f64) -> String {
-    pct_cell(x, 2)
-}
-
 fn triple(r: &GuideRow) -> String {
     format!(
         "{:.2} / {:.2} / {:.2} %",
@@ -439,9 +434,9 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
             r.variant,
             r.inputs,
             if r.gravity { "on" } else { "off" },
-            cell(r.tip_deflection_rel),
-            cell(r.tip_deflection_rate_rel),
-            cell(r.tip_deflection_acc_rel),
+            pct_cell(r.tip_deflection_rel, 2),
+            pct_cell(r.tip_deflection_rate_rel, 2),
+            pct_cell(r.tip_deflection_acc_rel, 2),
             100.0 * r.tcp_rel[0],
             100.0 * r.tcp_rel[1],
             100.0 * r.tcp_rel[2],
@@ -450,9 +445,9 @@ fn report(rows: &[GuideRow], recommendation: &str) -> String {
             100.0 * r.flagged_fraction,
             format!(
                 "{} / {} / {}",
-                cell(r.unflagged_rel[0]),
-                cell(r.unflagged_rel[1]),
-                cell(r.unflagged_rel[2])
+                pct_cell(r.unflagged_rel[0], 2),
+                pct_cell(r.unflagged_rel[1], 2),
+                pct_cell(r.unflagged_rel[2], 2)
             ),
             r.sensors
         );

@@ -26,8 +26,6 @@ pub struct LoopObserver<const K: usize> {
     sensor: LoopSensor<K>,
     modes: [[ModeObserver; K]; 3],
     last: [[Option<ModeEstimate>; K]; 3],
-    /// Held cycles in a row.
-    held: usize,
 }
 
 impl<const K: usize> LoopObserver<K> {
@@ -37,7 +35,6 @@ impl<const K: usize> LoopObserver<K> {
             sensor,
             modes,
             last: [[None; K]; 3],
-            held: 0,
         }
     }
 
@@ -55,7 +52,6 @@ impl<const K: usize> LoopObserver<K> {
             }
         }
         self.last = [[None; K]; 3];
-        self.held = 0;
     }
 
     /// One cycle: [`LoopSensor::estimate_or_hold`] on the readings (and the reading rates and
@@ -74,13 +70,14 @@ impl<const K: usize> LoopObserver<K> {
     ) -> Result<(LoopEstimate<K>, SampleStatus), LoopError> {
         let (mut e, status) = self.sensor.estimate_or_hold(reading, rate, acc)?;
         let held = matches!(status, SampleStatus::Held(_));
-        self.held = if held { self.held + 1 } else { 0 };
+        // Held cycles in a row: the sensor's own count of failed cycles since the last good one.
+        let in_a_row = self.sensor.gap;
         for i in 0..3 {
             for k in 0..K {
                 if !held {
                     // The sensor's amplitudes are finite (it refuses otherwise).
                     self.last[i][k] = self.modes[i][k].update(e.amplitudes[i][k]).ok();
-                } else if self.held <= COAST_SAMPLES {
+                } else if in_a_row <= COAST_SAMPLES {
                     if let Some(m) = self.modes[i][k].predict() {
                         self.last[i][k] = Some(m);
                     }

@@ -219,7 +219,7 @@ impl<const K: usize> LoopSensor<K> {
         Self::check(&u.motor, what)?;
         out[24..27].copy_from_slice(&u.motor);
         match self.arrangement {
-            Arrangement::PlatformJoint => {
+            Arrangement::PlatformJoint | Arrangement::PlatformJointAndImu => {
                 Self::check(&u.platform, what)?;
                 for i in 0..3 {
                     out[leg_slot(i, 3)] = u.platform[i];
@@ -244,12 +244,6 @@ impl<const K: usize> LoopSensor<K> {
                 let per = self.shape.tip_psi[0];
                 for i in 0..3 {
                     out[leg_slot(i, 4)] = u.tip_slope[i] / per;
-                }
-            }
-            Arrangement::PlatformJointAndImu => {
-                Self::check(&u.platform, what)?;
-                for i in 0..3 {
-                    out[leg_slot(i, 3)] = u.platform[i];
                 }
             }
             Arrangement::Imu => {}
