@@ -213,6 +213,64 @@ pub(crate) fn left_jacobian(rho: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + k * b + k * k * c
 }
 
+/// The spatial angular velocity `w = J_l(ρ) ρ̇` of `exp([ρ]×)` along the straight path
+/// `ρ + s ρ̇`, and its derivative `ẇ = d/ds (J_l(ρ + s ρ̇) ρ̇)` at `s = 0`:
+/// with `J_l = I + b [ρ]× + c [ρ]×²`, `ẇ = (ρ·ρ̇) (b₁ ρ × ρ̇ + c₁ ρ × (ρ × ρ̇)) + c ρ̇ × (ρ × ρ̇)`,
+/// `b₁ = b'(θ)/θ`, `c₁ = c'(θ)/θ` (series below `θ² = 0.1`, where the closed forms lose
+/// `12 ε/θ²` to cancellation).
+#[inline]
+pub(crate) fn left_jacobian_rate(
+    rho: &Vector3<f64>,
+    rho_dot: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let t2 = rho.norm_squared();
+    let t = sqrt(t2);
+    let (s, co) = sin_cos(t);
+    // `b, c` exactly as `left_jacobian` (so `w` is its product); `b₁, c₁` with their own branch.
+    let (b, c) = if t2 < 1e-8 {
+        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
+    } else {
+        ((1.0 - co) / t2, (t - s) / (t2 * t))
+    };
+    let (b1, c1) = if t2 < 0.1 {
+        // b₁ = Σ_{n≥1} (−1)ⁿ 2n θ^{2n−2} / (2n+2)!, c₁ = Σ_{n≥1} (−1)ⁿ 2n θ^{2n−2} / (2n+3)!,
+        // through n = 6 (the next terms are below 1e-17 relative at θ² = 0.1).
+        let p =
+            |c: [f64; 6]| c[0] + t2 * (c[1] + t2 * (c[2] + t2 * (c[3] + t2 * (c[4] + t2 * c[5]))));
+        (
+            p([
+                -1.0 / 12.0,
+                1.0 / 180.0,
+                -1.0 / 6720.0,
+                1.0 / 453_600.0,
+                -1.0 / 47_900_160.0,
+                1.0 / 7_264_857_600.0,
+            ]),
+            p([
+                -1.0 / 60.0,
+                1.0 / 1260.0,
+                -1.0 / 60_480.0,
+                1.0 / 4_989_600.0,
+                -1.0 / 622_702_080.0,
+                1.0 / 108_972_864_000.0,
+            ]),
+        )
+    } else {
+        // 1 − cos θ as sin²θ / (1 + cos θ): no cancellation.
+        let omc = s * s / (1.0 + co);
+        let t4 = t2 * t2;
+        (
+            (t * s - 2.0 * omc) / t4,
+            (t * omc - 3.0 * (t - s)) / (t4 * t),
+        )
+    };
+    let x = rho.cross(rho_dot);
+    let xx = rho.cross(&x);
+    let w = rho_dot + x * b + xx * c;
+    let w_dot = (x * b1 + xx * c1) * rho.dot(rho_dot) + rho_dot.cross(&x) * c;
+    (w, w_dot)
+}
+
 /// The orientation residual's change for a change `dm` of the relative rotation `m`: the
 /// derivative of `vee(skew(m))`, linear in `m`.
 #[inline]
@@ -239,6 +297,10 @@ pub(crate) fn sin_cos_fast(x: f64) -> (f64, f64) {
     if abs(x) > 1e5 || x.is_nan() {
         return sin_cos(x);
     }
+    // Below π/4 the reduction is the identity (n = 0, r = x exactly): skip it.
+    if abs(x) < core::f64::consts::FRAC_PI_4 {
+        return kernel_sin_cos(x);
+    }
     // Round to nearest by the 1.5 · 2⁵² shift (exact for |x · 2/π| < 2⁵¹; `round` is a
     // software call on baseline x86-64).
     const SHIFT: f64 = 6_755_399_441_055_744.0;
@@ -250,6 +312,24 @@ pub(crate) fn sin_cos_fast(x: f64) -> (f64, f64) {
         1 => (c, -s),
         2 => (-s, -c),
         _ => (-c, s),
+    }
+}
+
+/// `(sin t, cos t)` for the small tangent angles of a bent link: Taylor polynomials through
+/// `t⁹` and `t⁸` for `|t| ≤ 0.1` (first omitted terms `t¹¹/11!` and `t¹⁰/10!`, below
+/// 2.8e-17 there, a quarter of an ulp of the cosine), [`sin_cos_fast`] beyond. Agrees with it
+/// to an ulp (tested).
+#[inline(always)]
+pub(crate) fn sin_cos_small(t: f64) -> (f64, f64) {
+    if abs(t) <= 0.1 {
+        let z = t * t;
+        let s = t + t
+            * z
+            * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (1.0 / 362_880.0))));
+        let c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40_320.0))));
+        (s, c)
+    } else {
+        sin_cos_fast(t)
     }
 }
 
@@ -284,6 +364,43 @@ mod tests {
     use super::*;
 
     #[test]
+    fn left_jacobian_rate_is_the_derivative_of_the_angular_velocity() {
+        // Independent truth: central differences of `J_l(ρ + s ρ̇) ρ̇`, in both branches; and the two branches agree
+        // across their boundary θ² = 0.1 (the series' omitted terms and the closed forms'
+        // cancellation are both below 1e-13 there).
+        let rd = Vector3::new(0.7, -1.3, 0.5);
+        for rho in [
+            Vector3::new(0.4, -0.3, 0.2),
+            Vector3::new(0.02, 0.01, -0.01),
+            Vector3::new(0.2, -0.15, 0.1),
+            Vector3::new(2e-5, -1e-5, 3e-5),
+        ] {
+            let (w, wd) = left_jacobian_rate(&rho, &rd);
+            assert!((w - left_jacobian(&rho) * rd).amax() < 1e-15 * w.amax());
+            let cd = |h: f64| {
+                (left_jacobian(&(rho + rd * h)) * rd - left_jacobian(&(rho - rd * h)) * rd)
+                    / (2.0 * h)
+            };
+            // Richardson on h = 1e-3, 5e-4: truncation h⁴, round-off ε |w| / h ≈ 4e-13.
+            let fd = (cd(5e-4) * 4.0 - cd(1e-3)) / 3.0;
+            // Floor: near ρ = 0 the differences themselves lose ε/θ² in `left_jacobian`'s
+            // closed forms (≈ 3e-12 here).
+            let tol = 1e-9 * wd.amax() + 1e-11;
+            assert!((wd - fd).amax() < tol, "{rho:?}: {:e}", (wd - fd).amax());
+        }
+        let dir = Vector3::new(0.6, -0.48, 0.64);
+        let below = dir * (0.1f64.sqrt() * (1.0 - 1e-14));
+        let above = dir * (0.1f64.sqrt() * (1.0 + 1e-14));
+        let (_, a) = left_jacobian_rate(&below, &rd);
+        let (_, b) = left_jacobian_rate(&above, &rd);
+        assert!(
+            (a - b).amax() < 1e-12 * a.amax(),
+            "{:e}",
+            (a - b).amax() / a.amax()
+        );
+    }
+
+    #[test]
     fn fast_sin_cos_agrees_with_the_library() {
         // Independent truth: the platform's libm. A few ulp over the joint-angle range and
         // beyond, the library itself past the reduction's limit and for non-finite input.
@@ -295,6 +412,17 @@ mod tests {
             worst = worst.max(abs(s - s0)).max(abs(c - c0));
         }
         assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
+        // The small-angle polynomials, relative to the value, inside and across their branch.
+        let mut worst = 0.0f64;
+        for k in -30_000..=30_000 {
+            let t = k as f64 * 1.01e-5;
+            let (s, c) = sin_cos_small(t);
+            let (s0, c0) = sin_cos(t);
+            worst = worst
+                .max(abs(s - s0) / abs(s0).max(1e-300))
+                .max(abs(c - c0));
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "{worst:e}");
         for x in [1e6, -3e7, f64::INFINITY, f64::NAN] {
             let (s, c) = sin_cos_fast(x);
             let (s0, c0) = sin_cos(x);

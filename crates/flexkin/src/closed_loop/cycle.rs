@@ -15,12 +15,12 @@ use nalgebra::SVector;
 
 use super::error::LoopError;
 use super::estimate::LoopEstimate;
-use super::linearize::ArmJacobian;
+use super::linearize::{ArmFrames, ArmJacobian};
 use super::options::RESIDUAL_FLOOR;
 use super::slots::{NR, NZ, Slots};
 use super::state::LoopSensor;
 use super::structured::Structured;
-use crate::math::{abs, sqrt};
+use crate::math::sqrt;
 
 const ZERO_ARM: ArmJacobian = ArmJacobian {
     own: [[0.0; 6]; 6],
@@ -124,10 +124,11 @@ impl<const K: usize> LoopSensor<K> {
                 z[s] = zin[s];
             }
         }
+        let cst = self.cycle_frames(&z);
         let square = self.n_active == NR;
         let cap = self.options.max_iterations;
         let mut jac = [ZERO_ARM; 3];
-        let mut r = self.linearize(&z, Some(&mut jac));
+        let mut r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
         let mut innovation = None;
         if let Some((_, rp)) = &pred {
             let inn = r - rp;
@@ -145,7 +146,7 @@ impl<const K: usize> LoopSensor<K> {
         let mut last = f64::INFINITY;
         'phases: for phase in 0..2 {
             if phase == 1 && !fresh {
-                r = self.linearize(&z, Some(&mut jac));
+                r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
                 self.structured_factor(&jac, &mut factor)?;
                 refreshes += 1;
             }
@@ -164,12 +165,12 @@ impl<const K: usize> LoopSensor<K> {
                     break 'phases;
                 }
                 if phase == 1 || last > 0.25 * prev {
-                    r = self.linearize(&z, Some(&mut jac));
+                    r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
                     self.structured_factor(&jac, &mut factor)?;
                     refreshes += 1;
                     fresh = true;
                 } else {
-                    r = self.linearize(&z, None);
+                    r = self.linearize_frames(&z, &cst, None, None);
                     fresh = false;
                 }
                 prev = last;
@@ -181,14 +182,16 @@ impl<const K: usize> LoopSensor<K> {
                 step: last,
             });
         }
-        // The Jacobian at the solution: the rates' matrix and the condition estimate's.
-        let mut r = self.linearize(&z, Some(&mut jac));
+        // The Jacobian at the solution: the rates' matrix and the condition estimate's; the
+        // frames of the last evaluation for the second-order term.
+        let mut frames = [ArmFrames::ZERO; 3];
+        let mut r = self.linearize_frames(&z, &cst, Some(&mut jac), Some(&mut frames));
         self.structured_factor(&jac, &mut factor)?;
         if !square {
             // Gauss–Newton: one step with the Jacobian at the solution (as the reference).
             let dx = Self::structured_step(&factor, &r)?;
             self.step(&mut z, &dx);
-            r = self.linearize(&z, None);
+            r = self.linearize_frames(&z, &cst, None, Some(&mut frames));
         }
         let residual = r.amax();
         let prediction_distance = self.jump_check(&z, pred.as_ref())?;
@@ -216,7 +219,7 @@ impl<const K: usize> LoopSensor<K> {
             let s = self.act[c];
             zdot[s] = x[c] * self.scale[s];
         }
-        let second = self.second_order(&z, &zdot, &r);
+        let second = self.curvature(&z, &zdot, &frames);
         let rhs = self.along_inputs_structured(&jac, &zddot) + second;
         let x = Self::structured_step(&factor, &rhs)?;
         for c in 0..self.n_active {
@@ -228,25 +231,5 @@ impl<const K: usize> LoopSensor<K> {
         self.cond_v = cond_v;
         self.last_r = r;
         Ok(est)
-    }
-
-    /// `D²R[(ż, u̇)]`, the second derivative of the residual along the motion, by a central
-    /// second difference with a scaled step of 1e-4 (truncation ≈ 1e-8 relative, round-off
-    /// ≈ ε / 1e-8).
-    fn second_order(&self, z: &Slots, zdot: &Slots, r: &SVector<f64, NR>) -> SVector<f64, NR> {
-        let mut m = 0.0_f64;
-        for s in 0..NZ {
-            m = m.max(abs(zdot[s]) / self.scale[s]);
-        }
-        if !(m > 0.0) {
-            return SVector::zeros();
-        }
-        let h = 1e-4 / m;
-        let (mut zp, mut zm) = (*z, *z);
-        for s in 0..NZ {
-            zp[s] += h * zdot[s];
-            zm[s] -= h * zdot[s];
-        }
-        (self.linearize(&zp, None) + self.linearize(&zm, None) - r * 2.0) / (h * h)
     }
 }

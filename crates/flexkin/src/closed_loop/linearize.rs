@@ -10,9 +10,10 @@
 
 use nalgebra::{Matrix3, SVector, Vector3};
 
+use super::shape::{LinkTip, QUADRATURE_POINTS};
 use super::slots::{NR, Slots, leg_slot};
 use super::state::LoopSensor;
-use crate::math::{left_jacobian, rotation, sin_cos_fast};
+use crate::math::{left_jacobian, rotation, sin_cos_fast, sin_cos_small};
 
 /// One arm's Jacobian blocks, scaled like the reference's (position rows divided by `l_T`,
 /// columns multiplied by the slot scale); each column is the arm's six residual rows.
@@ -26,23 +27,152 @@ pub(super) struct ArmJacobian {
     pub(super) platform: [[f64; 6]; 6],
 }
 
-/// `(sin, cos)` of an elementary rotation's matrix entries.
-#[inline(always)]
-fn ry_sc(s: f64, c: f64) -> Matrix3<f64> {
-    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+/// One arm's frames at the state of a [`LoopSensor::linearize_frames`] call, kept for the
+/// second-order term ([`super::curvature`]) so that it needs no trigonometry of its own.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ArmFrames {
+    /// Root-tangent frame `F_i Ry(q_na) Rz(α)`.
+    pub(super) r0: Matrix3<f64>,
+    /// Tip in that frame `(X, 0, Z)`, m.
+    pub(super) t: Vector3<f64>,
+    /// Tip frame relative to `r0`: `Ry(−θ_tip) Rz(ψ)`.
+    pub(super) bm: Matrix3<f64>,
+    /// Platform joint's offset from the TCP, world frame, m.
+    pub(super) rpc: Vector3<f64>,
+    /// Platform joint frame `R_p Rz(β_i) Ry(φ)`.
+    pub(super) plat: Matrix3<f64>,
+    /// Relative rotation `platᵀ r0 bm`.
+    pub(super) m: Matrix3<f64>,
+    /// `Rz(α)ᵀ y = (sin α, cos α, 0)` and `Rz(ψ)ᵀ y = (sin ψ, cos ψ, 0)`.
+    pub(super) u: Vector3<f64>,
+    pub(super) v: Vector3<f64>,
+    /// `(sin, cos)` of the motor angle.
+    pub(super) q: (f64, f64),
+    /// `(sin, cos)` of the tangent angle at the quadrature points.
+    pub(super) sc: [(f64, f64); QUADRATURE_POINTS],
 }
 
+impl ArmFrames {
+    /// Placeholder contents, overwritten by [`LoopSensor::linearize_frames`].
+    pub(super) const ZERO: Self = Self {
+        r0: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        t: Vector3::new(0.0, 0.0, 0.0),
+        bm: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        rpc: Vector3::new(0.0, 0.0, 0.0),
+        plat: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        m: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        u: Vector3::new(0.0, 0.0, 0.0),
+        v: Vector3::new(0.0, 0.0, 0.0),
+        q: (0.0, 0.0),
+        sc: [(0.0, 0.0); QUADRATURE_POINTS],
+    };
+}
+
+/// A link's tip, its amplitude derivatives and the quadrature's `(sin, cos)` of the tangent angle.
+type TipEval<const K: usize> = (LinkTip, [[f64; 3]; K], [(f64, f64); QUADRATURE_POINTS]);
+
+/// What stays fixed over one cycle's Newton iterations, from the measured slots: per arm the
+/// motor angle's sine and cosine, the elbow and its motor derivative, and the frames of the
+/// measured joints (`F_i Ry(q_a + q_na)` when `q_na` is read, `Rz(β_i) Ry(φ)` when `φ` is), and,
+/// when the amplitudes are inputs (arrangement C), the tip with its derivatives. Computed once per
+/// cycle ([`LoopSensor::cycle_frames`]); the entries of unknown slots are unused.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct CycleFrames<const K: usize> {
+    q: [(f64, f64); 3],
+    elbow: [Vector3<f64>; 3],
+    d_elbow: [Vector3<f64>; 3],
+    root: [Matrix3<f64>; 3],
+    joint: [Matrix3<f64>; 3],
+    tip: [TipEval<K>; 3],
+}
+
+/// `m Ry(θ)` from `(sin θ, cos θ)`: two columns mixed, 12 products instead of 27.
 #[inline(always)]
-fn rz_sc(s: f64, c: f64) -> Matrix3<f64> {
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+fn mul_ry(m: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[c0 * c - c2 * s, c1.into_owned(), c0 * s + c2 * c])
+}
+
+/// `m Rz(θ)` from `(sin θ, cos θ)`.
+#[inline(always)]
+fn mul_rz(m: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2.into_owned()])
 }
 
 impl<const K: usize> LoopSensor<K> {
-    /// The 18 scaled residuals at `z` and, when `jac` is given, each arm's Jacobian blocks.
+    /// The 18 scaled residuals at `z` and, when `jac` is given, each arm's Jacobian blocks (the
+    /// cycle uses [`Self::linearize_frames`] with its frames computed once).
+    #[cfg(test)]
     pub(super) fn linearize(
         &self,
         z: &Slots,
+        jac: Option<&mut [ArmJacobian; 3]>,
+    ) -> SVector<f64, NR> {
+        self.linearize_frames(z, &self.cycle_frames(z), jac, None)
+    }
+
+    /// The cycle's fixed frames ([`CycleFrames`]) at `z`, whose measured slots hold this cycle's
+    /// readings.
+    pub(super) fn cycle_frames(&self, z: &Slots) -> CycleFrames<K> {
+        let g = &self.geometry;
+        let mut c = CycleFrames {
+            q: [(0.0, 1.0); 3],
+            elbow: [Vector3::zeros(); 3],
+            d_elbow: [Vector3::zeros(); 3],
+            root: [Matrix3::identity(); 3],
+            joint: [Matrix3::identity(); 3],
+            tip: [(
+                LinkTip {
+                    x: 0.0,
+                    z: 0.0,
+                    slope: 0.0,
+                },
+                [[0.0; 3]; K],
+                [(0.0, 1.0); QUADRATURE_POINTS],
+            ); 3],
+        };
+        for i in 0..3 {
+            let b = leg_slot(i, 0);
+            let rzb = &self.rz[i];
+            let q = z[24 + i];
+            let (sq, cq) = sin_cos_fast(q);
+            c.q[i] = (sq, cq);
+            c.elbow[i] = rzb
+                * Vector3::new(
+                    g.base_radius() + g.upper_arm() * cq,
+                    0.0,
+                    -g.upper_arm() * sq,
+                );
+            c.d_elbow[i] = rzb * Vector3::new(-g.upper_arm() * sq, 0.0, -g.upper_arm() * cq);
+            if !self.active[b] {
+                let (st, ct) = sin_cos_fast(q + z[b]);
+                c.root[i] = mul_ry(rzb, st, ct);
+            }
+            if !self.active[b + 3] {
+                let (sf, cf) = sin_cos_fast(z[b + 3]);
+                c.joint[i] = mul_ry(rzb, sf, cf);
+            }
+            if !self.active[b + 4] {
+                let t = &mut c.tip[i];
+                t.0 = self
+                    .shape
+                    .tip_fast(&Self::amplitudes(z, i), Some(&mut t.1), Some(&mut t.2));
+            }
+        }
+        c
+    }
+
+    /// [`Self::linearize`] with the cycle's fixed frames `cst` (from [`Self::cycle_frames`] at a
+    /// state with the same measured slots), also keeping each arm's frames in `frames` when
+    /// given.
+    #[inline]
+    pub(super) fn linearize_frames(
+        &self,
+        z: &Slots,
+        cst: &CycleFrames<K>,
         mut jac: Option<&mut [ArmJacobian; 3]>,
+        mut frames: Option<&mut [ArmFrames; 3]>,
     ) -> SVector<f64, NR> {
         let g = &self.geometry;
         let l = g.lower_arm();
@@ -58,34 +188,49 @@ impl<const K: usize> LoopSensor<K> {
         let mut r = SVector::<f64, NR>::zeros();
         for i in 0..3 {
             let b = leg_slot(i, 0);
-            let q = z[24 + i];
             let (qna, alpha, psi, phi) = (z[b], z[b + 1], z[b + 2], z[b + 3]);
-            let mut a = [0.0; K];
-            for k in 0..K {
-                a[k] = z[b + 4 + k];
-            }
-            let mut dtip = [[0.0; 3]; K];
-            let tip = self
-                .shape
-                .tip_fast(&a, if jac.is_some() { Some(&mut dtip) } else { None });
-            let (sq, cq) = sin_cos_fast(q);
-            let (st, ct) = sin_cos_fast(q + qna);
+            let (mut dtip, mut sc) = ([[0.0; 3]; K], [(0.0, 0.0); QUADRATURE_POINTS]);
+            let tip = if self.active[b + 4] {
+                let mut a = [0.0; K];
+                for k in 0..K {
+                    a[k] = z[b + 4 + k];
+                }
+                self.shape.tip_fast(
+                    &a,
+                    if jac.is_some() { Some(&mut dtip) } else { None },
+                    if frames.is_some() {
+                        Some(&mut sc)
+                    } else {
+                        None
+                    },
+                )
+            } else {
+                (dtip, sc) = (cst.tip[i].1, cst.tip[i].2);
+                cst.tip[i].0
+            };
+            let (sq, cq) = cst.q[i];
             let (sa, ca) = sin_cos_fast(alpha);
             let (sp, cp) = sin_cos_fast(psi);
-            let (sf, cf) = sin_cos_fast(phi);
-            let (ss, cs) = sin_cos_fast(-tip.slope);
+            let (ss, cs) = sin_cos_small(-tip.slope);
             let rzb = &self.rz[i];
-            let elbow = rzb
-                * Vector3::new(
-                    g.base_radius() + g.upper_arm() * cq,
-                    0.0,
-                    -g.upper_arm() * sq,
-                );
-            let r0 = rzb * (ry_sc(st, ct) * rz_sc(sa, ca));
+            let elbow = cst.elbow[i];
+            let root = if self.active[b] {
+                let (st, ct) = sin_cos_fast(z[24 + i] + qna);
+                mul_ry(rzb, st, ct)
+            } else {
+                cst.root[i]
+            };
+            let r0 = mul_rz(&root, sa, ca);
             let t = Vector3::new(tip.x, 0.0, tip.z);
-            let bm = ry_sc(ss, cs) * rz_sc(sp, cp);
+            let bm = Matrix3::new(cs * cp, -cs * sp, ss, sp, cp, 0.0, -ss * cp, ss * sp, cs);
             let rpc = rp * (rzb.column(0) * g.platform_radius());
-            let plat = rp * (rzb * ry_sc(sf, cf));
+            let joint = if self.active[b + 3] {
+                let (sf, cf) = sin_cos_fast(phi);
+                mul_ry(rzb, sf, cf)
+            } else {
+                cst.joint[i]
+            };
+            let plat = rp * joint;
             let m = plat.transpose() * (r0 * bm);
             let pos = elbow + r0 * t - p - rpc;
             let row = 6 * i;
@@ -95,6 +240,20 @@ impl<const K: usize> LoopSensor<K> {
             r[row + 3] = 0.5 * (m[(2, 1)] - m[(1, 2)]);
             r[row + 4] = 0.5 * (m[(0, 2)] - m[(2, 0)]);
             r[row + 5] = 0.5 * (m[(1, 0)] - m[(0, 1)]);
+            if let Some(f) = frames.as_deref_mut() {
+                f[i] = ArmFrames {
+                    r0,
+                    t,
+                    bm,
+                    rpc,
+                    plat,
+                    m,
+                    u: Vector3::new(sa, ca, 0.0),
+                    v: Vector3::new(sp, cp, 0.0),
+                    q: (sq, cq),
+                    sc,
+                };
+            }
             let Some(jac) = jac.as_deref_mut() else {
                 continue;
             };
@@ -133,7 +292,7 @@ impl<const K: usize> LoopSensor<K> {
             let dpos_u = r0 * u.cross(&t);
             let dm_u = gm * (bmt * u);
             arm.own[0] = col(dpos_u, dm_u, 1.0);
-            let d_elbow = rzb * Vector3::new(-g.upper_arm() * sq, 0.0, -g.upper_arm() * cq);
+            let d_elbow = cst.d_elbow[i];
             arm.motor = col(dpos_u + d_elbow, dm_u, 1.0);
             // α: r0 turns about its z.
             let ez = Vector3::z();

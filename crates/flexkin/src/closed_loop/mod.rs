@@ -78,6 +78,7 @@
 
 mod assemble;
 mod closure;
+mod curvature;
 mod cycle;
 mod error;
 mod estimate;

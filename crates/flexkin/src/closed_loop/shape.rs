@@ -6,7 +6,7 @@
 use core::f64::consts::PI;
 
 use super::error::LoopError;
-use crate::math::{abs, kernel_sin_cos, sin_cos, sin_cos_fast};
+use crate::math::{abs, sin_cos, sin_cos_small};
 
 /// Gauss–Legendre points per link for the tip integrals `X = ∫cos θ dx`, `Z = ∫sin θ dx`.
 pub const QUADRATURE_POINTS: usize = 8;
@@ -180,20 +180,23 @@ impl<const K: usize> LinkShape<K> {
 
     /// [`Self::tip`] for the structured solver, with the derivatives of
     /// [`Self::tip_and_derivatives`] written to `d` when given; the tangent angles' sines and
-    /// cosines from the fdlibm kernels ([`crate::math::sin_cos_fast`]) instead of the Taylor
-    /// polynomials (the same values to a few ulp).
+    /// cosines from [`crate::math::sin_cos_small`] (short Taylor polynomials below 0.1 rad, the
+    /// fdlibm kernels beyond) instead of [`Self::tip`]'s (the same values to a few ulp).
+    /// `sc`, when given, receives the tangent angles' `(sin, cos)` at the quadrature points
+    /// (for [`Self::tip_along`]).
     #[inline]
-    pub(super) fn tip_fast(&self, a: &[f64; K], d: Option<&mut [[f64; 3]; K]>) -> LinkTip {
+    pub(super) fn tip_fast(
+        &self,
+        a: &[f64; K],
+        d: Option<&mut [[f64; 3]; K]>,
+        sc_out: Option<&mut [(f64, f64); QUADRATURE_POINTS]>,
+    ) -> LinkTip {
         let th = self.tangent_angles(a);
         let (mut x, mut z) = (0.0, 0.0);
         let mut sc = [(0.0, 0.0); QUADRATURE_POINTS];
         for q in 0..QUADRATURE_POINTS {
             let t = th[q];
-            sc[q] = if abs(t) <= core::f64::consts::FRAC_PI_4 {
-                kernel_sin_cos(t)
-            } else {
-                sin_cos_fast(t)
-            };
+            sc[q] = sin_cos_small(t);
             x += self.weights[q] * sc[q].1;
             z += self.weights[q] * sc[q].0;
         }
@@ -212,7 +215,39 @@ impl<const K: usize> LinkShape<K> {
                 d[k] = [dx, dz, self.tip_psi[k]];
             }
         }
+        if let Some(out) = sc_out {
+            *out = sc;
+        }
         LinkTip { x, z, slope }
+    }
+
+    /// The tip's first and second derivatives along a constant amplitude rate `a_dot`, from the
+    /// tangent angles' `(sin, cos)` `sc` of [`Self::tip_fast`] at the amplitudes:
+    /// `[X', Z'] = [−∫sin θ θ̇, ∫cos θ θ̇]`, `[X'', Z''] = [−∫cos θ θ̇², −∫sin θ θ̇²]` with
+    /// `θ̇ = Σ ψ_k ȧ_k` (the slope is linear in `a`: its rate is `Σ ψ_k(L) ȧ_k`, its second
+    /// derivative zero). Returns `([X', Z'], [X'', Z''], θ̇_tip)`, m/s, m/s², rad/s per unit
+    /// parameter rate.
+    #[inline]
+    pub(super) fn tip_along(
+        &self,
+        sc: &[(f64, f64); QUADRATURE_POINTS],
+        a_dot: &[f64; K],
+    ) -> ([f64; 2], [f64; 2], f64) {
+        let thd = self.tangent_angles(a_dot);
+        let (mut d1, mut d2) = ([0.0; 2], [0.0; 2]);
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = sc[q];
+            let w = self.weights[q] * thd[q];
+            d1[0] -= w * s;
+            d1[1] += w * c;
+            d2[0] -= w * thd[q] * c;
+            d2[1] -= w * thd[q] * s;
+        }
+        let mut slope = 0.0;
+        for k in 0..K {
+            slope += a_dot[k] * self.tip_psi[k];
+        }
+        (d1, d2, slope)
     }
 
     /// Tip deflection with its rate and acceleration from the amplitudes and their derivatives:
