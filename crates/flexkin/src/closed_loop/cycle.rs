@@ -20,7 +20,54 @@ use super::options::RESIDUAL_FLOOR;
 use super::slots::{NR, NZ, Slots};
 use super::state::LoopSensor;
 use super::structured::Structured;
+use super::structured_lu::StructuredLu;
 use crate::math::sqrt;
+
+/// The cycle's factor of the loop Jacobian: LU for the square arrangements (four own unknowns
+/// per arm, [`super::structured_lu`]), QR for the least-squares one ([`super::structured`]).
+#[derive(Clone, Copy, Debug)]
+enum CycleFactor {
+    Lu(StructuredLu),
+    Qr(Structured),
+}
+
+impl CycleFactor {
+    fn new(n_own: usize) -> Self {
+        if n_own == 4 {
+            Self::Lu(StructuredLu::EMPTY)
+        } else {
+            Self::Qr(Structured::EMPTY)
+        }
+    }
+
+    fn factorise(&mut self, jac: &[ArmJacobian; 3], own: &[usize; 4], n: usize) -> bool {
+        match self {
+            Self::Lu(f) => f.factorise(jac, own),
+            Self::Qr(f) => f.factorise(jac, own, n),
+        }
+    }
+
+    fn solve(&self, r: &SVector<f64, NR>) -> SVector<f64, NR> {
+        match self {
+            Self::Lu(f) => f.solve(r),
+            Self::Qr(f) => f.solve(r),
+        }
+    }
+
+    fn inverse_normal(&self, v: &SVector<f64, NR>) -> SVector<f64, NR> {
+        match self {
+            Self::Lu(f) => f.inverse_normal(v),
+            Self::Qr(f) => f.inverse_normal(v),
+        }
+    }
+
+    fn frobenius(&self) -> f64 {
+        match self {
+            Self::Lu(f) => f.frobenius,
+            Self::Qr(f) => f.frobenius,
+        }
+    }
+}
 
 const ZERO_ARM: ArmJacobian = ArmJacobian {
     own: [[0.0; 6]; 6],
@@ -32,7 +79,7 @@ impl<const K: usize> LoopSensor<K> {
     fn structured_factor(
         &self,
         jac: &[ArmJacobian; 3],
-        f: &mut Structured,
+        f: &mut CycleFactor,
     ) -> Result<(), LoopError> {
         if f.factorise(jac, &self.own, self.n_own) {
             Ok(())
@@ -42,7 +89,7 @@ impl<const K: usize> LoopSensor<K> {
     }
 
     fn structured_step(
-        f: &Structured,
+        f: &CycleFactor,
         r: &SVector<f64, NR>,
     ) -> Result<SVector<f64, NR>, LoopError> {
         let x = f.solve(r);
@@ -78,7 +125,7 @@ impl<const K: usize> LoopSensor<K> {
 
     /// Condition estimate `‖J‖_F / σ_min` with the structured factor (as
     /// [`Self::condition`] with the dense one) and the next inverse-iteration vector.
-    fn condition_structured(&self, f: &Structured) -> (f64, SVector<f64, NR>) {
+    fn condition_structured(&self, f: &CycleFactor) -> (f64, SVector<f64, NR>) {
         let mut v = self.cond_v;
         let steps = if v.norm_squared() > 0.0 {
             1
@@ -98,7 +145,7 @@ impl<const K: usize> LoopSensor<K> {
             }
             v = y / lam;
         }
-        let k = f.frobenius * sqrt(lam);
+        let k = f.frobenius() * sqrt(lam);
         if k.is_finite() {
             (k, v)
         } else {
@@ -138,7 +185,7 @@ impl<const K: usize> LoopSensor<K> {
                 return Err(self.inconsistent(&z, &inn));
             }
         }
-        let mut factor = Structured::EMPTY;
+        let mut factor = CycleFactor::new(self.n_own);
         self.structured_factor(&jac, &mut factor)?;
         let mut fresh = true;
         let (mut iterations, mut refreshes) = (0usize, 0usize);

@@ -93,6 +93,7 @@ mod shape;
 mod slots;
 mod state;
 mod structured;
+mod structured_lu;
 
 pub use error::LoopError;
 pub use estimate::{LoopEstimate, LoopQuality, SampleStatus};
