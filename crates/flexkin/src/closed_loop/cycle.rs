@@ -25,6 +25,8 @@ use crate::math::sqrt;
 
 /// The cycle's factor of the loop Jacobian: LU for the square arrangements (four own unknowns
 /// per arm, [`super::structured_lu`]), QR for the least-squares one ([`super::structured`]).
+// One per cycle on the stack (no_std, no allocation): the size difference costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 enum CycleFactor {
     Lu(StructuredLu),
