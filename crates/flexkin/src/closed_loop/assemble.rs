@@ -7,6 +7,7 @@ use nalgebra::{SVector, Vector3};
 use super::error::LoopError;
 use super::estimate::{LoopEstimate, LoopQuality};
 use super::readings::{Channel, Reading};
+use super::shape::QUADRATURE_POINTS;
 use super::slots::{NR, NZ, Slots, leg_slot};
 use super::state::LoopSensor;
 use crate::math::abs;
@@ -116,8 +117,10 @@ impl<const K: usize> LoopSensor<K> {
     }
 
     /// The estimate of a solved cycle from the state `z` and its rates and accelerations
-    /// (every slot, unscaled). Errors: [`LoopError::NonFinite`] on overflow,
+    /// (every slot, unscaled), with the links' tangent angles' `(sin, cos)` at the quadrature
+    /// points when the solver kept them (`tangents`). Errors: [`LoopError::NonFinite`] on overflow,
     /// [`LoopError::OutOfRange`] beyond the deflection limit.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn assemble(
         &self,
         z: &Slots,
@@ -126,6 +129,7 @@ impl<const K: usize> LoopSensor<K> {
         iterations: usize,
         residual: f64,
         quality: LoopQuality,
+        tangents: Option<&[[(f64, f64); QUADRATURE_POINTS]; 3]>,
     ) -> Result<LoopEstimate<K>, LoopError> {
         let finite = z.iter().chain(zdot).chain(zddot).all(|v| v.is_finite());
         if !finite {
@@ -154,14 +158,18 @@ impl<const K: usize> LoopSensor<K> {
         for i in 0..3 {
             let a = Self::amplitudes(z, i);
             let (ad, add) = (Self::amplitudes(zdot, i), Self::amplitudes(zddot, i));
-            let k = self.shape.tip_deflection_kinematics(&a, &ad, &add);
+            // The tangent angles' sines and cosines at `z` if the solver kept them.
+            let k = match tangents {
+                Some(sc) => self.shape.tip_deflection_kinematics_at(&sc[i], &ad, &add),
+                None => self.shape.tip_deflection_kinematics(&a, &ad, &add),
+            };
             all_finite &= k.iter().all(|v| v.is_finite());
             est.amplitude_rates[i] = ad;
             est.amplitude_accs[i] = add;
             est.deflection[i] = k[0];
             est.deflection_rate[i] = k[1];
             est.deflection_acc[i] = k[2];
-            est.tip_slope[i] = self.shape.tip(&a).slope;
+            est.tip_slope[i] = self.shape.tip_slope(&a);
             est.amplitudes[i] = a;
             for m in 0..4 {
                 est.joints[i][m] = z[leg_slot(i, m)];

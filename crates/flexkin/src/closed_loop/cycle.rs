@@ -275,7 +275,16 @@ impl<const K: usize> LoopSensor<K> {
             let s = self.act[c];
             zddot[s] = x[c] * self.scale[s];
         }
-        let est = self.assemble(&z, &zdot, &zddot, iterations, residual, quality)?;
+        let tangents = [frames[0].sc, frames[1].sc, frames[2].sc];
+        let est = self.assemble(
+            &z,
+            &zdot,
+            &zddot,
+            iterations,
+            residual,
+            quality,
+            Some(&tangents),
+        )?;
         self.z = z;
         self.cond_v = cond_v;
         self.last_r = r;

@@ -211,7 +211,7 @@ impl<const K: usize> LoopSensor<K> {
             let s = self.act[c];
             zddot[s] = x[c] * self.scale[s];
         }
-        let est = self.assemble(&z, &zdot, &zddot, iterations, residual, quality)?;
+        let est = self.assemble(&z, &zdot, &zddot, iterations, residual, quality, None)?;
         // Only a cycle that succeeded moves the state.
         self.z = z;
         self.factor = Some(factor);

@@ -147,11 +147,22 @@ impl<const K: usize> LinkShape<K> {
             x += self.weights[q] * c;
             z += self.weights[q] * s;
         }
+        LinkTip {
+            x,
+            z,
+            slope: self.tip_slope(a),
+        }
+    }
+
+    /// The tip's tangent angle `θ_tip = Σ a_k ψ_k(L)` (rad; linear in the amplitudes, the same
+    /// value as [`Self::tip`]'s without the quadrature).
+    #[inline]
+    pub(super) fn tip_slope(&self, a: &[f64; K]) -> f64 {
         let mut slope = 0.0;
         for k in 0..K {
             slope += a[k] * self.tip_psi[k];
         }
-        LinkTip { x, z, slope }
+        slope
     }
 
     /// [`Self::tip`] and its derivatives with respect to each amplitude: per mode `k`,
@@ -259,11 +270,27 @@ impl<const K: usize> LinkShape<K> {
         a_ddot: &[f64; K],
     ) -> [f64; 3] {
         let th = self.tangent_angles(a);
+        let mut sc = [(0.0, 0.0); QUADRATURE_POINTS];
+        for q in 0..QUADRATURE_POINTS {
+            sc[q] = small_sin_cos(th[q]);
+        }
+        self.tip_deflection_kinematics_at(&sc, a_dot, a_ddot)
+    }
+
+    /// [`Self::tip_deflection_kinematics`] from the tangent angles' `(sin, cos)` at the
+    /// quadrature points (as [`Self::tip_fast`] gives them).
+    #[inline]
+    pub(super) fn tip_deflection_kinematics_at(
+        &self,
+        sc: &[(f64, f64); QUADRATURE_POINTS],
+        a_dot: &[f64; K],
+        a_ddot: &[f64; K],
+    ) -> [f64; 3] {
         let thd = self.tangent_angles(a_dot);
         let thdd = self.tangent_angles(a_ddot);
         let mut out = [0.0; 3];
         for q in 0..QUADRATURE_POINTS {
-            let (s, c) = small_sin_cos(th[q]);
+            let (s, c) = sc[q];
             out[0] += self.weights[q] * s;
             out[1] += self.weights[q] * c * thd[q];
             out[2] += self.weights[q] * (c * thdd[q] - s * thd[q] * thd[q]);

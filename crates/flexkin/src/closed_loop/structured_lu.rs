@@ -33,16 +33,22 @@ pub(super) struct StructuredLu {
     /// `M_s` (below the diagonal) and `U_s` of the Schur complement, row-major.
     s: [[f64; 6]; 6],
     spiv: [usize; 6],
+    /// Reciprocals of the diagonals of `U_i` and `U_s`.
+    uinv: [[f64; 4]; 3],
+    sinv: [f64; 6],
     /// `‖J‖_F`.
     pub(super) frobenius: f64,
 }
 
 /// LU with partial pivoting of the first `n` columns of `a` in place (rows swapped whole,
-/// LAPACK's convention: `P a = M U`); `false` on a zero or non-finite pivot.
+/// LAPACK's convention: `P a = M U`), the pivots' reciprocals in `inv_diag` (the solves then
+/// multiply: a division's latency is 4–5 multiplications' on the triangular solves' serial
+/// chain); `false` on a zero or non-finite pivot.
 #[inline(always)]
 fn eliminate<const C: usize, const R: usize>(
     a: &mut [[f64; C]; R],
     piv: &mut [usize],
+    inv_diag: &mut [f64],
     n: usize,
 ) -> bool {
     for k in 0..n {
@@ -60,6 +66,7 @@ fn eliminate<const C: usize, const R: usize>(
         a.swap(k, p);
         piv[k] = p;
         let inv = 1.0 / a[k][k];
+        inv_diag[k] = inv;
         let pivot_row = a[k];
         for r in k + 1..R {
             let m = a[r][k] * inv;
@@ -79,6 +86,8 @@ impl StructuredLu {
         piv: [[0; 4]; 3],
         s: [[0.0; 6]; 6],
         spiv: [0; 6],
+        uinv: [[0.0; 4]; 3],
+        sinv: [0.0; 6],
         frobenius: 0.0,
     };
 
@@ -99,7 +108,7 @@ impl StructuredLu {
                     frob += a[r][c] * a[r][c];
                 }
             }
-            if !eliminate(a, &mut self.piv[i], 4) {
+            if !eliminate(a, &mut self.piv[i], &mut self.uinv[i], 4) {
                 return false;
             }
             for j in 0..2 {
@@ -107,7 +116,7 @@ impl StructuredLu {
             }
         }
         self.frobenius = sqrt(frob);
-        eliminate(&mut self.s, &mut self.spiv, 6)
+        eliminate(&mut self.s, &mut self.spiv, &mut self.sinv, 6)
     }
 
     /// `x = J⁻¹ r` in the active ordering `[p, ρ, arm 1, arm 2, arm 3]`.
@@ -146,7 +155,7 @@ impl StructuredLu {
             for c in row + 1..6 {
                 acc -= self.s[row][c] * dp[c];
             }
-            dp[row] = acc / self.s[row][row];
+            dp[row] = acc * self.sinv[row];
         }
         let mut x = SVector::<f64, NR>::zeros();
         for c in 0..6 {
@@ -163,7 +172,7 @@ impl StructuredLu {
                 for c in row + 1..4 {
                     acc -= a[row][c] * dx[c];
                 }
-                dx[row] = acc / a[row][row];
+                dx[row] = acc * self.uinv[i][row];
             }
             for c in 0..4 {
                 x[6 + 4 * i + c] = dx[c];
@@ -193,7 +202,7 @@ impl StructuredLu {
                 for c in 0..row {
                     acc -= a[c][row] * wh[i][c];
                 }
-                wh[i][row] = acc / a[row][row];
+                wh[i][row] = acc * self.uinv[i][row];
             }
             for c in 0..6 {
                 for row in 0..4 {
@@ -209,7 +218,7 @@ impl StructuredLu {
             for c in 0..row {
                 acc -= s[c][row] * g[c];
             }
-            g[row] = acc / s[row][row];
+            g[row] = acc * self.sinv[row];
         }
         for k in (0..6).rev() {
             for r in k + 1..6 {
