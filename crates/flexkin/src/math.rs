@@ -321,7 +321,7 @@ pub(crate) fn sin_cos_fast(x: f64) -> (f64, f64) {
 /// to an ulp (tested).
 #[inline(always)]
 pub(crate) fn sin_cos_small(t: f64) -> (f64, f64) {
-    if abs(t) <= 0.1 {
+    if abs(t) <= SMALL_ANGLE {
         let z = t * t;
         let s = t + t
             * z
@@ -332,6 +332,9 @@ pub(crate) fn sin_cos_small(t: f64) -> (f64, f64) {
         sin_cos_fast(t)
     }
 }
+
+/// The branch of [`sin_cos_small`]'s polynomials, rad.
+pub(crate) const SMALL_ANGLE: f64 = 0.1;
 
 /// fdlibm's `__kernel_sin` / `__kernel_cos` polynomials (no tail term) for `|r| ≤ π/4`.
 #[inline(always)]

@@ -16,9 +16,9 @@
 //!   with the platform's spatial `w = J_l(ρ) ρ̇` and `ẇ` ([`crate::math::left_jacobian_rate`]);
 //! - orientation `vee(skew(m))`, `m = Pᵀ W` (`P` the platform joint's frame, `W = r0 bm` the
 //!   link tip's): with `A = [Ω_P]×`, `B = [Ω_W]×`,
-//!   `m'' = A (A m − m B) − (A m − m B) B − [Ω̇_P]× m + m [Ω̇_W]×`, and
-//!   `vee(skew(m [x]×)) = G x`, `vee(skew(−[x]× m)) = −Gᵀ x`, `G = ½ (tr(m) I − mᵀ)`
-//!   (as in [`super::linearize`]).
+//!   `m'' = A N − N B − [Ω̇_P]× m + m [Ω̇_W]×` with `N = A m − m B`, and
+//!   `vee(skew(M [x]×)) = G(M) x`, `vee(skew([x]× M)) = G(M)ᵀ x`, `G(M) = ½ (tr(M) I − Mᵀ)`
+//!   (as in [`super::linearize`]): no 3 × 3 product.
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::{Matrix3, SVector, Vector3};
@@ -80,17 +80,20 @@ impl<const K: usize> LoopSensor<K> {
                 elbow_dd + fr.r0 * chain - (w_dot.cross(&fr.rpc) + w.cross(&w.cross(&fr.rpc)));
             // Orientation.
             let m = &fr.m;
-            let (a, bw) = (om_p.cross_matrix(), om_w.cross_matrix());
-            let n = a * m - m * bw;
-            let quad = a * n - n * bw;
+            // N = [Ω_P]× m − m [Ω_W]× column by column (m [b]× e_j = m (b × e_j)), then
+            // vee(skew([a]× N − N [b]×)) = ½ (tr N · a − N a) − ½ (tr N · b − Nᵀ b).
+            let (a, bw) = (om_p, om_w);
+            let (m0, m1, m2) = (m.column(0), m.column(1), m.column(2));
+            let n = Matrix3::from_columns(&[
+                a.cross(&m0.into_owned()) - (m1 * bw.z - m2 * bw.y),
+                a.cross(&m1.into_owned()) - (m2 * bw.x - m0 * bw.z),
+                a.cross(&m2.into_owned()) - (m0 * bw.y - m1 * bw.x),
+            ]);
+            let tn = n[(0, 0)] + n[(1, 1)] + n[(2, 2)];
+            let quad = (a * tn - n * a - bw * tn + n.transpose() * bw) * 0.5;
             let tr = m[(0, 0)] + m[(1, 1)] + m[(2, 2)];
             let gm: Matrix3<f64> = (Matrix3::identity() * tr - m.transpose()) * 0.5;
-            let o = Vector3::new(
-                0.5 * (quad[(2, 1)] - quad[(1, 2)]),
-                0.5 * (quad[(0, 2)] - quad[(2, 0)]),
-                0.5 * (quad[(1, 0)] - quad[(0, 1)]),
-            ) + gm * om_w_d
-                - gm.transpose() * om_p_d;
+            let o = quad + gm * om_w_d - gm.transpose() * om_p_d;
             let row = 6 * i;
             for k in 0..3 {
                 out[row + k] = pos[k] * inv_l;

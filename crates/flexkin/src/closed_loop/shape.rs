@@ -6,7 +6,7 @@
 use core::f64::consts::PI;
 
 use super::error::LoopError;
-use crate::math::{abs, sin_cos, sin_cos_small};
+use crate::math::{SMALL_ANGLE, abs, sin_cos, sin_cos_small};
 
 /// Gauss–Legendre points per link for the tip integrals `X = ∫cos θ dx`, `Z = ∫sin θ dx`.
 pub const QUADRATURE_POINTS: usize = 8;
@@ -55,6 +55,50 @@ pub struct LinkShape<const K: usize> {
     pub(super) weights: [f64; QUADRATURE_POINTS],
     pub(super) psi: [[f64; QUADRATURE_POINTS]; K],
     pub(super) tip_psi: [f64; K],
+    /// The one-mode tip's amplitude series ([`Self::tip_fast`]).
+    series: TipSeries,
+}
+
+/// For one mode (`θ = a ψ`), the tip integrals are power series in `a` whose coefficients are
+/// the quadrature's moments `μ_m = Σ_q w_q ψ_q^m`: `X = Σ (−1)ⁿ a²ⁿ μ₂ₙ/(2n)!`,
+/// `Z = Σ (−1)ⁿ a²ⁿ⁺¹ μ₂ₙ₊₁/(2n+1)!`, through `a⁹` — exactly [`small_angle_poly`] at each
+/// point, summed over the points once and for all, valid while `|a| max|ψ_q| ≤ SMALL_ANGLE`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TipSeries {
+    /// `(−1)ⁿ μ₂ₙ/(2n)!` and `(−1)ⁿ μ₂ₙ₊₁/(2n+1)!`, n = 0..5.
+    cx: [f64; 5],
+    cz: [f64; 5],
+    /// `max_q |ψ_q|` of the first mode, rad/m.
+    psi_max: f64,
+}
+
+impl TipSeries {
+    fn new(weights: &[f64; QUADRATURE_POINTS], psi: &[f64; QUADRATURE_POINTS]) -> Self {
+        let mut mu = [0.0; 10];
+        let mut psi_max = 0.0f64;
+        for q in 0..QUADRATURE_POINTS {
+            let mut p = weights[q];
+            for m in 0..10 {
+                mu[m] += p;
+                p *= psi[q];
+            }
+            psi_max = psi_max.max(abs(psi[q]));
+        }
+        let (mut cx, mut cz) = ([0.0; 5], [0.0; 5]);
+        let mut fact = 1.0;
+        for m in 0..10 {
+            if m > 0 {
+                fact *= m as f64;
+            }
+            let sign = if (m / 2) % 2 == 0 { 1.0 } else { -1.0 };
+            if m % 2 == 0 {
+                cx[m / 2] = sign * mu[m] / fact;
+            } else {
+                cz[m / 2] = sign * mu[m] / fact;
+            }
+        }
+        Self { cx, cz, psi_max }
+    }
 }
 
 /// Tip of a deformed link in its root-tangent frame.
@@ -108,11 +152,14 @@ impl<const K: usize> LinkShape<K> {
             }
             tip_psi[k] = kk * (sin_cos(kk * length).1 - 1.0);
         }
+        // (K ≥ 1: both constructors refuse zero modes before this.)
+        let series = TipSeries::new(&weights, &psi[0]);
         Ok(Self {
             length,
             weights,
             psi,
             tip_psi,
+            series,
         })
     }
 
@@ -202,6 +249,26 @@ impl<const K: usize> LinkShape<K> {
         d: Option<&mut [[f64; 3]; K]>,
         sc_out: Option<&mut [(f64, f64); QUADRATURE_POINTS]>,
     ) -> LinkTip {
+        let ts = &self.series;
+        if K == 1 && sc_out.is_none() && abs(a[0]) * ts.psi_max <= SMALL_ANGLE {
+            // One mode, small angles: the amplitude series (type docs of `TipSeries`).
+            let (a0, u) = (a[0], a[0] * a[0]);
+            let (cx, cz) = (&ts.cx, &ts.cz);
+            let x = cx[0] + u * (cx[1] + u * (cx[2] + u * (cx[3] + u * cx[4])));
+            let z = a0 * (cz[0] + u * (cz[1] + u * (cz[2] + u * (cz[3] + u * cz[4]))));
+            if let Some(d) = d {
+                let dx =
+                    a0 * (2.0 * cx[1] + u * (4.0 * cx[2] + u * (6.0 * cx[3] + u * 8.0 * cx[4])));
+                let dz = cz[0]
+                    + u * (3.0 * cz[1] + u * (5.0 * cz[2] + u * (7.0 * cz[3] + u * 9.0 * cz[4])));
+                d[0] = [dx, dz, self.tip_psi[0]];
+            }
+            return LinkTip {
+                x,
+                z,
+                slope: a0 * self.tip_psi[0],
+            };
+        }
         let th = self.tangent_angles(a);
         let (mut x, mut z) = (0.0, 0.0);
         let mut sc = [(0.0, 0.0); QUADRATURE_POINTS];
@@ -356,11 +423,101 @@ impl<const K: usize> LinkShape<K> {
             }
             tip_psi[slot] = s[2 * (modal.n_nodes() - 1) + 1] / scale;
         }
+        // (K ≥ 1: both constructors refuse zero modes before this.)
+        let series = TipSeries::new(&weights, &psi[0]);
         Ok(Self {
             length,
             weights,
             psi,
             tip_psi,
+            series,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The structured solver's tip evaluation (the one-mode amplitude series and the pointwise
+    //! polynomials) against the same quadrature with the library's sine and cosine, and its
+    //! derivatives against central differences of that.
+    use super::*;
+
+    /// The tip by the quadrature with the platform's libm (independent of both polynomials).
+    fn libm_tip<const K: usize>(shape: &LinkShape<K>, a: &[f64; K]) -> LinkTip {
+        let th = shape.tangent_angles(a);
+        let (mut x, mut z) = (0.0, 0.0);
+        for q in 0..QUADRATURE_POINTS {
+            let (s, c) = sin_cos(th[q]);
+            x += shape.weights[q] * c;
+            z += shape.weights[q] * s;
+        }
+        LinkTip {
+            x,
+            z,
+            slope: shape.tip_slope(a),
+        }
+    }
+
+    fn check<const K: usize>(shape: &LinkShape<K>, a: [f64; K]) {
+        let reference = libm_tip(shape, &a);
+        let mut d = [[0.0; 3]; K];
+        let fast = shape.tip_fast(&a, Some(&mut d), None);
+        let mut sc = [(0.0, 0.0); QUADRATURE_POINTS];
+        let mut d2 = [[0.0; 3]; K];
+        let pointwise = shape.tip_fast(&a, Some(&mut d2), Some(&mut sc));
+        let l = shape.length;
+        for t in [&fast, &pointwise] {
+            assert!(
+                (t.x - reference.x).abs() < 4e-16 * l,
+                "{a:?}: X {:e}",
+                t.x - reference.x
+            );
+            assert!(
+                (t.z - reference.z).abs() < 4e-16 * l,
+                "{a:?}: Z {:e}",
+                t.z - reference.z
+            );
+            assert_eq!(t.slope, reference.slope);
+        }
+        for k in 0..K {
+            let h = 1e-6;
+            let (mut ap, mut am) = (a, a);
+            ap[k] += h;
+            am[k] -= h;
+            let (tp, tm) = (libm_tip(shape, &ap), libm_tip(shape, &am));
+            let fd = [(tp.x - tm.x) / (2.0 * h), (tp.z - tm.z) / (2.0 * h)];
+            for j in 0..2 {
+                assert!(
+                    (d[k][j] - fd[j]).abs() < 1e-8,
+                    "{a:?} mode {k}: {:e}",
+                    d[k][j] - fd[j]
+                );
+                let e = (d[k][j] - d2[k][j]).abs();
+                assert!(e < 1e-14 * d2[k][j].abs().max(1.0), "{a:?} mode {k}: {e:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_fast_tip_agrees_with_the_reference_inside_and_beyond_the_small_angle_series() {
+        let one = LinkShape::<1>::pinned_pinned(0.4).unwrap();
+        // Mode 1's largest tangent angle is 2π/L · a: the series holds to |a| ≤ 0.1 L / 2π.
+        let edge = SMALL_ANGLE / one.series.psi_max;
+        for a in [
+            0.0,
+            1e-5,
+            -3e-3,
+            0.5 * edge,
+            -0.999 * edge,
+            1.001 * edge,
+            0.02,
+            -0.05,
+        ] {
+            check(&one, [a]);
+        }
+        let two = LinkShape::<2>::pinned_pinned(0.4).unwrap();
+        for a in [[0.0, 0.0], [3e-3, -1e-3], [-0.01, 0.004], [0.02, 0.01]] {
+            check(&two, a);
+        }
     }
 }
