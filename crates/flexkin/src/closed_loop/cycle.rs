@@ -1,7 +1,10 @@
 //! One cycle with the structured solver ([`super::LoopSolver::Structured`]): Newton from the
-//! predicted state on the arm-by-arm factorisation ([`super::structured`]) of the closed-form
-//! Jacobian ([`super::linearize`]), then the rates and accelerations on the factor at the
-//! solution.
+//! predicted state on the arm-by-arm factorisation (LU for the square arrangements,
+//! [`super::structured_lu`]; QR for the least-squares one, [`super::structured`]) of the
+//! closed-form Jacobian ([`super::linearize`]), then the rates and accelerations on the factor at
+//! the solution, the accelerations' second-order term in closed form ([`super::curvature`]).
+//! What the measured slots fix (their sines and cosines, the elbow, the measured joints' frames)
+//! is computed once per cycle.
 //!
 //! The factor is fresh at the start point of every cycle (it costs about as much as two
 //! residuals, and from the prediction the first step is a full Newton step), and kept while the

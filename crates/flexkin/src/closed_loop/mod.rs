@@ -43,8 +43,10 @@
 //! Everything is `no_std` and allocation-free (fixed-size nalgebra types). The derivatives of
 //! the loop closure with respect to every slot (unknowns and inputs) are exact, derived by hand
 //! (the platform rotation through the left Jacobian of the exponential map, the amplitudes
-//! through the tip quadrature) and checked against central differences to 2e-10; only the
-//! second-order term `D²R[(ż, u̇)]` of the accelerations is a central second difference.
+//! through the tip quadrature) and checked against central differences to 2e-10. The
+//! second-order term `D²R[(ż, u̇)]` of the accelerations is in closed form too in the default
+//! solver (`curvature.rs`, from the chains' angular velocities; checked against extrapolated
+//! second differences to 1e-9 relative); the dense reference keeps a central second difference.
 //!
 //! # Files
 //!
@@ -59,7 +61,7 @@
 //! | `closure.rs` | the loop-closure residuals and their exact 18 × 27 derivatives |
 //! | `assemble.rs` | a solved cycle's estimate, or the inconsistency error naming the channel |
 //! | `reference.rs` | the reference solver: the dense LU cycle ([`LoopSolver::Dense`]) |
-//! | `linearize.rs`, `structured.rs`, `cycle.rs` | the default solver: closed-form arm blocks, the per-arm QR with the platform's Schur complement, the Newton cycle |
+//! | `linearize.rs`, `curvature.rs`, `structured.rs`, `structured_lu.rs`, `cycle.rs` | the default solver: closed-form arm blocks (and the frames the cycle keeps once per cycle or once per solution), the second-order term in closed form, the per-arm QR (least squares) or LU (square) with the platform's Schur complement, the Newton cycle |
 //! | `sensor.rs` | the public face: construction, options, the cycle's contract ([`LoopSensor::estimate`]) |
 //! | `observer.rs` | [`LoopObserver`]: the sensor at position level with a [`crate::encoder::ModeObserver`] per link and mode for the rates; [`amplitude_variances`] |
 //!

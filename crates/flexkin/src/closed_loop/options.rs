@@ -59,10 +59,12 @@ pub struct LoopOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum LoopSolver {
-    /// Eliminates each arm's own unknowns from its six equations (Householder QR of a 6 × 3 or
-    /// 6 × 4 block) and solves the platform's 6 × 6 (or 9 × 6, least squares) Schur complement:
-    /// the loop Jacobian is block-arrow shaped, the arms coupling only through the platform
-    /// pose. Full Newton from the predicted state, the Jacobian evaluated in closed form.
+    /// Eliminates each arm's own unknowns from its six equations (LU with partial pivoting of
+    /// the 6 × 4 block of the square arrangements, Householder QR of the 6 × 3 block of the
+    /// least-squares one) and solves the platform's 6 × 6 (or 9 × 6) Schur complement: the loop
+    /// Jacobian is block-arrow shaped, the arms coupling only through the platform pose. Full
+    /// Newton from the predicted state, the Jacobian and the accelerations' second-order term
+    /// evaluated in closed form.
     #[default]
     Structured,
     /// The first implementation, kept as the reference: LU of the whole 18 × 18 Jacobian
