@@ -11,7 +11,9 @@
 //! - `(JᵀJ)⁻¹ = Ũ⁻¹ Ũ⁻ᵀ` (the condition estimate's inverse iteration) needs no `Q`,
 //! - `‖J‖_F = ‖Ũ‖_F`.
 //!
-//! About 2 000 flops instead of the dense LU's 3 900, in fixed-size arrays.
+//! About 2 000 flops instead of the dense LU's 3 900, in fixed-size arrays. The cycle uses it for
+//! the least-squares arrangement (B1); the square ones take the cheaper LU of
+//! [`super::structured_lu`], which a square system allows.
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::SVector;
