@@ -314,7 +314,7 @@ impl<const K: usize> LoopSensor<K> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     //! The closed-form blocks against the reference's hand-derived derivatives (themselves
     //! checked against central differences in `closure`), at states that are not solutions.
     use super::*;
@@ -323,20 +323,35 @@ mod tests {
     use crate::closed_loop::{Arrangement, LinkShape};
     use crate::delta::DeltaGeometry;
 
-    #[test]
-    fn closed_form_blocks_equal_the_reference_derivatives() {
+    /// The two-mode B sensor on the paper geometry, the test states (platform tilted by each
+    /// `ρ`, beyond and inside the rotation's series branch) and their residuals and blocks.
+    pub(crate) fn b2_blocks() -> (
+        LoopSensor<2>,
+        [(Slots, SVector<f64, NR>, [ArmJacobian; 3]); 2],
+    ) {
         let g = DeltaGeometry::paper();
         let shape = LinkShape::<2>::pinned_pinned(g.lower_arm()).unwrap();
         let s = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow).unwrap();
-        for rho in [[0.03, -0.02, 0.05], [2e-5, 1e-5, -3e-5]] {
+        let at = |rho: [f64; 3]| {
             let z = state(&g, rho);
-            let (r_ref, d) = s.residual_and_derivatives(&z);
             let mut jac = [ArmJacobian {
                 own: [[0.0; 6]; 6],
                 motor: [0.0; 6],
                 platform: [[0.0; 6]; 6],
             }; 3];
             let r = s.linearize(&z, Some(&mut jac));
+            (z, r, jac)
+        };
+        let states = [at([0.03, -0.02, 0.05]), at([2e-5, 1e-5, -3e-5])];
+        (s, states)
+    }
+
+    #[test]
+    fn closed_form_blocks_equal_the_reference_derivatives() {
+        let (s, states) = b2_blocks();
+        for (z, r, jac) in states {
+            let rho = [z[3], z[4], z[5]];
+            let (r_ref, d) = s.residual_and_derivatives(&z);
             assert!((r - r_ref).amax() < 1e-15, "{:e}", (r - r_ref).amax());
             assert!((s.linearize(&z, None) - r).amax() == 0.0);
             let mut worst = 0.0f64;

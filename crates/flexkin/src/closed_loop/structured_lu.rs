@@ -256,26 +256,14 @@ mod tests {
     //! independent elimination) and against the dense Jacobian itself, on the closed-form
     //! blocks at states that are not solutions.
     use super::*;
-    use crate::closed_loop::closure::tests::state;
-    use crate::closed_loop::linearize::ArmJacobian;
+    use crate::closed_loop::linearize::tests::b2_blocks;
     use crate::closed_loop::structured::Structured;
-    use crate::closed_loop::{Arrangement, LinkShape, LoopSensor};
-    use crate::delta::DeltaGeometry;
 
     #[test]
     fn lu_and_qr_factors_give_the_same_steps_and_normal_inverse() {
-        let g = DeltaGeometry::paper();
-        let shape = LinkShape::<2>::pinned_pinned(g.lower_arm()).unwrap();
-        let s = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow).unwrap();
+        let (s, states) = b2_blocks();
         assert_eq!(s.n_own, 4);
-        for rho in [[0.03, -0.02, 0.05], [2e-5, 1e-5, -3e-5]] {
-            let z = state(&g, rho);
-            let mut jac = [ArmJacobian {
-                own: [[0.0; 6]; 6],
-                motor: [0.0; 6],
-                platform: [[0.0; 6]; 6],
-            }; 3];
-            let r = s.linearize(&z, Some(&mut jac));
+        for (_, r, jac) in states {
             let mut qr = Structured::EMPTY;
             assert!(qr.factorise(&jac, &s.own, 4));
             let mut lu = StructuredLu::EMPTY;
