@@ -323,12 +323,12 @@ pub(super) mod tests {
     use crate::closed_loop::{Arrangement, LinkShape};
     use crate::delta::DeltaGeometry;
 
+    /// A test state, its residual and its arm blocks.
+    pub(crate) type Linearized = (Slots, SVector<f64, NR>, [ArmJacobian; 3]);
+
     /// The two-mode B sensor on the paper geometry, the test states (platform tilted by each
     /// `ρ`, beyond and inside the rotation's series branch) and their residuals and blocks.
-    pub(crate) fn b2_blocks() -> (
-        LoopSensor<2>,
-        [(Slots, SVector<f64, NR>, [ArmJacobian; 3]); 2],
-    ) {
+    pub(crate) fn b2_blocks() -> (LoopSensor<2>, [Linearized; 2]) {
         let g = DeltaGeometry::paper();
         let shape = LinkShape::<2>::pinned_pinned(g.lower_arm()).unwrap();
         let s = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow).unwrap();
