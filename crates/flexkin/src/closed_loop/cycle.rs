@@ -6,10 +6,14 @@
 //! What the measured slots fix (their sines and cosines, the elbow, the measured joints' frames)
 //! is computed once per cycle.
 //!
-//! The factor is fresh at the start point of every cycle (it costs about as much as two
-//! residuals, and from the prediction the first step is a full Newton step), and kept while the
-//! steps contract by at least 4× (the chord iteration then converges as fast as Newton would to
-//! the step tolerance); if the cap is hit, a second phase refreshes it at every step. The
+//! For the square arrangements the factor is fresh at the start point of every cycle (the LU
+//! costs about as much as one residual and a solve, and from the prediction the first step is a
+//! full Newton step); the least-squares arrangement starts from the factor at the last cycle's
+//! solution, kept in the sensor (its QR costs more than the one or two extra chord steps this
+//! takes: 45.6 k instructions a cycle against 49.5 k, BENCHMARKS.md (g7); for the square ones
+//! the same reuse measured 2–4 % worse). The factor is kept while the steps contract by at
+//! least 4× (the chord iteration then converges as fast as Newton would to the step
+//! tolerance); if the cap is hit, a second phase refreshes it at every step. The
 //! self-checks (innovation, residual floor, branch jump, condition estimate) are the reference
 //! solver's ([`super::reference`]).
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
@@ -31,7 +35,7 @@ use crate::math::sqrt;
 // One per cycle on the stack (no_std, no allocation): the size difference costs nothing.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
-enum CycleFactor {
+pub(super) enum CycleFactor {
     Lu(StructuredLu),
     Qr(Structured),
 }
@@ -81,7 +85,7 @@ const ZERO_ARM: ArmJacobian = ArmJacobian {
 };
 
 impl<const K: usize> LoopSensor<K> {
-    fn structured_factor(
+    fn refactor(
         &self,
         jac: &[ArmJacobian; 3],
         f: &mut CycleFactor,
@@ -180,7 +184,19 @@ impl<const K: usize> LoopSensor<K> {
         let square = self.n_active == NR;
         let cap = self.options.max_iterations;
         let mut jac = [ZERO_ARM; 3];
-        let mut r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
+        // The least-squares arrangement starts from the last solution's factor (its QR costs
+        // about two residuals more than the extra chord steps this takes); the square ones
+        // factor afresh at the prediction (their LU costs less than those steps, module docs).
+        let stored = match (&pred, square) {
+            (Some(_), false) => self.structured_factor,
+            _ => None,
+        };
+        let mut r = self.linearize_frames(
+            &z,
+            &cst,
+            if stored.is_none() { Some(&mut jac) } else { None },
+            None,
+        );
         let mut innovation = None;
         if let Some((_, rp)) = &pred {
             let inn = r - rp;
@@ -190,16 +206,21 @@ impl<const K: usize> LoopSensor<K> {
                 return Err(self.inconsistent(&z, &inn));
             }
         }
-        let mut factor = CycleFactor::new(self.n_own);
-        self.structured_factor(&jac, &mut factor)?;
-        let mut fresh = true;
+        let (mut factor, mut fresh) = match stored {
+            Some(f) => (f, false),
+            None => {
+                let mut f = CycleFactor::new(self.n_own);
+                self.refactor(&jac, &mut f)?;
+                (f, true)
+            }
+        };
         let (mut iterations, mut refreshes) = (0usize, 0usize);
         let (mut converged, mut at_floor) = (false, false);
         let mut last = f64::INFINITY;
         'phases: for phase in 0..2 {
             if phase == 1 && !fresh {
                 r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
-                self.structured_factor(&jac, &mut factor)?;
+                self.refactor(&jac, &mut factor)?;
                 refreshes += 1;
             }
             let mut prev = f64::INFINITY;
@@ -218,7 +239,7 @@ impl<const K: usize> LoopSensor<K> {
                 }
                 if phase == 1 || last > 0.25 * prev {
                     r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
-                    self.structured_factor(&jac, &mut factor)?;
+                    self.refactor(&jac, &mut factor)?;
                     refreshes += 1;
                     fresh = true;
                 } else {
@@ -238,7 +259,7 @@ impl<const K: usize> LoopSensor<K> {
         // frames of the last evaluation for the second-order term.
         let mut frames = [ArmFrames::ZERO; 3];
         let mut r = self.linearize_frames(&z, &cst, Some(&mut jac), Some(&mut frames));
-        self.structured_factor(&jac, &mut factor)?;
+        self.refactor(&jac, &mut factor)?;
         if !square {
             // Gauss–Newton: one step with the Jacobian at the solution (as the reference).
             let dx = Self::structured_step(&factor, &r)?;
@@ -289,6 +310,7 @@ impl<const K: usize> LoopSensor<K> {
             Some(&tangents),
         )?;
         self.z = z;
+        self.structured_factor = if square { None } else { Some(factor) };
         self.cond_v = cond_v;
         self.last_r = r;
         Ok(est)
