@@ -187,14 +187,11 @@ impl<const K: usize> LoopSensor<K> {
         // The least-squares arrangement starts from the last solution's factor (its QR costs
         // about two residuals more than the extra chord steps this takes); the square ones
         // factor afresh at the prediction (their LU costs less than those steps, module docs).
-        let stored = match (&pred, square) {
-            (Some(_), false) => self.structured_factor,
-            _ => None,
-        };
+        let stored = pred.is_some() && !square && self.structured_factor.is_some();
         let mut r = self.linearize_frames(
             &z,
             &cst,
-            if stored.is_none() { Some(&mut jac) } else { None },
+            if stored { None } else { Some(&mut jac) },
             None,
         );
         let mut innovation = None;
@@ -206,14 +203,12 @@ impl<const K: usize> LoopSensor<K> {
                 return Err(self.inconsistent(&z, &inn));
             }
         }
-        let (mut factor, mut fresh) = match stored {
-            Some(f) => (f, false),
-            None => {
-                let mut f = CycleFactor::new(self.n_own);
-                self.refactor(&jac, &mut f)?;
-                (f, true)
-            }
-        };
+        let mut factor = CycleFactor::new(self.n_own);
+        let mut fresh = !stored;
+        match (stored, &self.structured_factor) {
+            (true, Some(f)) => factor = *f,
+            _ => self.refactor(&jac, &mut factor)?,
+        }
         let (mut iterations, mut refreshes) = (0usize, 0usize);
         let (mut converged, mut at_floor) = (false, false);
         let mut last = f64::INFINITY;
@@ -310,7 +305,9 @@ impl<const K: usize> LoopSensor<K> {
             Some(&tangents),
         )?;
         self.z = z;
-        self.structured_factor = if square { None } else { Some(factor) };
+        if !square {
+            self.structured_factor = Some(factor);
+        }
         self.cond_v = cond_v;
         self.last_r = r;
         Ok(est)
