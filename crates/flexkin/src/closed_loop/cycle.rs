@@ -85,11 +85,7 @@ const ZERO_ARM: ArmJacobian = ArmJacobian {
 };
 
 impl<const K: usize> LoopSensor<K> {
-    fn refactor(
-        &self,
-        jac: &[ArmJacobian; 3],
-        f: &mut CycleFactor,
-    ) -> Result<(), LoopError> {
+    fn refactor(&self, jac: &[ArmJacobian; 3], f: &mut CycleFactor) -> Result<(), LoopError> {
         if f.factorise(jac, &self.own, self.n_own) {
             Ok(())
         } else {
@@ -188,12 +184,8 @@ impl<const K: usize> LoopSensor<K> {
         // about two residuals more than the extra chord steps this takes); the square ones
         // factor afresh at the prediction (their LU costs less than those steps, module docs).
         let stored = pred.is_some() && !square && self.structured_factor.is_some();
-        let mut r = self.linearize_frames(
-            &z,
-            &cst,
-            if stored { None } else { Some(&mut jac) },
-            None,
-        );
+        let mut r =
+            self.linearize_frames(&z, &cst, if stored { None } else { Some(&mut jac) }, None);
         let mut innovation = None;
         if let Some((_, rp)) = &pred {
             let inn = r - rp;
