@@ -248,9 +248,29 @@ impl<const K: usize> LoopSensor<K> {
         let mut r = self.linearize_frames(&z, &cst, Some(&mut jac), Some(&mut frames));
         self.refactor(&jac, &mut factor)?;
         if !square {
-            // Gauss–Newton: one step with the Jacobian at the solution (as the reference).
-            let dx = Self::structured_step(&factor, &r)?;
-            self.step(&mut z, &dx);
+            // Gauss–Newton to the minimum of ‖R‖²: the chord iteration ends where its own
+            // matrix is orthogonal to the residual, not the Jacobian there, and Gauss–Newton
+            // converges only linearly (as fast as the misfit is small), so steps with the
+            // Jacobian at the current point continue until one is within the step tolerances.
+            let mut extra = 0;
+            loop {
+                let dx = Self::structured_step(&factor, &r)?;
+                last = self.step(&mut z, &dx);
+                if self.small_step(&dx) {
+                    break;
+                }
+                extra += 1;
+                iterations += 1;
+                if extra >= cap {
+                    return Err(LoopError::NotConverged {
+                        iterations,
+                        step: last,
+                    });
+                }
+                r = self.linearize_frames(&z, &cst, Some(&mut jac), Some(&mut frames));
+                self.refactor(&jac, &mut factor)?;
+                refreshes += 1;
+            }
             r = self.linearize_frames(&z, &cst, None, Some(&mut frames));
         }
         let residual = r.amax();
@@ -303,5 +323,96 @@ impl<const K: usize> LoopSensor<K> {
         self.cond_v = cond_v;
         self.last_r = r;
         Ok(est)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The least-squares arrangement's answer against the first-order optimality of least
+    //! squares, independently of the solver's path: at a minimum of `‖R(z)‖²` the Gauss–Newton
+    //! step `−(JᵀJ)⁻¹ Jᵀ R` vanishes (it is the distance to the minimum to first order). Here
+    //! `J` is the reference's hand-derived dense Jacobian (`closure.rs`, itself checked against
+    //! central differences) and the step is solved by the normal equations, so neither the
+    //! structured factor nor its iteration enters the check.
+    use super::*;
+    use crate::closed_loop::{Arrangement, JointReadings, LinkShape, LoopSolver};
+    use crate::delta::DeltaGeometry;
+    use core::f64::consts::PI;
+    use nalgebra::SMatrix;
+
+    /// The Gauss–Newton step at the sensor's last solution, slot units (m, rad), max-norm.
+    fn gauss_newton_step(s: &LoopSensor<1>) -> f64 {
+        let (r, d) = s.residual_and_derivatives(&s.z);
+        let n = s.n_active;
+        assert_eq!(n, 15);
+        let mut j = SMatrix::<f64, NR, 15>::zeros();
+        for c in 0..n {
+            for row in 0..NR {
+                j[(row, c)] = d[(row, s.act[c])];
+            }
+        }
+        let g = j.transpose() * r;
+        let dx = (j.transpose() * j)
+            .cholesky()
+            .expect("JᵀJ positive definite")
+            .solve(&g);
+        (0..n)
+            .map(|c| (dx[c] * s.scale[s.act[c]]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn least_squares_cycles_end_at_the_minimum_of_the_misfit() {
+        // Readings of a moving robot (arrangement C's solution on the paper's excitation with a
+        // 43 Hz tip-slope oscillation, as in the solver-agreement test), then the platform
+        // encoders offset by a slowly varying 3 mrad (a miscalibration): one mode cannot fit
+        // the nine joint readings, so the loop closes only in the least-squares sense.
+        let g = DeltaGeometry::paper();
+        let shape = LinkShape::<1>::pinned_pinned(g.lower_arm()).unwrap();
+        let mut c = LoopSensor::new(g, shape, Arrangement::RootTangentSlope).unwrap();
+        let b = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow).unwrap();
+        let mut dense_options = b.options;
+        dense_options.solver = LoopSolver::Dense;
+        let mut solvers = [b, b.with_options(dense_options).unwrap()];
+        let (f, wf) = ([3.0, 2.25, 3.6], 2.0 * PI * 43.0);
+        let mut worst = [0.0f64; 2];
+        for k in 0..400 {
+            let t = k as f64 * 1e-3;
+            let (mut x, mut v, mut a) = (
+                JointReadings::default(),
+                JointReadings::default(),
+                JointReadings::default(),
+            );
+            for i in 0..3 {
+                let w = 2.0 * PI * f[i];
+                let (sn, cs) = (w * t).sin_cos();
+                (x.motor[i], v.motor[i], a.motor[i]) = (0.5 * sn, 0.5 * w * cs, -0.5 * w * w * sn);
+                let (sn, cs) = (wf * t + i as f64).sin_cos();
+                x.tip_slope[i] = 0.03 * sn;
+                v.tip_slope[i] = 0.03 * wf * cs;
+                a.tip_slope[i] = -0.03 * wf * wf * sn;
+            }
+            let e = c.estimate(&x, &v, &a).unwrap();
+            for i in 0..3 {
+                x.platform[i] = e.joints[i][3] + 3e-3 * (1.0 + (5.0 * t + i as f64).sin());
+                x.elbow[i] = e.joints[i][0];
+            }
+            for (n, b) in solvers.iter_mut().enumerate() {
+                b.estimate(&x, &v, &a).unwrap();
+                worst[n] = worst[n].max(gauss_newton_step(b));
+            }
+        }
+        std::println!(
+            "largest Gauss–Newton step at the returned states (structured, dense): {:e}, {:e}",
+            worst[0],
+            worst[1]
+        );
+        // Within the step tolerances (1e-11 m, 1e-10 rad; the max-norm mixes both).
+        assert!(
+            worst.iter().all(|&w| w <= 1e-10),
+            "{:e}, {:e}",
+            worst[0],
+            worst[1]
+        );
     }
 }

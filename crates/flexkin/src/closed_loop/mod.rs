@@ -35,7 +35,10 @@
 //!
 //! plus the platform position `p` and rotation vector `ρ` (6; D and E: `p` only, 3). The motor angles `q_a` are known.
 //! Newton's method (Gauss–Newton for the least-squares case) solves it, warm-started from the
-//! previous cycle (the first cycle starts from the rigid pose); rates and accelerations follow
+//! previous cycle (the first cycle starts from the rigid pose); the least-squares case ends with
+//! Gauss–Newton steps at the current Jacobian until one is within the step tolerances (at the
+//! minimum of `‖R‖²` the step vanishes; the chord iteration before it only reaches the point
+//! where its own matrix is orthogonal to the residual). Rates and accelerations follow
 //! from the implicit-function theorem, `J ż = −∂R/∂u · u̇` and
 //! `J z̈ = −(∂R/∂u · ü + D²R[(ż, u̇)])`, with the measured joint rates and accelerations `u̇, ü`
 //! (from an encoder differentiator, [`crate::encoder`]).

@@ -143,13 +143,32 @@ impl<const K: usize> LoopSensor<K> {
                 step: last,
             });
         }
-        let (mut r, dr) = self.residual_and_derivatives(&z);
-        let factor = self.factor(&self.active_columns(&dr))?;
+        let (mut r, mut dr) = self.residual_and_derivatives(&z);
+        let mut factor = self.factor(&self.active_columns(&dr))?;
         if self.n_active < NR {
-            // Gauss–Newton: one step with the Jacobian at the solution, so that Jᵀr = 0 holds
-            // for this Jacobian and not the previous cycle's.
-            let dx = factor.apply(&r)?;
-            self.step(&mut z, &dx);
+            // Gauss–Newton to the minimum of ‖R‖²: the chord iteration ends where the previous
+            // cycle's Jacobian is orthogonal to the residual, not this one, and Gauss–Newton
+            // converges only linearly (as fast as the misfit is small), so steps with the
+            // Jacobian at the current point continue until one is within the step tolerances.
+            let mut extra = 0;
+            loop {
+                let dx = factor.apply(&r)?;
+                last = self.step(&mut z, &dx);
+                if self.small_step(&dx) {
+                    break;
+                }
+                extra += 1;
+                iterations += 1;
+                if extra >= cap {
+                    return Err(LoopError::NotConverged {
+                        iterations,
+                        step: last,
+                    });
+                }
+                (r, dr) = self.residual_and_derivatives(&z);
+                factor = self.factor(&self.active_columns(&dr))?;
+                refreshes += 1;
+            }
             r = self.residual(&z);
         }
         let residual = r.amax();
