@@ -6,15 +6,15 @@
 //! What the measured slots fix (their sines and cosines, the elbow, the measured joints' frames)
 //! is computed once per cycle.
 //!
-//! For the square arrangements the factor is fresh at the start point of every cycle (the LU
-//! costs about as much as one residual and a solve, and from the prediction the first step is a
-//! full Newton step); the least-squares arrangement starts from the factor at the last cycle's
-//! solution, kept in the sensor (its QR costs more than the one or two extra chord steps this
-//! takes: 45.6 k instructions a cycle against 49.5 k, BENCHMARKS.md (g7); for the square ones
-//! the same reuse measured 2–4 % worse). The factor is kept while the steps contract by at
-//! least 4× (the chord iteration then converges as fast as Newton would to the step
-//! tolerance); if the cap is hit, a second phase refreshes it at every step. The
-//! self-checks (innovation, residual floor, branch jump, condition estimate) are the reference
+//! The factor is fresh at the start point of every cycle (it costs about as much as two
+//! residuals, and from the prediction the first step is a full Newton step), and kept while the
+//! steps contract by at least 4× (the chord iteration then converges as fast as Newton would to
+//! the step tolerance); if the cap is hit, a second phase refreshes it at every step. The
+//! least-squares arrangement then takes Gauss–Newton steps, each with the Jacobian at its start,
+//! until one is within the step tolerances. (Starting it from the last solution's factor, as the
+//! dense reference does, saved 9 % on the bench trajectory but cost as much on a simulated log,
+//! and ends the chord phase 100× further from the minimum when the misfit is large, so more of
+//! those steps: BENCHMARKS.md (g7).) The self-checks (innovation, residual floor, branch jump, condition estimate) are the reference
 //! solver's ([`super::reference`]).
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
@@ -35,7 +35,7 @@ use crate::math::sqrt;
 // One per cycle on the stack (no_std, no allocation): the size difference costs nothing.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
-pub(super) enum CycleFactor {
+enum CycleFactor {
     Lu(StructuredLu),
     Qr(Structured),
 }
@@ -180,12 +180,7 @@ impl<const K: usize> LoopSensor<K> {
         let square = self.n_active == NR;
         let cap = self.options.max_iterations;
         let mut jac = [ZERO_ARM; 3];
-        // The least-squares arrangement starts from the last solution's factor (its QR costs
-        // about two residuals more than the extra chord steps this takes); the square ones
-        // factor afresh at the prediction (their LU costs less than those steps, module docs).
-        let stored = pred.is_some() && !square && self.structured_factor.is_some();
-        let mut r =
-            self.linearize_frames(&z, &cst, if stored { None } else { Some(&mut jac) }, None);
+        let mut r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
         let mut innovation = None;
         if let Some((_, rp)) = &pred {
             let inn = r - rp;
@@ -196,11 +191,8 @@ impl<const K: usize> LoopSensor<K> {
             }
         }
         let mut factor = CycleFactor::new(self.n_own);
-        let mut fresh = !stored;
-        match (stored, &self.structured_factor) {
-            (true, Some(f)) => factor = *f,
-            _ => self.refactor(&jac, &mut factor)?,
-        }
+        self.refactor(&jac, &mut factor)?;
+        let mut fresh = true;
         let (mut iterations, mut refreshes) = (0usize, 0usize);
         let (mut converged, mut at_floor) = (false, false);
         let mut last = f64::INFINITY;
@@ -317,9 +309,6 @@ impl<const K: usize> LoopSensor<K> {
             Some(&tangents),
         )?;
         self.z = z;
-        if !square {
-            self.structured_factor = Some(factor);
-        }
         self.cond_v = cond_v;
         self.last_r = r;
         Ok(est)

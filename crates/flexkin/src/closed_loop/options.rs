@@ -63,9 +63,9 @@ pub enum LoopSolver {
     /// the 6 × 4 block of the square arrangements, Householder QR of the 6 × 3 block of the
     /// least-squares one) and solves the platform's 6 × 6 (or 9 × 6) Schur complement: the loop
     /// Jacobian is block-arrow shaped, the arms coupling only through the platform pose. Full
-    /// Newton from the predicted state (the least-squares arrangement: the chord iteration from
-    /// the last solution's factor, then Gauss–Newton to the minimum), the Jacobian and the
-    /// accelerations' second-order term evaluated in closed form.
+    /// Newton from the predicted state (Gauss–Newton to the minimum for the least-squares
+    /// arrangement), the Jacobian and the accelerations' second-order term evaluated in closed
+    /// form.
     #[default]
     Structured,
     /// The first implementation, kept as the reference: LU of the whole 18 × 18 Jacobian

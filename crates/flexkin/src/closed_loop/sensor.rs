@@ -128,7 +128,6 @@ impl<const K: usize> LoopSensor<K> {
             z: [0.0; NZ],
             warm: false,
             factor: None,
-            structured_factor: None,
             hist: [[0.0; NZ]; 3],
             hist_r: [SVector::zeros(); 3],
             last_r: SVector::zeros(),
@@ -194,7 +193,6 @@ impl<const K: usize> LoopSensor<K> {
     pub fn reset(&mut self) {
         self.warm = false;
         self.factor = None;
-        self.structured_factor = None;
         self.hist_len = 0;
         self.gap = 0;
         self.cond_v = SVector::zeros();
@@ -305,10 +303,8 @@ impl<const K: usize> LoopSensor<K> {
         self.inputs(rate, &mut ud, "rate")?;
         let mut udd = [0.0; NZ];
         self.inputs(acc, &mut udd, "acceleration")?;
-        // The dense solver keeps its factor across cycles and restores it after a failed one;
-        // the structured one keeps its factor only for the least-squares arrangement and drops it
-        // after a failure (the next cycle factors afresh instead of paying a 2.5 kB copy in
-        // every cycle).
+        // The dense solver keeps its factor across cycles; the structured one refactors each
+        // cycle (saving the 5 kB dense factor would cost it a copy per cycle).
         let dense = self.dense();
         let (saved, saved_warm) = (self.z, self.warm);
         let saved_factor = if dense { self.factor } else { None };
@@ -321,7 +317,6 @@ impl<const K: usize> LoopSensor<K> {
                 return Err(e);
             }
             self.factor = None;
-            self.structured_factor = None;
             self.hist_len = 0;
         }
         let result = if dense {
@@ -350,7 +345,6 @@ impl<const K: usize> LoopSensor<K> {
                     self.factor = saved_factor;
                 }
                 self.warm = saved_warm;
-                self.structured_factor = None;
                 self.gap = self.gap.saturating_add(1);
             }
         }

@@ -40,10 +40,6 @@ pub struct LoopSensor<const K: usize> {
     /// Factor of the linearised loop closure at the last solution (the next cycle's Newton
     /// matrix).
     pub(super) factor: Option<Factor>,
-    /// The structured solver's factor at the last solution, kept for the least-squares
-    /// arrangement only (its next cycle's chord matrix, `cycle.rs`); `None` after a failed
-    /// cycle, a reset or a cold start.
-    pub(super) structured_factor: Option<super::cycle::CycleFactor>,
     /// Last three accepted solutions, newest first, `hist_len` of them consecutive.
     pub(super) hist: [Slots; 3],
     /// Their residuals (zero to round-off unless least squares).
