@@ -873,9 +873,10 @@ class LoopEstimate(TypedDict):
     - ``platform_rotation`` (3,), rad: the platform's rotation vector (axis × angle), zero for a
       rigid robot; the bent links tilt it.
 
-    Solver: ``iterations`` (Newton steps this cycle, both phases) and ``residual`` (max-norm of
-    the scaled loop-closure residual at the solution: round-off for the square systems, the
-    model's misfit for arrangement B with one mode).
+    Solver: ``iterations`` (Newton steps this cycle, both phases, and the least-squares
+    arrangements' Gauss–Newton steps after the first) and ``residual`` (max-norm of the scaled
+    loop-closure residual at the solution: round-off for the square systems, the model's misfit
+    for arrangement B with one mode).
 
     Self-checks (``flexkin::closed_loop::LoopQuality``): ``status`` (int: 0 ok,
     1 unchecked — no prediction yet, the first cycles or a re-acquisition, 2 ill-conditioned —
@@ -883,7 +884,9 @@ class LoopEstimate(TypedDict):
     the last good estimate, only from ``estimate_run(on_failure="hold")``); ``condition``
     (estimated condition number of the loop Jacobian in scaled variables, ``‖J‖_F / σ_min``);
     ``innovation`` (scaled residual at the predicted state with the new readings; 0.0 when
-    unchecked); ``refreshes`` (fresh Jacobian factorisations in the iteration, usually 0).
+    unchecked); ``refreshes`` (fresh Jacobian factorisations in the iteration: usually 0 for the
+    square arrangements; the least-squares ones, B1 and D1, add one per Gauss–Newton step after
+    the first).
     """
 
     deflection: FloatArray

@@ -7,9 +7,11 @@ use super::error::LoopError;
 /// How one cycle converged and how well the state is determined, for a controller to decide.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopQuality {
-    /// Newton iterations, both phases.
+    /// Newton iterations, both phases, and the least-squares arrangements' Gauss–Newton steps
+    /// after the first (they iterate until a step is within the tolerances).
     pub iterations: usize,
-    /// Fresh Jacobian factorisations during the iteration (0 in the usual warm-started cycle).
+    /// Fresh Jacobian factorisations during the iteration (0 in the usual warm-started cycle of a
+    /// square arrangement; the least-squares ones add one per Gauss–Newton step after the first).
     pub refreshes: usize,
     /// True when the residual floor, not the step tolerance, ended the iteration.
     pub at_residual_floor: bool,
