@@ -355,16 +355,18 @@ mod tests {
         // Readings of a moving robot (arrangement C's solution on the paper's excitation with a
         // 43 Hz tip-slope oscillation, as in the solver-agreement test), then the platform
         // encoders offset by a slowly varying 3 mrad (a miscalibration): one mode cannot fit
-        // the nine joint readings, so the loop closes only in the least-squares sense.
+        // the nine joint readings (B1, both solvers) or the three encoders and the platform
+        // IMU's attitude (D1, dense only), so the loop closes only in the least-squares sense.
         let g = DeltaGeometry::paper();
         let shape = LinkShape::<1>::pinned_pinned(g.lower_arm()).unwrap();
         let mut c = LoopSensor::new(g, shape, Arrangement::RootTangentSlope).unwrap();
         let b = LoopSensor::new(g, shape, Arrangement::PlatformAndElbow).unwrap();
         let mut dense_options = b.options;
         dense_options.solver = LoopSolver::Dense;
-        let mut solvers = [b, b.with_options(dense_options).unwrap()];
+        let d = LoopSensor::new(g, shape, Arrangement::PlatformJointAndImu).unwrap();
+        let mut solvers = [b, b.with_options(dense_options).unwrap(), d];
         let (f, wf) = ([3.0, 2.25, 3.6], 2.0 * PI * 43.0);
-        let mut worst = [0.0f64; 2];
+        let mut worst = [0.0f64; 3];
         for k in 0..400 {
             let t = k as f64 * 1e-3;
             let (mut x, mut v, mut a) = (
@@ -386,22 +388,16 @@ mod tests {
                 x.platform[i] = e.joints[i][3] + 3e-3 * (1.0 + (5.0 * t + i as f64).sin());
                 x.elbow[i] = e.joints[i][0];
             }
+            x.platform_rotation = e.platform_rotation.into();
             for (n, b) in solvers.iter_mut().enumerate() {
                 b.estimate(&x, &v, &a).unwrap();
                 worst[n] = worst[n].max(gauss_newton_step(b));
             }
         }
         std::println!(
-            "largest Gauss–Newton step at the returned states (structured, dense): {:e}, {:e}",
-            worst[0],
-            worst[1]
+            "largest Gauss–Newton step at the returned states (B1 structured, dense; D1): {worst:?}"
         );
         // Within the step tolerances (1e-11 m, 1e-10 rad; the max-norm mixes both).
-        assert!(
-            worst.iter().all(|&w| w <= 1e-10),
-            "{:e}, {:e}",
-            worst[0],
-            worst[1]
-        );
+        assert!(worst.iter().all(|&w| w <= 1e-10), "{worst:?}");
     }
 }
