@@ -259,7 +259,7 @@ impl<const K: usize> LoopSensor<K> {
                         step: last,
                     });
                 }
-                r = self.linearize_frames(&z, &cst, Some(&mut jac), Some(&mut frames));
+                r = self.linearize_frames(&z, &cst, Some(&mut jac), None);
                 self.refactor(&jac, &mut factor)?;
                 refreshes += 1;
             }
