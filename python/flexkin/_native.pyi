@@ -439,7 +439,9 @@ class VirtualSensor:
                 clamped-free), ``"chord"`` or ``"undeformed"``.
 
         Raises:
-            InvalidParameterError: bad modes or sensors (the message names the sensor index).
+            InvalidParameterError: bad modes or sensors (the message names the sensor index),
+                or a retained mode whose frequency an unretained mode shares (e.g. one of a
+                free-free link's two rigid-body modes: its shape is not unique).
             SingularError: a retained mode no sensor sees, or an ill-conditioned sensor set.
         """
 

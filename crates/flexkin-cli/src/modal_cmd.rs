@@ -7,6 +7,7 @@
 //! (rad) under the one-mode assumption.
 
 use clap::Args;
+use flexkin::estimator::{GainError, Measurement, design_gains, tip_slope_gains};
 use flexkin::fem::{Boundary, Link, Section};
 use flexkin::modal::{ModalModel, solve_banded, solve_dense};
 use std::error::Error;
@@ -129,7 +130,6 @@ fn report(
     if sensor >= link.n_dofs() {
         return Err(format!("sensor DOF {sensor} out of range (0..{})", link.n_dofs()).into());
     }
-    let x1 = m.shape(0);
     let what = if sensor % 2 == 1 {
         "slope"
     } else {
@@ -140,31 +140,57 @@ fn report(
         "\nVirtual-sensor gain (paper eq. 39): mode-1 ratio X_1[j] / X_1[sensor], sensor = DOF {sensor} ({what} of node {})",
         sensor / 2
     )?;
-    if x1[sensor] == 0.0 {
-        writeln!(
-            s,
-            "  the sensor DOF is constrained or a node of mode 1: no gain"
-        )?;
-        return Ok(s);
-    }
+    // The core's gain design, with its refusals (a sensor at a node of mode 1, a mode 1 without
+    // a unique shape); the report numbers modes from 1, the core from 0.
+    let node = sensor / 2;
+    let measurement = if sensor % 2 == 1 {
+        Measurement::Slope { node }
+    } else {
+        Measurement::Deflection { node }
+    };
+    let gains = match design_gains(m, &[0], &[measurement]) {
+        Ok(g) => g,
+        Err(GainError::ModeNotObserved {
+            visibility,
+            threshold,
+            ..
+        }) => {
+            writeln!(
+                s,
+                "  no gain: the sensor DOF is constrained or at a node of mode 1 (it reads \
+                 {visibility:.1e} of the mode's peak, below {threshold:.0e})"
+            )?;
+            return Ok(s);
+        }
+        Err(GainError::DegenerateMode { other, omega, .. }) => {
+            writeln!(
+                s,
+                "  no gain: mode 1 shares its frequency ({omega:.3e} rad/s) with mode {}, so its \
+                 shape is any mix of the two",
+                other + 1
+            )?;
+            return Ok(s);
+        }
+        Err(e) => {
+            writeln!(s, "  no gain: {e}")?;
+            return Ok(s);
+        }
+    };
     let unit = if sensor % 2 == 1 { "rad" } else { "m" };
     writeln!(
         s,
         "  node    x [m]    w_j / sensor [m/{unit}]   theta_j / sensor [rad/{unit}]"
     )?;
     for (j, x) in m.node_x.iter().enumerate() {
-        writeln!(
-            s,
-            "  {:>4}  {:>8.5}  {:>22.8}  {:>24.8}",
-            j,
-            x,
-            x1[2 * j] / x1[sensor],
-            x1[2 * j + 1] / x1[sensor]
-        )?;
+        // (Every node's two DOFs are rows of the designed gains.)
+        if let (Some(w), Some(th)) = (gains.gain(2 * j, 0), gains.gain(2 * j + 1, 0)) {
+            writeln!(s, "  {:>4}  {:>8.5}  {:>22.8}  {:>24.8}", j, x, w, th)?;
+        }
     }
     let t = link.n_elements();
-    if x1[2 * t + 1] != 0.0 {
-        let r = x1[2 * t] / x1[2 * t + 1];
+    if let Ok(tip) = tip_slope_gains(m, 0)
+        && let Some(r) = tip.gain(2 * t, 0)
+    {
         writeln!(
             s,
             "  tip deflection / tip slope = {:.5} m = {:.4} L",

@@ -146,3 +146,53 @@ fn simulate_writes_a_verifiable_pair() {
     assert!(e.to_string().contains("does not belong to"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Found by a bad-input probe: `modal --bc clamped-clamped -n 4 --sensor-dof 5` (the mid-span
+/// slope, a node of the symmetric first mode) printed gains of −3e14 m/rad with exit 0 (the
+/// shape there is a round-off 1e-17, not an exact zero), and `--bc free-free` printed a
+/// "gain" from one of the two rigid-body modes (both 0 Hz, so any mix of them; the tip ratio
+/// moved from 0.23 L to −0.58 L with the mesh). Both now say why there is no gain; a
+/// well-placed sensor still gets the mode-shape ratios.
+#[test]
+fn modal_prints_no_gain_for_a_sensor_at_a_node_or_a_mode_without_a_unique_shape() {
+    let text = |o: &Output| {
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    for bc in ["clamped-clamped", "pinned-pinned"] {
+        let s = text(&flexkin(&[
+            "modal",
+            "--bc",
+            bc,
+            "-n",
+            "4",
+            "--sensor-dof",
+            "5",
+        ]));
+        let gain = s.split("Virtual-sensor gain").nth(1).unwrap();
+        assert!(
+            gain.contains("no gain") && gain.contains("node of mode 1"),
+            "{bc}: {gain}"
+        );
+        assert!(
+            !gain.contains("e14") && !gain.contains("00000000."),
+            "{bc}: {gain}"
+        );
+    }
+    let s = text(&flexkin(&["modal", "--bc", "free-free", "-n", "4"]));
+    let gain = s.split("Virtual-sensor gain").nth(1).unwrap();
+    assert!(
+        gain.contains("no gain") && gain.contains("mode 2"),
+        "{gain}"
+    );
+    // The paper's link: the tip-slope gains, tip deflection / tip slope 0.7265 L
+    // (docs/design.md §2; 3 elements give 0.72648 L).
+    let s = text(&flexkin(&["modal"]));
+    assert!(s.contains("= 0.7265 L"), "{s}");
+    assert!(!s.contains("no gain"), "{s}");
+}

@@ -63,6 +63,19 @@ pub enum GainError {
         /// The threshold it exceeded.
         threshold: f64,
     },
+    /// Retained mode `mode` shares its frequency with mode `other`, which is not retained
+    /// (`|ω_mode² − ω_other²| ≤` [`DEGENERACY_TOLERANCE`] `· max ω²`; e.g. the two rigid-body
+    /// modes of a free-free link, both ω = 0). Its shape is then any combination of the two
+    /// (whichever the eigensolver returned), so no gain from it alone is defined: retain both or
+    /// neither.
+    DegenerateMode {
+        /// The retained mode (index into the model).
+        mode: usize,
+        /// The mode with the same frequency that is not retained.
+        other: usize,
+        /// Their common natural frequency, rad/s.
+        omega: f64,
+    },
     /// The requested fixed sizes do not match the designed gains.
     DimensionMismatch {
         /// `(dofs, measurements)` of the gains.
@@ -107,6 +120,12 @@ impl fmt::Display for GainError {
                 f,
                 "sensor set is ill-conditioned for the retained modes (condition number {condition:.3e} > {threshold:.1e})"
             ),
+            Self::DegenerateMode { mode, other, omega } => write!(
+                f,
+                "mode {mode} shares its natural frequency ({omega:.6e} rad/s) with mode {other}, \
+                 which is not retained: its shape is any mix of the two, so no gain from it alone \
+                 is defined; retain both or neither"
+            ),
             Self::DimensionMismatch {
                 designed,
                 requested,
@@ -127,6 +146,12 @@ impl std::error::Error for GainError {}
 /// gauges). Below it the modal coordinate amplifies sensor noise > 1000× relative to a
 /// well-placed sensor, i.e. the sensor sits at a node of the mode.
 pub const MIN_MODE_VISIBILITY: f64 = 1e-3;
+
+/// Relative gap below which two modes count as sharing a frequency ([`GainError::DegenerateMode`]):
+/// `|ω_i² − ω_j²| ≤ 1e-9 · max ω²`. The eigensolvers resolve eigenvalues to round-off of the
+/// largest (~1e-15 relative); an eigenvector's sensitivity grows as the inverse gap, so at a
+/// gap of 1e-9 its shape is already only defined to ~1e-6 of the neighbouring mode.
+pub const DEGENERACY_TOLERANCE: f64 = 1e-9;
 
 /// Largest accepted 2-norm condition number of `S X_r` after scaling its rows and then its
 /// columns to unit 2-norm (so units and mode normalisation do not matter). 1e6 keeps the gain
@@ -388,7 +413,8 @@ fn validate_model(model: &ModalModel) -> Result<(), GainError> {
 /// sensors of different kinds should count equally).
 ///
 /// Refuses (typed [`GainError`]): an inconsistent model, no/duplicate/out-of-range modes,
-/// `k < r`, measurements off the link or with a non-positive half-thickness, a retained mode that
+/// `k < r`, a retained mode whose frequency an unretained mode shares ([`GainError::DegenerateMode`]),
+/// measurements off the link or with a non-positive half-thickness, a retained mode that
 /// no sensor sees ([`MIN_MODE_VISIBILITY`]) and an ill-conditioned set ([`MAX_CONDITION`]).
 pub fn design_gains(
     model: &ModalModel,
@@ -410,6 +436,23 @@ pub fn design_gains(
         }
         if modes[..i].contains(&m) {
             return Err(GainError::DuplicateMode { mode: m });
+        }
+    }
+    // A retained mode whose eigenvalue another (unretained) mode shares has no unique shape.
+    let lam_max = model.omega.iter().fold(0.0f64, |a, &w| a.max(w * w));
+    for &m in modes {
+        let lam = model.omega[m] * model.omega[m];
+        for (j, &w) in model.omega.iter().enumerate() {
+            if j != m
+                && !modes.contains(&j)
+                && (w * w - lam).abs() <= DEGENERACY_TOLERANCE * lam_max
+            {
+                return Err(GainError::DegenerateMode {
+                    mode: m,
+                    other: j,
+                    omega: model.omega[m],
+                });
+            }
         }
     }
     let (r, k) = (modes.len(), measurements.len());

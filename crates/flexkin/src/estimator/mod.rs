@@ -48,7 +48,8 @@ mod online;
 pub use batch::{BatchError, BatchOutput};
 #[cfg(feature = "std")]
 pub use design::{
-    GainError, GainMatrix, MAX_CONDITION, MIN_MODE_VISIBILITY, design_gains, tip_slope_gains,
+    DEGENERACY_TOLERANCE, GainError, GainMatrix, MAX_CONDITION, MIN_MODE_VISIBILITY, design_gains,
+    tip_slope_gains,
 };
 pub use measurement::Measurement;
 pub use online::{Estimate, Estimator, EstimatorError, Sample, TipKinematics, TipSensor};

@@ -307,3 +307,50 @@ fn no_panic_on_any_input() {
         }
     }
 }
+
+/// A free-free link's two rigid-body modes share ω = 0, so "mode 1" is any mix of the two
+/// (the eigensolver's choice; `flexkin modal` printed tip ratios from 0.23 L to −0.58 L as the
+/// mesh changed). A gain from one of them alone is not defined: refused, naming the partner.
+/// Retaining both (with sensors that see them) is well posed.
+#[test]
+fn a_mode_whose_frequency_another_mode_shares_is_refused_unless_both_are_retained() {
+    use flexkin::fem::{Boundary, Link, Section};
+    use flexkin::modal::solve_dense;
+    let sec = Section::new(ei(), rho_a()).unwrap();
+    let link = Link::uniform(0.4, sec, 4, Boundary::FreeFree).unwrap();
+    let m = solve_dense(&link, None).unwrap();
+    assert_eq!((m.omega[0], m.omega[1]), (0.0, 0.0));
+    let err = design_gains(&m, &[0], &[Measurement::Slope { node: 4 }]).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            GainError::DegenerateMode {
+                mode: 0,
+                other: 1,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("mode 1"), "{err}");
+    assert!(matches!(
+        tip_slope_gains(&m, 1),
+        Err(GainError::DegenerateMode {
+            mode: 1,
+            other: 0,
+            ..
+        })
+    ));
+    // Both rigid modes, two sensors that tell them apart: a gain exists (the rigid motion).
+    let both = design_gains(
+        &m,
+        &[0, 1],
+        &[
+            Measurement::Deflection { node: 0 },
+            Measurement::Slope { node: 4 },
+        ],
+    );
+    assert!(both.is_ok(), "{both:?}");
+    // The first flexible mode is distinct: fine.
+    assert!(tip_slope_gains(&m, 2).is_ok());
+}
