@@ -5,7 +5,8 @@
 //! `flexkin_robot`'s ([`flexkin_robot::LogReader`], [`flexkin_robot::LogEstimator`]); this file
 //! parses arguments and writes the files: the CSV streamed into a temporary file renamed when
 //! complete, the JSON (with the CSV's length and CRC-32) after it, so an interrupted run leaves
-//! no pair that looks complete. Memory is constant in the log length.
+//! no pair that looks complete; the old pair of the stem is removed first, so a failed run leaves
+//! no old result either, and an output that would be one of the input files is refused. Memory is constant in the log length.
 
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -13,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 use flexkin_robot::{LogEstimator, LogOptions, LogReader, LogUnits, Robot, estimate_columns};
-use flexkin_sim::output::{AtomicFile, check_stem, write_atomic};
+use flexkin_sim::output::{AtomicFile, check_outputs_spare_inputs, check_stem, write_atomic};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `flexkin estimate`.
@@ -50,6 +51,11 @@ pub struct EstimateArgs {
 /// Runs the command; returns a message for the user on success.
 pub fn run(args: &EstimateArgs) -> Result<String, Box<dyn std::error::Error>> {
     check_stem(&args.stem)?;
+    check_outputs_spare_inputs(
+        &args.out,
+        &args.stem,
+        &[("--log", &args.log), ("--robot", &args.robot)],
+    )?;
     let robot = Robot::from_path(&args.robot)?;
     let options = LogOptions {
         units: args.units,
@@ -62,13 +68,16 @@ pub fn run(args: &EstimateArgs) -> Result<String, Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let csv_path = args.out.join(format!("{}.csv", args.stem));
     let json_path = args.out.join(format!("{}.json", args.stem));
-    // An old metadata file would pair with nothing once the new CSV is renamed in: remove it
-    // first (the CRC check would refuse the pair anyway).
-    match std::fs::remove_file(&json_path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(format!("{}: {e}", json_path.display()).into());
+    // The old pair goes first: its metadata would pair with nothing once the new CSV is renamed
+    // in (the CRC check would refuse the pair anyway), and its CSV, left alone by a run that
+    // fails or is interrupted, would read as this log's result.
+    for old in [&json_path, &csv_path] {
+        match std::fs::remove_file(old) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(format!("{}: {e}", old.display()).into());
+            }
+            _ => {}
         }
-        _ => {}
     }
     let columns = estimate_columns();
     let mut csv = AtomicFile::create(&csv_path)?;

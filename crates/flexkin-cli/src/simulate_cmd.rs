@@ -45,6 +45,14 @@ pub struct SimulateArgs {
 pub fn run(args: &SimulateArgs) -> Result<String, Box<dyn std::error::Error>> {
     // Before the run: a stem that would escape `--out` (or is empty) fails now, not after it.
     flexkin_sim::output::check_stem(&args.stem)?;
+    let inputs: Vec<(&'static str, &std::path::Path)> = [
+        ("--config", args.config.as_deref()),
+        ("--robot", args.robot.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(a, p)| p.map(|p| (a, p)))
+    .collect();
+    flexkin_sim::output::check_outputs_spare_inputs(&args.out, &args.stem, &inputs)?;
     let robot = args.robot.as_deref().map(Robot::from_path).transpose()?;
     let mut config = match (&robot, &args.config) {
         (Some(robot), Some(path)) => robot.run_from_path(path)?,

@@ -201,6 +201,52 @@ pub fn check_stem(stem: &str) -> Result<(), SimError> {
     }
 }
 
+/// Refuses a run whose outputs `dir/<stem>.csv` and `dir/<stem>.json` include one of its input
+/// files `inputs` (each with the argument that named it): writing the output would destroy the
+/// input. The same file is the same canonical path (symbolic links resolved) or, on Unix, the
+/// same device and inode (a hard link). Outputs that do not exist yet cannot be an input.
+pub fn check_outputs_spare_inputs(
+    dir: &Path,
+    stem: &str,
+    inputs: &[(&'static str, &Path)],
+) -> Result<(), SimError> {
+    for ext in ["csv", "json"] {
+        let out = dir.join(format!("{stem}.{ext}"));
+        let Ok(out_meta) = fs::metadata(&out) else {
+            continue;
+        };
+        for (argument, input) in inputs {
+            let same_path = match (fs::canonicalize(&out), fs::canonicalize(input)) {
+                (Ok(a), Ok(b)) => a == b,
+                _ => false,
+            };
+            #[cfg(unix)]
+            let same_inode = {
+                use std::os::unix::fs::MetadataExt as _;
+                fs::metadata(input)
+                    .is_ok_and(|m| m.dev() == out_meta.dev() && m.ino() == out_meta.ino())
+            };
+            #[cfg(not(unix))]
+            let same_inode = {
+                let _ = &out_meta;
+                false
+            };
+            if same_path || same_inode {
+                return Err(SimError::invalid(
+                    *argument,
+                    format!(
+                        "{} is also an output of this run ({}): it would be overwritten; choose \
+                         another output directory or stem",
+                        input.display(),
+                        out.display()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The CSV text of a record: header of column names, then one row per sample; values printed
 /// with Rust's shortest round-trip formatting (so parsing gives back the exact f64).
 pub fn to_csv(record: &Record) -> String {

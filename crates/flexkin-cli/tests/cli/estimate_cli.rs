@@ -655,3 +655,60 @@ fn b2_study(
         .unwrap();
     flexkin_eval::closed_loop::evaluate(dc, b2, &inp, &truth).unwrap()
 }
+
+/// Found by a bad-input probe: with the log (or the robot file) where an output goes
+/// (`--log DIR/estimates.csv --out DIR`), `estimate` exited 0 and replaced the measurement log
+/// by its estimates; and a run that failed on a bad line after a good run left the good run's
+/// `estimates.csv` alone (its metadata removed), a result of another log. Now the first is
+/// refused before anything is written, and a failed run leaves no output of the stem at all.
+#[test]
+fn outputs_never_overwrite_the_inputs_and_a_failed_run_leaves_no_old_result() {
+    let good = log_text(&standard_columns(), 0..60, false);
+    for (name, extra) in [("same_log", "estimates.csv"), ("same_stem", "log.csv")] {
+        let dir = temp_dir(name);
+        let log = dir.join(extra);
+        std::fs::write(&log, &good).unwrap();
+        let stem = if extra == "log.csv" {
+            "log"
+        } else {
+            "estimates"
+        };
+        let o = flexkin(&[
+            "estimate",
+            "--robot",
+            paper_toml().to_str().unwrap(),
+            "--log",
+            log.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--stem",
+            stem,
+            "--quiet",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert!(err.contains("--log"), "{name}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(&log).unwrap(),
+            good,
+            "{name}: log changed"
+        );
+    }
+    // The robot file where the metadata goes.
+    let dir = temp_dir("same_robot");
+    let robot = dir.join("estimates.json");
+    std::fs::copy(paper_toml(), &robot).unwrap();
+    let before = std::fs::read(&robot).unwrap();
+    let o = estimate_with(&robot, &dir, &good, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--robot"));
+    assert_eq!(std::fs::read(&robot).unwrap(), before, "robot file changed");
+    // A good run, then a failing one into the same place: nothing of the old pair is left.
+    let dir = temp_dir("stale");
+    assert_eq!(estimate(&dir, &good, &[]).status.code(), Some(0));
+    assert!(dir.join("estimates.csv").exists() && dir.join("estimates.json").exists());
+    let o = estimate(&dir, &with_cell(40, 1, "x"), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!dir.join("estimates.csv").exists(), "an old CSV left");
+    assert!(!dir.join("estimates.json").exists(), "an old JSON left");
+}

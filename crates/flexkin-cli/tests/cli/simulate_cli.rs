@@ -40,3 +40,24 @@ fn simulate_writes_csv_and_json_and_rejects_bad_configs() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("`segments`"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Found by a bad-input probe: `simulate --config DIR/simulation.json --out DIR` replaced its
+/// own config by the run's metadata. Refused before the run.
+#[test]
+fn simulate_refuses_to_write_over_its_config_or_robot_file() {
+    let dir = crate::support::scratch_dir("simulate", "same_config");
+    let cfg = dir.join("simulation.json");
+    let text = r#"{"scenario": "hub", "duration": 0.05, "segments": 4, "dt": 5e-4, "substeps": 4}"#;
+    std::fs::write(&cfg, text).unwrap();
+    let o = crate::support::flexkin(&[
+        "simulate",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("--config"), "{err}");
+    assert_eq!(std::fs::read_to_string(&cfg).unwrap(), text);
+}
