@@ -143,10 +143,14 @@ class Delta:
         Args:
             q: motor angles, rad, shape (3,) or (N, 3).
             delta: tip deflections ``δ_i``, m, along each link base frame's +z, shape (3,) or
-                (N, 3).
+                (N, 3); every ``|δ_i|`` below the link length ``l_T``.
 
         Returns:
             TCP position, m, world frame, shape (3,) or (N, 3).
+
+        Raises:
+            UnreachableError: no assembly exists, or a ``|δ_i| ≥ l_T`` (no inextensible link
+            bends that far; the message names the link). SingularError: direct singularity.
         """
 
     def forward_flexible_newton(

@@ -114,11 +114,11 @@ typedef struct FlexkinReadings {
    */
   double motor[3];
   /*
-   Platform-joint angles `φ_i` about the arm's y (arrangements A, B).
+   Platform-joint angles `φ_i` about the arm's y (arrangements A, B, D).
    */
   double platform[3];
   /*
-   Elbow angles `q_na,i` (arrangement B).
+   Elbow angles `q_na,i` (arrangements B, A′).
    */
   double elbow[3];
   /*
@@ -127,8 +127,9 @@ typedef struct FlexkinReadings {
   double tip_slope[3];
   /*
    The platform's rotation vector `ρ` (rad, world frame) from the platform IMU's attitude
-   (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate
-   (`flexkin::imu::rotation_vector_rates` converts).
+   (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate:
+   `ρ̇ = J_l(ρ)⁻¹ R(ρ) ω_body` with `J_l` the left Jacobian of `exp([ρ]×)` (the Rust
+   function `flexkin::imu::rotation_vector_rates` does this; the C ABI has no counterpart).
    */
   double platform_rotation[3];
 } FlexkinReadings;
@@ -170,15 +171,17 @@ typedef struct FlexkinLoopOutput {
    */
   double platform_rotation[3];
   /*
-   Newton iterations of this cycle.
+   Newton iterations of this cycle (of the held estimate's cycle for a held sample).
    */
   uint32_t iterations;
   /*
-   Scaled max-norm of the loop-closure residual at the solution.
+   Max-norm of the loop-closure residual at the solution, position rows divided by the
+   link length `l_T`, orientation rows in rad (the held estimate's for a held sample).
    */
   double residual;
   /*
-   Condition estimate of the loop Jacobian (large: poorly observed).
+   Condition estimate of the loop Jacobian (large: poorly observed; the held estimate's for
+   a held sample).
    */
   double condition;
   /*
@@ -270,8 +273,9 @@ typedef struct FlexkinPaperOutput {
 #define FLEXKIN_STATUS_PANIC 10
 
 /*
- The solution bends a link beyond the mode model's range: another branch of the loop
- closure, not a bent link.
+ A link bent beyond the model's range: a closed-loop solution beyond the mode model's range
+ (another branch of the loop closure, not a bent link), or a paper-sensor deflection of the
+ link length or more.
  */
 #define FLEXKIN_STATUS_OUT_OF_RANGE 11
 
@@ -390,9 +394,12 @@ void flexkin_paper_sensor_free(struct FlexkinPaperSensor *sensor);
 const char *flexkin_status_message(FlexkinStatus status);
 
 /*
- Copies the calling thread's last error message (NUL-terminated, truncated to fit) into
- `buf` of `len` bytes and returns the message's length in bytes without the NUL (0 when
- there was no error; nothing is written when `buf` is null or `len` is 0).
+ Copies the message of the calling thread's last failed call (NUL-terminated, truncated to
+ fit) into `buf` of `len` bytes and returns the message's length in bytes without the NUL
+ (0 when no call on this thread has failed yet; nothing is written when `buf` is null or
+ `len` is 0). A successful call does not clear it, so read it only after a call returned a
+ failure code; a held sample returns `FLEXKIN_STATUS_OK` and writes no message (its reason
+ is the output's `held_error`).
 
  # Safety
  `buf` must be null or point to `len` writable bytes.

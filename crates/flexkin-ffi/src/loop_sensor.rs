@@ -45,11 +45,13 @@ pub struct FlexkinLoopOutput {
     pub tcp_acc: [f64; 3],
     /// Platform rotation vector, rad, world frame.
     pub platform_rotation: [f64; 3],
-    /// Newton iterations of this cycle.
+    /// Newton iterations of this cycle (of the held estimate's cycle for a held sample).
     pub iterations: u32,
-    /// Scaled max-norm of the loop-closure residual at the solution.
+    /// Max-norm of the loop-closure residual at the solution, position rows divided by the
+    /// link length `l_T`, orientation rows in rad (the held estimate's for a held sample).
     pub residual: f64,
-    /// Condition estimate of the loop Jacobian (large: poorly observed).
+    /// Condition estimate of the loop Jacobian (large: poorly observed; the held estimate's for
+    /// a held sample).
     pub condition: f64,
     /// `FLEXKIN_SAMPLE_*`: ok, unchecked, ill-conditioned, or held (the last good estimate).
     pub sample_status: i32,

@@ -44,15 +44,16 @@ pub struct FlexkinDeltaParams {
 pub struct FlexkinReadings {
     /// Motor angles `q_a,i` (always used).
     pub motor: [f64; 3],
-    /// Platform-joint angles `φ_i` about the arm's y (arrangements A, B).
+    /// Platform-joint angles `φ_i` about the arm's y (arrangements A, B, D).
     pub platform: [f64; 3],
-    /// Elbow angles `q_na,i` (arrangement B).
+    /// Elbow angles `q_na,i` (arrangements B, A′).
     pub elbow: [f64; 3],
     /// Root-tangent tip slopes `θ_i` (arrangement C).
     pub tip_slope: [f64; 3],
     /// The platform's rotation vector `ρ` (rad, world frame) from the platform IMU's attitude
-    /// (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate
-    /// (`flexkin::imu::rotation_vector_rates` converts).
+    /// (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate:
+    /// `ρ̇ = J_l(ρ)⁻¹ R(ρ) ω_body` with `J_l` the left Jacobian of `exp([ρ]×)` (the Rust
+    /// function `flexkin::imu::rotation_vector_rates` does this; the C ABI has no counterpart).
     pub platform_rotation: [f64; 3],
 }
 

@@ -34,8 +34,9 @@ pub const FLEXKIN_STATUS_BRANCH_JUMP: FlexkinStatus = 8;
 pub const FLEXKIN_STATUS_UNDERDETERMINED: FlexkinStatus = 9;
 /// A panic inside the library was caught at the boundary (a bug: please report it).
 pub const FLEXKIN_STATUS_PANIC: FlexkinStatus = 10;
-/// The solution bends a link beyond the mode model's range: another branch of the loop
-/// closure, not a bent link.
+/// A link bent beyond the model's range: a closed-loop solution beyond the mode model's range
+/// (another branch of the loop closure, not a bent link), or a paper-sensor deflection of the
+/// link length or more.
 pub const FLEXKIN_STATUS_OUT_OF_RANGE: FlexkinStatus = 11;
 /// Any other failure.
 pub const FLEXKIN_STATUS_OTHER: FlexkinStatus = 99;
@@ -75,8 +76,10 @@ pub(crate) fn delta_code(e: &DeltaError) -> FlexkinStatus {
             FLEXKIN_STATUS_INVALID_ARGUMENT
         }
         DeltaError::Unreachable { .. } | DeltaError::NoIntersection => FLEXKIN_STATUS_UNREACHABLE,
-        #[allow(unreachable_patterns)]
-        _ => FLEXKIN_STATUS_SINGULAR,
+        DeltaError::DeflectionTooLarge { .. } => FLEXKIN_STATUS_OUT_OF_RANGE,
+        DeltaError::Singular { .. } => FLEXKIN_STATUS_SINGULAR,
+        DeltaError::NotConverged { .. } => FLEXKIN_STATUS_NOT_CONVERGED,
+        _ => FLEXKIN_STATUS_OTHER,
     }
 }
 
@@ -152,16 +155,19 @@ pub extern "C" fn flexkin_status_message(status: FlexkinStatus) -> *const c_char
         FLEXKIN_STATUS_BRANCH_JUMP => b"the solution jumped to another branch\0",
         FLEXKIN_STATUS_UNDERDETERMINED => b"the arrangement cannot determine this many modes\0",
         FLEXKIN_STATUS_PANIC => b"internal error (panic caught at the boundary)\0",
-        FLEXKIN_STATUS_OUT_OF_RANGE => b"the solution bends a link beyond the model's range\0",
+        FLEXKIN_STATUS_OUT_OF_RANGE => b"a link bent beyond the model's range\0",
         FLEXKIN_STATUS_OTHER => b"other error\0",
         _ => b"unknown status\0",
     };
     s.as_ptr().cast()
 }
 
-/// Copies the calling thread's last error message (NUL-terminated, truncated to fit) into
-/// `buf` of `len` bytes and returns the message's length in bytes without the NUL (0 when
-/// there was no error; nothing is written when `buf` is null or `len` is 0).
+/// Copies the message of the calling thread's last failed call (NUL-terminated, truncated to
+/// fit) into `buf` of `len` bytes and returns the message's length in bytes without the NUL
+/// (0 when no call on this thread has failed yet; nothing is written when `buf` is null or
+/// `len` is 0). A successful call does not clear it, so read it only after a call returned a
+/// failure code; a held sample returns `FLEXKIN_STATUS_OK` and writes no message (its reason
+/// is the output's `held_error`).
 ///
 /// # Safety
 /// `buf` must be null or point to `len` writable bytes.

@@ -172,7 +172,9 @@ pub fn delta_kind(e: &DeltaError) -> Kind {
         | DeltaError::InvalidOption { .. }
         | DeltaError::NoSuchArm { .. } => Kind::InvalidParameter,
         DeltaError::NonFinite { .. } => Kind::NonFinite,
-        DeltaError::Unreachable { .. } | DeltaError::NoIntersection => Kind::Unreachable,
+        DeltaError::Unreachable { .. }
+        | DeltaError::NoIntersection
+        | DeltaError::DeflectionTooLarge { .. } => Kind::Unreachable,
         DeltaError::Singular { .. } => Kind::Singular,
         DeltaError::NotConverged { .. } => Kind::Convergence,
         _ => Kind::InvalidParameter,

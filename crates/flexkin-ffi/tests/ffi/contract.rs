@@ -227,6 +227,17 @@ fn the_paper_sensor_gives_the_eq_42_pose_and_refuses_bad_gains() {
         flexkin_paper_sensor_cycle(s, &q, &[0.0; 3], &[f64::NAN; 3], &[0.0; 3], &mut out)
     };
     assert_eq!(code, FLEXKIN_STATUS_NON_FINITE);
+    // Found by a probe: slopes of ±20 rad (δ = 4 m on a 0.4 m link) returned OK with a TCP 4 m
+    // below the base. A deflection of the link length or more is out of range, link named.
+    for th in [[0.0, 20.0, 0.0], [0.0, 0.0, -2.0]] {
+        let before = out;
+        // SAFETY: valid pointers and handle.
+        let code =
+            unsafe { flexkin_paper_sensor_cycle(s, &q, &[0.0; 3], &th, &[0.0; 3], &mut out) };
+        assert_eq!(code, FLEXKIN_STATUS_OUT_OF_RANGE, "{th:?}");
+        assert!(last_error().contains("link"), "{}", last_error());
+        assert_eq!(out, before, "output written on failure");
+    }
     // SAFETY: live handle, freed once.
     unsafe { flexkin_paper_sensor_free(s) };
 }

@@ -42,6 +42,16 @@ pub enum DeltaError {
         /// The tolerance it was compared with.
         tolerance: f64,
     },
+    /// A tip deflection of the link length or more (`|δ_arm| ≥ l_T`): no inextensible link
+    /// bends that far (eq. 42 itself would take any `δ` and return a meaningless pose).
+    DeflectionTooLarge {
+        /// Arm index 0..3.
+        arm: usize,
+        /// The deflection given, m.
+        deflection: f64,
+        /// The link length `l_T` it must stay below, m.
+        limit: f64,
+    },
     /// An arm index outside 0..3.
     NoSuchArm {
         /// The index given.
@@ -81,6 +91,15 @@ impl fmt::Display for DeltaError {
             DeltaError::Singular { measure, tolerance } => write!(
                 f,
                 "singular configuration: measure {measure:e} below tolerance {tolerance:e}"
+            ),
+            DeltaError::DeflectionTooLarge {
+                arm,
+                deflection,
+                limit,
+            } => write!(
+                f,
+                "tip deflection of link {arm} is {deflection} m, not below the link length \
+                 {limit} m: no inextensible link bends that far"
             ),
             DeltaError::NoSuchArm { arm } => write!(f, "no arm {arm}: arms are 0, 1, 2"),
             DeltaError::NotConverged {

@@ -24,7 +24,8 @@ impl DeltaGeometry {
     /// Of the two intersections (mirror images in the plane of the `c_i`) the lower one is
     /// returned.
     ///
-    /// Errors: [`DeltaError::NonFinite`]; [`DeltaError::NoIntersection`] when the spheres miss;
+    /// Errors: [`DeltaError::NonFinite`]; [`DeltaError::DeflectionTooLarge`] (`|δ_i| ≥ l_T`);
+    /// [`DeltaError::NoIntersection`] when the spheres miss;
     /// [`DeltaError::Singular`] when the `c_i` are collinear or the platform lies in their plane
     /// within the tolerance (the direct singularity: measured as height over the plane divided
     /// by the sphere radius).
@@ -38,6 +39,7 @@ impl DeltaGeometry {
                 argument: "q/delta",
             });
         }
+        self.check_deflections(&delta)?;
         let l = self.upper_arm;
         let mut cq = [0.0; 3];
         let mut sq = [0.0; 3];
@@ -113,8 +115,8 @@ impl DeltaGeometry {
     /// (as [`DeltaPose::tcp_velocity`]) in one pass: motor angles `q` (rad), tip deflections `δ`
     /// (m), motor rates `q̇` (rad/s), deflection rates `δ̇` (m/s) → the [`DeltaPose`] and `ṗ`
     /// (m/s, world frame). Equal to calling the two in sequence up to round-off; the errors are
-    /// theirs ([`DeltaError::NonFinite`], [`DeltaError::NoIntersection`],
-    /// [`DeltaError::Singular`]).
+    /// theirs ([`DeltaError::NonFinite`], [`DeltaError::DeflectionTooLarge`],
+    /// [`DeltaError::NoIntersection`], [`DeltaError::Singular`]).
     ///
     /// Why it is faster: with `c_i` the sphere centres, `e_2 = c_1 − c_0`, `e_3 = c_2 − c_0`,
     /// `n = e_2 × e_3` and the TCP `p = c_0 + v_0 + t n`, the chords are `s_i = p − c_i =
@@ -141,6 +143,7 @@ impl DeltaGeometry {
                 argument: "q/delta",
             });
         }
+        self.check_deflections(&delta)?;
         if !(qdot[0] + qdot[1] + qdot[2] + delta_dot[0] + delta_dot[1] + delta_dot[2]).is_finite() {
             return Err(DeltaError::NonFinite {
                 argument: "qdot/delta_dot",
@@ -258,6 +261,7 @@ impl DeltaGeometry {
     ) -> Result<[f64; 3], DeltaError> {
         check_finite(p.as_slice(), "p")?;
         check_finite(&delta, "delta")?;
+        self.check_deflections(&delta)?;
         let l = self.upper_arm;
         let mut q = [0.0; 3];
         for (i, qi) in q.iter_mut().enumerate() {
@@ -301,6 +305,7 @@ impl DeltaGeometry {
     ) -> Result<DeltaPose, DeltaError> {
         check_finite(&q, "q")?;
         check_finite(&delta, "delta")?;
+        self.check_deflections(&delta)?;
         check_finite(p.as_slice(), "p")?;
         let mut pose = DeltaPose {
             p: *p,

@@ -95,6 +95,25 @@ pub(super) fn check_finite(x: &[f64], argument: &'static str) -> Result<(), Delt
     }
 }
 
+impl DeltaGeometry {
+    /// Refuses a tip deflection of the link length or more ([`DeltaError::DeflectionTooLarge`]):
+    /// an inextensible link's tip cannot leave its root tangent by its own length, though
+    /// eq. 42's chord `√(l_T² + δ²)` would take any `δ`. Finite `delta` assumed (checked first).
+    #[inline(always)]
+    pub(super) fn check_deflections(&self, delta: &[f64; 3]) -> Result<(), DeltaError> {
+        let l2 = self.lower_arm_sq;
+        if delta[0] * delta[0] < l2 && delta[1] * delta[1] < l2 && delta[2] * delta[2] < l2 {
+            return Ok(());
+        }
+        let arm = (0..3).find(|&i| !(delta[i] * delta[i] < l2)).unwrap_or(0);
+        Err(DeltaError::DeflectionTooLarge {
+            arm,
+            deflection: delta[arm],
+            limit: self.lower_arm(),
+        })
+    }
+}
+
 /// `√(num2 / den2)` for a dimensionless measure, 0 where that is not a finite number (degenerate
 /// or overflowing inputs), so a measure is never NaN.
 #[inline]

@@ -27,6 +27,7 @@ impl DeltaGeometry {
     ) -> Result<NewtonSolution, DeltaError> {
         check_finite(&q, "q")?;
         check_finite(&delta, "delta")?;
+        self.check_deflections(&delta)?;
         let p0 = self.forward(q)?;
         let pa = self.passive_angles(q, [0.0; 3], &p0)?;
         self.forward_flex_newton_from(q, delta, &p0, &pa, options)
@@ -44,6 +45,7 @@ impl DeltaGeometry {
     ) -> Result<NewtonSolution, DeltaError> {
         check_finite(&q, "q")?;
         check_finite(&delta, "delta")?;
+        self.check_deflections(&delta)?;
         check_finite(p_guess.as_slice(), "p_guess")?;
         for g in passive_guess {
             check_finite(&[g.q_na, g.alpha], "passive_guess")?;

@@ -44,6 +44,7 @@ impl DeltaGeometry {
     ) -> Result<[PassiveAngles; 3], DeltaError> {
         check_finite(&q, "q")?;
         check_finite(&delta, "delta")?;
+        self.check_deflections(&delta)?;
         check_finite(p.as_slice(), "p")?;
         let mut out = [PassiveAngles {
             q_na: 0.0,

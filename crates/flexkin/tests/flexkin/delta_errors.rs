@@ -291,3 +291,38 @@ fn overflowing_inputs_give_errors_not_nan() {
                 .all(|a| a.q_na.is_finite() && a.alpha.is_finite())
     );
 }
+
+/// An inextensible link's tip cannot move its own length or more off the root tangent, but
+/// eq. 42's sphere radius `√(l_T² + δ²)` takes any `δ`: found by a probe of the C ABI, whose
+/// paper sensor (`δ = g θ`, g = 0.2 m/rad) turned tip slopes of ±20 rad into δ = 4 m on a
+/// 0.4 m link and returned OK with a TCP 4 m below the base. Refused now, naming the link,
+/// by the position and the velocity forms alike.
+#[test]
+fn a_deflection_of_the_link_length_or_more_is_refused() {
+    let g = DeltaGeometry::paper();
+    let l = g.lower_arm();
+    let q = [0.1, -0.05, 0.2];
+    assert!(g.forward_flex(q, [0.0, 0.02, -0.03]).is_ok());
+    for (arm, d) in [(0, l), (1, -l), (2, 10.0 * l)] {
+        let mut delta = [0.0; 3];
+        delta[arm] = d;
+        for r in [
+            g.forward_flex(q, delta).map(|_| ()),
+            g.forward_flex_velocity(q, delta, [0.0; 3], [0.0; 3])
+                .map(|_| ()),
+        ] {
+            match r {
+                Err(DeltaError::DeflectionTooLarge {
+                    arm: a,
+                    deflection,
+                    limit,
+                }) => {
+                    assert_eq!((a, deflection, limit), (arm, d, l));
+                }
+                other => panic!("arm {arm}, δ = {d}: {other:?}"),
+            }
+        }
+    }
+    let e = g.forward_flex(q, [0.0, 0.0, 4.0]).unwrap_err().to_string();
+    assert!(e.contains("link 2") && e.contains("4"), "{e}");
+}
