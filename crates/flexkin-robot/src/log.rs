@@ -16,8 +16,12 @@
 //!   direction · round((angle − zero_offset) / q)` ([`ChannelSpec::counts`]), so a log of angles
 //!   finer than the quantum is quantised to it;
 //! - time strictly increases with the robot's sample period `1 / sensor.sample_rate`, within
-//!   ±[`LogOptions::time_tolerance`] of it per step (5 % by default): the differentiators assume
-//!   a regular rate, and the reader does not resample.
+//!   ±[`LogOptions::time_tolerance`] of it per step (5 % by default), and on average within
+//!   [`RATE_TOLERANCE`] (0.1 %): after `k` steps from the first sample, `|t − t₀ − k T|` at most
+//!   `time_tolerance · T + RATE_TOLERANCE · k T`. The differentiators assume a regular rate,
+//!   and the reader does not resample;
+//! - counts (and angles in counts of their quantum) stay within ±2^52, where every integer is
+//!   exact in the f64 the estimator computes with;
 //!
 //! A count may not change between two samples by more than a joint turning at
 //! [`MAX_JOINT_SPEED`] (100 rad/s, ≈ 950 rpm: ten times the paper's excitation peak, 11 rad/s,
@@ -59,6 +63,12 @@ pub const MAX_JOINT_SPEED: f64 = 100.0;
 
 /// Default tolerance of a time step, as a fraction of the robot's sample period.
 pub const TIME_TOLERANCE: f64 = 0.05;
+
+/// Largest deviation of the log's mean sample period from the robot's, as a fraction of it
+/// (module docs): a log at another rate whose every step passes [`TIME_TOLERANCE`] (961.5 Hz
+/// for a 1 kHz robot) would give rates off by that fraction. A controller's clock drifts by
+/// 1e-4 or less.
+pub const RATE_TOLERANCE: f64 = 1e-3;
 
 /// Most held-sample messages an estimate run keeps (the first ones).
 pub const MAX_HELD_MESSAGES: usize = 20;
@@ -128,6 +138,13 @@ pub enum LogError {
         file: String,
         /// Why.
         source: std::io::Error,
+    },
+    /// A line that is not UTF-8 text.
+    NotUtf8 {
+        /// The log.
+        file: String,
+        /// 1-based line.
+        line: usize,
     },
     /// No header, or a header and no samples.
     Empty {
@@ -206,6 +223,22 @@ pub enum LogError {
         /// The tolerance, fraction of the period.
         tolerance: f64,
     },
+    /// The mean time step since the first sample is off the robot's sample period by more than
+    /// [`RATE_TOLERANCE`] (beyond the per-step tolerance): a log at another rate.
+    RateDrift {
+        /// The log.
+        file: String,
+        /// 1-based line where the drift exceeded the bound.
+        line: usize,
+        /// The first sample's line.
+        first_line: usize,
+        /// Steps since it.
+        steps: usize,
+        /// Their mean, s.
+        mean_step: f64,
+        /// The robot's sample rate, Hz.
+        sample_rate: f64,
+    },
     /// A count changed by more than a joint at the speed bound can turn in one period.
     CountJump {
         /// The log.
@@ -252,6 +285,11 @@ impl fmt::Display for LogError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             LogError::Io { file, source } => write!(f, "{file}: {source}"),
+            LogError::NotUtf8 { file, line } => write!(
+                f,
+                "{file}:{line}: not UTF-8 text (a byte that begins no UTF-8 character): save the \
+                 log as UTF-8 or ASCII"
+            ),
             LogError::Empty {
                 file,
                 no_header: true,
@@ -319,6 +357,24 @@ impl fmt::Display for LogError {
                  be resampled to {sample_rate} Hz first (flexkin estimate does not resample)",
                 1.0 / sample_rate,
                 100.0 * tolerance
+            ),
+            LogError::RateDrift {
+                file,
+                line,
+                first_line,
+                steps,
+                mean_step,
+                sample_rate,
+            } => write!(
+                f,
+                "{file}:{line}: column \"t\": the {steps} time steps from line {first_line} have \
+                 a mean of {mean_step:.6e} s, {:+.2} % off the robot's sample period {:.6e} s \
+                 (sensor.sample_rate = {sample_rate} Hz; at most ±{:.1} % on average): the log \
+                 is at another rate and must be resampled to {sample_rate} Hz first, or the \
+                 robot file's sample_rate corrected",
+                100.0 * (mean_step * sample_rate - 1.0),
+                1.0 / sample_rate,
+                100.0 * RATE_TOLERANCE
             ),
             LogError::CountJump {
                 file,
@@ -399,6 +455,8 @@ pub struct LogReader<R> {
     counts: Vec<i64>,
     previous: Vec<i64>,
     previous_t: Option<(usize, f64)>,
+    /// The first sample's line and time (the mean-rate check's origin).
+    first_t: Option<(usize, f64)>,
     rows: usize,
 }
 
@@ -457,6 +515,7 @@ impl<R: BufRead> LogReader<R> {
             counts: vec![0; robot.channels.len()],
             previous: vec![0; robot.channels.len()],
             previous_t: None,
+            first_t: None,
             rows: 0,
         };
         if !r.next_line()? {
@@ -508,13 +567,19 @@ impl<R: BufRead> LogReader<R> {
     fn next_line(&mut self) -> Result<bool, LogError> {
         loop {
             self.buf.clear();
-            let n = self
-                .reader
-                .read_line(&mut self.buf)
-                .map_err(|source| LogError::Io {
-                    file: self.file.clone(),
-                    source,
-                })?;
+            let n = self.reader.read_line(&mut self.buf).map_err(|source| {
+                if source.kind() == std::io::ErrorKind::InvalidData {
+                    LogError::NotUtf8 {
+                        file: self.file.clone(),
+                        line: self.line + 1,
+                    }
+                } else {
+                    LogError::Io {
+                        file: self.file.clone(),
+                        source,
+                    }
+                }
+            })?;
             if n == 0 {
                 return Ok(false);
             }
@@ -587,9 +652,16 @@ impl<R: BufRead> LogReader<R> {
             }
             let j = slot - 1;
             self.counts[j] = match self.units {
-                LogUnits::Counts => cell
-                    .parse::<i64>()
-                    .map_err(|_| bad("an integer encoder count"))?,
+                LogUnits::Counts => {
+                    let c = cell
+                        .parse::<i64>()
+                        .map_err(|_| bad("an integer encoder count"))?;
+                    // Beyond 2^52 the count's angle loses whole counts in f64.
+                    if c.unsigned_abs() > 1 << 52 {
+                        return Err(bad("an encoder count within ±2^52 (exact in f64)"));
+                    }
+                    c
+                }
                 LogUnits::Radians => {
                     let a = cell
                         .parse::<f64>()
@@ -635,6 +707,20 @@ impl<R: BufRead> LogReader<R> {
                     tolerance: self.tolerance,
                 });
             }
+            if let Some((fl, ft)) = self.first_t {
+                let k = self.rows as f64;
+                let off = t - ft - k * self.period;
+                if !(off.abs() <= (self.tolerance + RATE_TOLERANCE * k) * self.period) {
+                    return Err(LogError::RateDrift {
+                        file: self.file.clone(),
+                        line,
+                        first_line: fl,
+                        steps: self.rows,
+                        mean_step: (t - ft) / k,
+                        sample_rate: self.sample_rate,
+                    });
+                }
+            }
             for j in 0..self.counts.len() {
                 let jump = self.counts[j].saturating_sub(self.previous[j]);
                 if jump.unsigned_abs() > self.bounds[j].unsigned_abs() {
@@ -653,6 +739,9 @@ impl<R: BufRead> LogReader<R> {
             }
         }
         self.previous_t = Some((line, t));
+        if self.first_t.is_none() {
+            self.first_t = Some((line, t));
+        }
         self.previous.copy_from_slice(&self.counts);
         self.rows += 1;
         Ok(Some(LogRow {

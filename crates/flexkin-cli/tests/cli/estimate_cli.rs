@@ -712,3 +712,65 @@ fn outputs_never_overwrite_the_inputs_and_a_failed_run_leaves_no_old_result() {
     assert!(!dir.join("estimates.csv").exists(), "an old CSV left");
     assert!(!dir.join("estimates.json").exists(), "an old JSON left");
 }
+
+/// Found by a bad-input probe. (1) A log at 961.5 Hz for a 1 kHz robot (every step 1.04 ms,
+/// within the 5 % step tolerance) was estimated silently, its rates ≈ 4 % off: the mean rate
+/// is checked too. (2) Counts beyond 2^52 were accepted and lost precision in f64 (a whole
+/// number of turns added moved the deflections by 0.6 %). (3) Invalid UTF-8 gave an error
+/// without its line.
+#[test]
+fn a_log_at_another_rate_counts_beyond_f64_and_bad_bytes_name_their_line() {
+    // (1) Every time stamp stretched by 4 %.
+    let mut l = lines();
+    for r in l.iter_mut().skip(1) {
+        let mut c: Vec<String> = r.split(',').map(str::to_string).collect();
+        let t: f64 = c[0].parse().unwrap();
+        c[0] = format!("{:?}", t * 1.04);
+        *r = c.join(",");
+    }
+    let e = error_of("drift", &join(&l));
+    assert!(e.contains("column \"t\"") && e.contains("mean"), "{e}");
+    assert!(e.contains("1000 Hz"), "{e}");
+    // The same log at the right mean rate with ±2 % jitter on each stamp is fine.
+    let mut l = lines();
+    for (k, r) in l.iter_mut().enumerate().skip(1) {
+        let mut c: Vec<String> = r.split(',').map(str::to_string).collect();
+        let t: f64 = c[0].parse().unwrap();
+        c[0] = format!("{:?}", t + 2e-5 * if k % 2 == 0 { 1.0 } else { -1.0 });
+        *r = c.join(",");
+    }
+    let dir = temp_dir("jitter");
+    assert_eq!(estimate(&dir, &join(&l), &[]).status.code(), Some(0));
+    // (2) A count of 2^52 + 1.
+    let big = (1i64 << 52) + 1;
+    let e = error_of("huge_count", &with_cell(20, 1, &big.to_string()));
+    assert!(
+        e.contains("log.csv:21: column \"q_a1\"") && e.contains("2^52"),
+        "{e}"
+    );
+    // (3) A byte that is not UTF-8 on line 31.
+    let mut bytes = Vec::new();
+    for (k, r) in lines().iter().enumerate() {
+        bytes.extend_from_slice(r.as_bytes());
+        if k == 30 {
+            bytes.push(0xE9);
+        }
+        bytes.push(b'\n');
+    }
+    let dir = temp_dir("utf8");
+    let path = dir.join("log.csv");
+    std::fs::write(&path, &bytes).unwrap();
+    let o = flexkin(&[
+        "estimate",
+        "--robot",
+        paper_toml().to_str().unwrap(),
+        "--log",
+        path.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("log.csv:31"), "{e}");
+}
