@@ -55,7 +55,7 @@
 //! | `window`, `order`, `lag` ? | Savitzky–Golay: samples, 2..=4, samples (default `(window − 1)/2`, centred) |
 //! | `accel_noise`, `zeta` ?, `noise_counts` ? | modal Kalman: one acceleration-noise intensity per oscillator (rad s^-3/2; oscillator 0 the rigid motion, ω = 0, oscillator k the link's flexible mode k), the link modes' damping ratio (0), the encoder noise in counts (0) |
 //! | **`[[channels]]`** | one per joint the arrangement reads on each link (motor and platform for A, plus elbow for B; motor and tip slope for C), each exactly once |
-//! | `name` | unique; the channel's column in a log |
+//! | `name` | unique; the channel's column in a log (not `t`, no comma, no leading or trailing spaces) |
 //! | `reading` | `motor`, `platform`, `elbow`, `tip_slope` |
 //! | `link` | 1, 2 or 3 (the simulator's `l1_…` columns) |
 //! | `counts_per_rev` | encoder resolution, 2 ..= 2^40 |

@@ -798,6 +798,24 @@ fn channels(
                 "must not be empty".into(),
             ));
         }
+        // The log reader splits a line at commas, trims each cell and keeps `t` for the time:
+        // a name no header could match is refused here, not at the first log.
+        let unmatchable = if c.name == "t" {
+            Some("is the log's time column")
+        } else if c.name.contains(',') {
+            Some("contains a comma, which separates the log's columns")
+        } else if c.name.trim() != c.name {
+            Some("has leading or trailing spaces, which the log reader trims from a header")
+        } else {
+            None
+        };
+        if let Some(why) = unmatchable {
+            return Err(src.error(
+                &cp.key("name"),
+                ErrorKind::Invalid,
+                format!("\"{}\" {why}: no log header can name this channel", c.name),
+            ));
+        }
         if let Some(j) = out.iter().position(|o| o.name == c.name) {
             return Err(src.error(
                 &cp.key("name"),

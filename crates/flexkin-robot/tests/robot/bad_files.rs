@@ -311,3 +311,23 @@ fn wrong_schema_is_named() {
         "must be \"flexkin.robot/1\"",
     );
 }
+
+/// Found by a bad-input probe: `robot check` passed channels named `t` (the log's time
+/// column), `q,a2` (a comma, which splits a log cell) and ` q_a2` (spaces, which the log reader
+/// trims), none of which any log header can match. Each is refused, naming the key.
+#[test]
+fn a_channel_name_no_log_header_can_match_is_refused() {
+    for (name, says) in [
+        ("t", "the log's time column"),
+        ("q,a2", "comma"),
+        (" q_a2", "spaces"),
+        ("q_a2 ", "spaces"),
+    ] {
+        let bad = PAPER.replacen("name = \"q_a2\"", &format!("name = {name:?}"), 1);
+        assert_ne!(bad, PAPER, "the paper file names q_a2");
+        let e = error(&bad);
+        assert_eq!(e.kind(), Some(ErrorKind::Invalid), "{name:?}: {e}");
+        assert_eq!(e.key(), Some("channels[1].name"), "{name:?}: {e}");
+        assert!(e.to_string().contains(says), "{name:?}: {e}");
+    }
+}
