@@ -19,7 +19,7 @@ use crate::errors::{Kind, err};
 pub(crate) fn enc_err(context: &str, e: &EncoderError) -> PyErr {
     let kind = match e {
         EncoderError::NonFiniteAngle => Kind::NonFinite,
-        EncoderError::DesignNotConverged => Kind::Convergence,
+        EncoderError::DesignNotConverged { .. } => Kind::Convergence,
         _ => Kind::InvalidParameter,
     };
     err(kind, format!("{context}: {e}"))

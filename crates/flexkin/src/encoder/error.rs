@@ -39,6 +39,9 @@ pub enum EncoderError {
         /// Window length `N`.
         window: usize,
     },
+    /// A parameter outside its range where that is not "finite and > 0"; the text names the
+    /// parameter and states the range.
+    InvalidRange(&'static str),
     /// No accuracy was requested.
     EmptySpec,
     /// The requirement needs more than 62 bits per revolution.
@@ -47,8 +50,12 @@ pub enum EncoderError {
     /// whose coefficients or delay would be infinite, or a tolerance so loose its quantum is);
     /// the text says which.
     OutOfRange(&'static str),
-    /// The observer design's Riccati iteration did not converge for these parameters.
-    DesignNotConverged,
+    /// The observer design's Riccati iteration did not converge for these parameters (named:
+    /// those of the observer that failed).
+    DesignNotConverged {
+        /// The design's parameters, for the message.
+        parameters: &'static str,
+    },
 }
 
 impl fmt::Display for EncoderError {
@@ -70,14 +77,14 @@ impl fmt::Display for EncoderError {
             Self::InvalidLag { lag, window } => {
                 write!(f, "lag {lag} samples must be < window {window}")
             }
+            Self::InvalidRange(what) => write!(f, "{what}"),
             Self::EmptySpec => write!(f, "no accuracy requirement given"),
             Self::Unreachable => write!(f, "requirement needs more than 62 bits per revolution"),
             Self::OutOfRange(what) => write!(f, "out of range: {what}"),
-            Self::DesignNotConverged => write!(
+            Self::DesignNotConverged { parameters } => write!(
                 f,
-                "observer design: the Riccati iteration did not converge for these accel_noise, \
-                 noise_counts, quantum and sample_rate (process to measurement noise ratio out \
-                 of range)"
+                "observer design: the Riccati iteration did not converge for these {parameters} \
+                 (the ratio of the process noise to the measurement noise is out of range)"
             ),
         }
     }

@@ -89,13 +89,13 @@ impl<const S: usize> ModalKalman<S> {
         let mut qn = [[0.0; 2]; S];
         for (k, m) in modes.iter().enumerate() {
             if !(m.omega.is_finite() && m.omega >= 0.0 && m.omega * h < core::f64::consts::PI) {
-                return Err(EncoderError::InvalidParameter(
-                    "mode frequency (finite, >= 0, below Nyquist)",
+                return Err(EncoderError::InvalidRange(
+                    "mode frequency omega must be finite, >= 0 and below Nyquist (omega / sample_rate < pi)",
                 ));
             }
             if !(m.zeta.is_finite() && (0.0..1.0).contains(&m.zeta)) {
-                return Err(EncoderError::InvalidParameter(
-                    "damping ratio (0 <= zeta < 1)",
+                return Err(EncoderError::InvalidRange(
+                    "damping ratio zeta must be finite, >= 0 and < 1",
                 ));
             }
             if !pos(m.accel_noise) {
@@ -123,7 +123,9 @@ impl<const S: usize> ModalKalman<S> {
             qn[2 * k + 1] = [sa2 * h * h / 2.0, sa2 * h];
         }
         let r = quantum * quantum * (1.0 / 12.0 + noise_counts * noise_counts);
-        let gain = Self::riccati(&phi, &qn, r).ok_or(EncoderError::DesignNotConverged)?;
+        let gain = Self::riccati(&phi, &qn, r).ok_or(EncoderError::DesignNotConverged {
+            parameters: "accel_noise, noise_counts, quantum and sample_rate",
+        })?;
         Ok(Self {
             phi,
             acc,

@@ -76,13 +76,13 @@ impl ModeObserver {
         }
         let h = 1.0 / sample_rate;
         if !(omega.is_finite() && omega >= 0.0 && omega * h < core::f64::consts::PI) {
-            return Err(EncoderError::InvalidParameter(
-                "mode frequency (finite, >= 0, below Nyquist)",
+            return Err(EncoderError::InvalidRange(
+                "mode frequency omega must be finite, >= 0 and below Nyquist (omega / sample_rate < pi)",
             ));
         }
         if !(zeta.is_finite() && (0.0..1.0).contains(&zeta)) {
-            return Err(EncoderError::InvalidParameter(
-                "damping ratio (0 <= zeta < 1)",
+            return Err(EncoderError::InvalidRange(
+                "damping ratio zeta must be finite, >= 0 and < 1",
             ));
         }
         if !pos(measurement_variance) {
@@ -131,7 +131,9 @@ impl ModeObserver {
             }
         }
         let (gain, innovation_variance) =
-            riccati(&phi, &q, measurement_variance).ok_or(EncoderError::DesignNotConverged)?;
+            riccati(&phi, &q, measurement_variance).ok_or(EncoderError::DesignNotConverged {
+                parameters: "omega, zeta, sample_rate, measurement_variance and forcing_noise",
+            })?;
         Ok(Self {
             phi,
             gain,

@@ -144,7 +144,10 @@ fn bad_parameters_are_refused_by_name() {
     ];
     for (i, b) in bad.into_iter().enumerate() {
         assert!(
-            matches!(b, Err(EncoderError::InvalidParameter(_))),
+            matches!(
+                b,
+                Err(EncoderError::InvalidParameter(_) | EncoderError::InvalidRange(_))
+            ),
             "case {i}: {b:?}"
         );
     }
@@ -153,4 +156,31 @@ fn bad_parameters_are_refused_by_name() {
     assert_eq!(obs.update(f64::NAN), Err(EncoderError::NonFiniteAngle));
     // The state was kept: the next good sample continues from it.
     assert!(obs.update(1e-3).unwrap().value.is_finite());
+}
+
+/// Found by a probe of the C ABI: `zeta = 1` was refused with "damping ratio (0 <= zeta < 1)
+/// must be finite and > 0" (ζ = 0 is allowed), and a Riccati failure blamed `accel_noise,
+/// noise_counts, quantum` — parameters the mode observer does not have. Each message now says
+/// only what holds.
+#[test]
+fn refusals_say_the_range_that_holds_and_name_only_this_observers_parameters() {
+    let e = ModeObserver::new(272.0, 1.0, 1000.0, 1.6e-15, 3.16e8)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("zeta") && e.contains("< 1") && !e.contains("> 0"),
+        "{e}"
+    );
+    assert!(ModeObserver::new(272.0, 0.0, 1000.0, 1.6e-15, 3.16e8).is_ok());
+    let e = ModeObserver::new(-1.0, 0.01, 1000.0, 1.6e-15, 3.16e8)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(">= 0") && !e.contains("> 0 "), "{e}");
+    let e = ModeObserver::new(272.0, 0.01, 1000.0, 1.6e-15, 1e-300)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("forcing_noise") && !e.contains("noise_counts"),
+        "{e}"
+    );
 }
