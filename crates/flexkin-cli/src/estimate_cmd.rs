@@ -6,10 +6,12 @@
 //! parses arguments and writes the files: the CSV streamed into a temporary file renamed when
 //! complete, the JSON (with the CSV's length and CRC-32) after it, so an interrupted run leaves
 //! no pair that looks complete; the old pair of the stem is removed first, so a failed run leaves
-//! no old result either, and an output that would be one of the input files is refused. Memory is constant in the log length.
+//! no old result either, and an output that would be one of the input files is refused. Ctrl-C
+//! or SIGTERM stops the run at the next sample, which removes the temporary CSV. Memory is constant in the log length.
 
 use std::io::Write as _;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use clap::Args;
@@ -48,8 +50,19 @@ pub struct EstimateArgs {
     pub quiet: bool,
 }
 
+/// Set by the first Ctrl-C / SIGTERM: the run stops at the next sample, and the temporary CSV
+/// goes with the [`AtomicFile`]'s drop.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
 /// Runs the command; returns a message for the user on success.
 pub fn run(args: &EstimateArgs) -> Result<String, Box<dyn std::error::Error>> {
+    // A second signal exits at once (the temporary file may then stay; it never has the
+    // output's name). Already set (a second run in one process): the first handler serves.
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
     check_stem(&args.stem)?;
     check_outputs_spare_inputs(
         &args.out,
@@ -104,6 +117,12 @@ pub fn run(args: &EstimateArgs) -> Result<String, Box<dyn std::error::Error>> {
     let mut num = ryu::Buffer::new();
     let csv_name = csv_path.display().to_string();
     let stats = estimator.run(&mut reader, &csv_name, |est, bytes| {
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::Interrupted,
+                "interrupted by a signal: the run stopped, and nothing was written",
+            ));
+        }
         line.clear();
         for (i, v) in est.values().iter().enumerate() {
             if i > 0 {

@@ -774,3 +774,60 @@ fn a_log_at_another_rate_counts_beyond_f64_and_bad_bytes_name_their_line() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("log.csv:31"), "{e}");
 }
+
+/// Found by a bad-input probe: Ctrl-C four seconds into a 1.5 M-row log left a 216 MB
+/// `estimates.csv.<pid>.….tmp` (the process died before the temporary file's drop). The run
+/// now stops at the next sample and removes it; nothing of the stem is left.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_estimate_leaves_no_file_behind() {
+    // The robot at rest for 300 s (the first sample of the simulated log, repeated).
+    let l = lines();
+    let first: Vec<&str> = l[1].split(',').collect();
+    let mut text = l[0].clone() + "\n";
+    for k in 0..300_000 {
+        write!(text, "{:?}", k as f64 * 1e-3).unwrap();
+        for c in &first[1..] {
+            text.push(',');
+            text.push_str(c);
+        }
+        text.push('\n');
+    }
+    let dir = temp_dir("interrupt");
+    let log = dir.join("log.csv");
+    std::fs::write(&log, text).unwrap();
+    let out = dir.join("out");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_flexkin"))
+        .args([
+            "estimate",
+            "--robot",
+            paper_toml().to_str().unwrap(),
+            "--log",
+        ])
+        .arg(&log)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Until the temporary CSV exists (the run is under way), then SIGINT.
+    let t0 = std::time::Instant::now();
+    while std::fs::read_dir(&out).map_or(true, |d| d.count() == 0) {
+        assert!(t0.elapsed().as_secs() < 60, "no output started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let pid = libc::pid_t::try_from(child.id()).unwrap();
+    // SAFETY: a plain signal to our own child process.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
