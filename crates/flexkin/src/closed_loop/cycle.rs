@@ -286,14 +286,15 @@ impl<const K: usize> LoopSensor<K> {
                 zddot[s] = udd[s];
             }
         }
-        let x = Self::structured_step(&factor, &self.along_inputs_structured(&jac, &zdot))?;
+        let x = Self::structured_step(&factor, &self.along_inputs_structured(&jac, &zdot))
+            .map_err(Self::rates_overflow)?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zdot[s] = x[c] * self.scale[s];
         }
         let second = self.curvature(&z, &zdot, &frames);
         let rhs = self.along_inputs_structured(&jac, &zddot) + second;
-        let x = Self::structured_step(&factor, &rhs)?;
+        let x = Self::structured_step(&factor, &rhs).map_err(Self::rates_overflow)?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zddot[s] = x[c] * self.scale[s];

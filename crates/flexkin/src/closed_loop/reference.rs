@@ -209,7 +209,9 @@ impl<const K: usize> LoopSensor<K> {
         };
         let du = dir_u(ud);
         let mut zdot = du;
-        let x = factor.apply(&self.along_inputs(&dr, &du))?;
+        let x = factor
+            .apply(&self.along_inputs(&dr, &du))
+            .map_err(Self::rates_overflow)?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zdot[s] = x[c] * self.scale[s];
@@ -225,7 +227,9 @@ impl<const K: usize> LoopSensor<K> {
         };
         let duu = dir_u(udd);
         let mut zddot = duu;
-        let x = factor.apply(&(self.along_inputs(&dr, &duu) + second))?;
+        let x = factor
+            .apply(&(self.along_inputs(&dr, &duu) + second))
+            .map_err(Self::rates_overflow)?;
         for c in 0..self.n_active {
             let s = self.act[c];
             zddot[s] = x[c] * self.scale[s];

@@ -75,6 +75,18 @@ impl<const K: usize> LoopSensor<K> {
         m
     }
 
+    /// The rates' and accelerations' solves run on the factor the solution was found (or
+    /// certified) with, so a non-finite result there is an overflow of the reading rates or
+    /// accelerations (finite but absurd, e.g. 1e155 rad/s), not a singular pose: said so.
+    pub(super) fn rates_overflow(e: LoopError) -> LoopError {
+        match e {
+            LoopError::Singular => LoopError::NonFinite {
+                argument: "the rates or accelerations from the reading rates (overflow: a reading rate or acceleration far too large)",
+            },
+            other => other,
+        }
+    }
+
     pub(super) fn check(values: &[f64; 3], argument: &'static str) -> Result<(), LoopError> {
         if values.iter().all(|v| v.is_finite()) {
             Ok(())

@@ -728,3 +728,59 @@ mod properties {
         }
     }
 }
+
+/// Found by a probe of the C ABI: a finite but absurd motor rate (1e155 rad/s and beyond)
+/// overflowed the rates' right-hand side and was reported as a singular loop Jacobian, which
+/// sends a user looking for a singular pose. It is an overflow of the reading rates: said so,
+/// by both solvers.
+#[test]
+fn overflowing_reading_rates_are_reported_as_such_not_as_a_singular_pose() {
+    let (cycles, _) = run(10, 0.5, 0.03);
+    for solver in [
+        flexkin::closed_loop::LoopSolver::Structured,
+        flexkin::closed_loop::LoopSolver::Dense,
+    ] {
+        let mut opts = LoopOptions::default();
+        opts.solver = solver;
+        let warm = || {
+            let mut s = sensor::<1>(Arrangement::PlatformJoint)
+                .with_options(opts)
+                .unwrap();
+            for (x, v, a) in &cycles[..5] {
+                s.estimate(x, v, a).unwrap();
+            }
+            s
+        };
+        let (x, v, a) = cycles[5];
+        for huge in [1e155, 1e300] {
+            let mut s = warm();
+            let mut v2 = v;
+            v2.motor[1] = huge;
+            match s.estimate(&x, &v2, &a) {
+                Err(LoopError::NonFinite { argument }) => {
+                    assert!(
+                        argument.contains("overflow"),
+                        "{solver:?} {huge:e}: {argument}"
+                    )
+                }
+                other => panic!("{solver:?} {huge:e}: {other:?}"),
+            }
+            // The next sample is solved as usual.
+            let (x6, v6, a6) = &cycles[6];
+            assert!(
+                s.estimate(x6, v6, a6).is_ok(),
+                "{solver:?}: the cycle after"
+            );
+            // Accelerations enter linearly: huge but finite ones give huge but finite
+            // results; whatever the outcome, never a singular pose.
+            let mut s = warm();
+            let mut a2 = a;
+            a2.motor[1] = huge;
+            let r = s.estimate(&x, &v, &a2);
+            assert!(
+                !matches!(r, Err(LoopError::Singular)),
+                "{solver:?} acceleration {huge:e}"
+            );
+        }
+    }
+}
