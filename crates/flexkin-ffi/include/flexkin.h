@@ -310,7 +310,7 @@ FlexkinStatus flexkin_loop_sensor_new(const struct FlexkinDeltaParams *params,
  each sample, not from the reading rates (pass zeros for them when no TCP rates are wanted).
  Per mode `k` (as many values as the sensor's modes): `omega[k]` the mode's circular
  frequency (rad/s), `zeta[k]` its damping ratio, `measurement_variance[k]` the solved
- amplitude's noise variance (m², e.g. from `flexkin::closed_loop::amplitude_variances`),
+ amplitude's noise variance (m², e.g. from `flexkin_loop_sensor_amplitude_variances`),
  `forcing_noise[k]` the force's random-walk intensity (m²/s⁷); `sample_rate` in Hz. The
  same observer design serves the three links. Errors: a null pointer, a sensor that already
  has an observer, an observer parameter out of range (named).
@@ -343,6 +343,28 @@ FlexkinStatus flexkin_loop_sensor_cycle(struct FlexkinLoopSensor *sensor,
                                         const struct FlexkinReadings *rate,
                                         const struct FlexkinReadings *acc,
                                         struct FlexkinLoopOutput *out);
+
+/*
+ The noise variance (m²) of each mode amplitude `sensor` solves at the pose of the readings
+ `value` when every encoder it reads carries white quantisation noise of a `quantum` (rad)
+ encoder and, for the platform-IMU arrangements (D, E), each platform-rotation component
+ white noise of variance `rotation_variance` (rad², 0 otherwise): the
+ `measurement_variance` of `flexkin_loop_sensor_observe`
+ (`flexkin::closed_loop::amplitude_variances`). Writes `3 × modes` values to `out`, link by
+ link (`out[link * modes + mode]`). The sensor is not changed. Call it before
+ `flexkin_loop_sensor_observe` (refused after). Errors: a null pointer, a non-positive or
+ non-finite quantum, a negative or non-finite rotation variance (named), or the cycle's
+ errors at that pose.
+
+ # Safety
+ `sensor` null or a live handle; `value` null or valid; `out` null or `3 × modes` writable
+ doubles.
+ */
+FlexkinStatus flexkin_loop_sensor_amplitude_variances(const struct FlexkinLoopSensor *sensor,
+                                                      const struct FlexkinReadings *value,
+                                                      double quantum,
+                                                      double rotation_variance,
+                                                      double *out);
 
 /*
  Frees a handle from `flexkin_loop_sensor_new` (null is ignored).

@@ -17,8 +17,9 @@ mod params;
 mod status;
 
 pub use loop_sensor::{
-    FlexkinLoopOutput, FlexkinLoopSensor, flexkin_loop_sensor_cycle, flexkin_loop_sensor_free,
-    flexkin_loop_sensor_new, flexkin_loop_sensor_observe,
+    FlexkinLoopOutput, FlexkinLoopSensor, flexkin_loop_sensor_amplitude_variances,
+    flexkin_loop_sensor_cycle, flexkin_loop_sensor_free, flexkin_loop_sensor_new,
+    flexkin_loop_sensor_observe,
 };
 pub use paper::{
     FlexkinPaperOutput, FlexkinPaperSensor, flexkin_paper_sensor_cycle, flexkin_paper_sensor_free,

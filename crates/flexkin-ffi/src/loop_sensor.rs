@@ -2,7 +2,9 @@
 //! once, optionally put the observer in the loop (`flexkin::closed_loop::LoopObserver`), one
 //! allocation-free cycle per sample, free.
 
-use flexkin::closed_loop::{LinkShape, LoopEstimate, LoopObserver, LoopSensor, SampleStatus};
+use flexkin::closed_loop::{
+    LinkShape, LoopEstimate, LoopObserver, LoopSensor, SampleStatus, amplitude_variances,
+};
 use flexkin::encoder::ModeObserver;
 
 use crate::params::{FlexkinDeltaParams, FlexkinReadings, arrangement, geometry};
@@ -147,7 +149,7 @@ pub unsafe extern "C" fn flexkin_loop_sensor_new(
 /// each sample, not from the reading rates (pass zeros for them when no TCP rates are wanted).
 /// Per mode `k` (as many values as the sensor's modes): `omega[k]` the mode's circular
 /// frequency (rad/s), `zeta[k]` its damping ratio, `measurement_variance[k]` the solved
-/// amplitude's noise variance (m², e.g. from `flexkin::closed_loop::amplitude_variances`),
+/// amplitude's noise variance (m², e.g. from `flexkin_loop_sensor_amplitude_variances`),
 /// `forcing_noise[k]` the force's random-walk intensity (m²/s⁷); `sample_rate` in Hz. The
 /// same observer design serves the three links. Errors: a null pointer, a sensor that already
 /// has an observer, an observer parameter out of range (named).
@@ -285,6 +287,67 @@ pub unsafe extern "C" fn flexkin_loop_sensor_cycle(
         match result {
             Ok(()) => FLEXKIN_STATUS_OK,
             Err(e) => fail(loop_code(&e), "flexkin_loop_sensor_cycle", &e),
+        }
+    })
+}
+
+/// The noise variance (m²) of each mode amplitude `sensor` solves at the pose of the readings
+/// `value` when every encoder it reads carries white quantisation noise of a `quantum` (rad)
+/// encoder and, for the platform-IMU arrangements (D, E), each platform-rotation component
+/// white noise of variance `rotation_variance` (rad², 0 otherwise): the
+/// `measurement_variance` of `flexkin_loop_sensor_observe`
+/// (`flexkin::closed_loop::amplitude_variances`). Writes `3 × modes` values to `out`, link by
+/// link (`out[link * modes + mode]`). The sensor is not changed. Call it before
+/// `flexkin_loop_sensor_observe` (refused after). Errors: a null pointer, a non-positive or
+/// non-finite quantum, a negative or non-finite rotation variance (named), or the cycle's
+/// errors at that pose.
+///
+/// # Safety
+/// `sensor` null or a live handle; `value` null or valid; `out` null or `3 × modes` writable
+/// doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn flexkin_loop_sensor_amplitude_variances(
+    sensor: *const FlexkinLoopSensor,
+    value: *const FlexkinReadings,
+    quantum: f64,
+    rotation_variance: f64,
+    out: *mut f64,
+) -> FlexkinStatus {
+    guard("flexkin_loop_sensor_amplitude_variances", || {
+        // SAFETY: null or valid by the contract.
+        let (Some(s), Some(v)) = (unsafe { sensor.as_ref() }, unsafe { value.as_ref() }) else {
+            let which = if sensor.is_null() { "sensor" } else { "value" };
+            return fail(FLEXKIN_STATUS_NULL_POINTER, which, &"is null");
+        };
+        if out.is_null() {
+            return fail(FLEXKIN_STATUS_NULL_POINTER, "out", &"is null");
+        }
+        let v = v.into();
+        // SAFETY (both writes): the caller provides 3 × modes writable doubles at `out`.
+        let result = match &s.inner {
+            Inner::One(x) => amplitude_variances(x, &v, quantum, rotation_variance).map(|a| {
+                for (i, link) in a.iter().enumerate() {
+                    unsafe { *out.add(i) = link[0] };
+                }
+            }),
+            Inner::Two(x) => amplitude_variances(x, &v, quantum, rotation_variance).map(|a| {
+                for (i, link) in a.iter().enumerate() {
+                    for (k, value) in link.iter().enumerate() {
+                        unsafe { *out.add(2 * i + k) = *value };
+                    }
+                }
+            }),
+            _ => {
+                return fail(
+                    FLEXKIN_STATUS_INVALID_ARGUMENT,
+                    "sensor",
+                    &"has its observer in the loop: call this before flexkin_loop_sensor_observe",
+                );
+            }
+        };
+        match result {
+            Ok(()) => FLEXKIN_STATUS_OK,
+            Err(e) => fail(loop_code(&e), "flexkin_loop_sensor_amplitude_variances", &e),
         }
     })
 }

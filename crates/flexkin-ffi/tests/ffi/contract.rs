@@ -341,3 +341,95 @@ fn the_observer_in_the_loop_is_the_cores_and_allocates_nothing() {
     // SAFETY: live handle, freed once.
     unsafe { flexkin_loop_sensor_free(s) };
 }
+
+/// The header sent C users to the Rust-only `amplitude_variances` for the observer's
+/// measurement variances (found by a probe of the C ABI): the C ABI has it now, and it is the
+/// core's function (second method: called directly on the same sensor and reading, bit for
+/// bit); it refuses a handle whose observer is already in the loop and a bad quantum by name.
+#[test]
+fn amplitude_variances_are_the_cores_and_refuse_bad_arguments() {
+    use flexkin::closed_loop::{
+        Arrangement, JointReadings, LinkShape, LoopSensor, amplitude_variances,
+    };
+    let p = paper();
+    let g = core_geometry(&p);
+    let q = [0.1, -0.05, 0.2];
+    let (code, s) = new(&p, FLEXKIN_ARRANGEMENT_PLATFORM_AND_ELBOW, 2);
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    // B readings of the rigid pose: φ and q_na from C's solution at zero slope.
+    let core_c = LoopSensor::<1>::new(
+        g,
+        LinkShape::pinned_pinned(g.lower_arm()).unwrap(),
+        Arrangement::RootTangentSlope,
+    )
+    .unwrap();
+    let mut c = core_c;
+    let zero = JointReadings::default();
+    let mut x = JointReadings {
+        motor: q,
+        ..JointReadings::default()
+    };
+    let e = c.estimate(&x, &zero, &zero).unwrap();
+    for i in 0..3 {
+        x.platform[i] = e.joints[i][3];
+        x.elbow[i] = e.joints[i][0];
+    }
+    let reading = FlexkinReadings {
+        motor: x.motor,
+        platform: x.platform,
+        elbow: x.elbow,
+        ..FlexkinReadings::default()
+    };
+    let quantum = std::f64::consts::TAU / (1u64 << 20) as f64;
+    let mut out = [0.0; 6];
+    // SAFETY: valid pointers, 6 writable doubles for 2 modes.
+    let code = unsafe {
+        flexkin_loop_sensor_amplitude_variances(s, &reading, quantum, 0.0, out.as_mut_ptr())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_OK, "{}", last_error());
+    let core_b = LoopSensor::<2>::new(
+        g,
+        LinkShape::pinned_pinned(g.lower_arm()).unwrap(),
+        Arrangement::PlatformAndElbow,
+    )
+    .unwrap();
+    let want = amplitude_variances(&core_b, &x, quantum, 0.0).unwrap();
+    for i in 0..3 {
+        for k in 0..2 {
+            assert_eq!(out[2 * i + k], want[i][k], "link {i} mode {k}");
+            assert!(want[i][k] > 0.0);
+        }
+    }
+    // A bad quantum, a null output.
+    // SAFETY: valid pointers.
+    let code = unsafe {
+        flexkin_loop_sensor_amplitude_variances(s, &reading, -1.0, 0.0, out.as_mut_ptr())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_INVALID_ARGUMENT);
+    assert!(last_error().contains("quantum"), "{}", last_error());
+    // SAFETY: null output.
+    let code = unsafe {
+        flexkin_loop_sensor_amplitude_variances(s, &reading, quantum, 0.0, std::ptr::null_mut())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_NULL_POINTER);
+    // After the observer is in the loop: refused (the design comes before).
+    let (w, z, r, f) = (
+        [272.0, 1088.0],
+        [0.014, 0.028],
+        [want[0][0], want[0][1]],
+        [1e6, 1e6],
+    );
+    // SAFETY: valid pointers, 2 values each.
+    let code = unsafe {
+        flexkin_loop_sensor_observe(s, 1000.0, w.as_ptr(), z.as_ptr(), r.as_ptr(), f.as_ptr())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_OK, "{}", last_error());
+    // SAFETY: valid pointers.
+    let code = unsafe {
+        flexkin_loop_sensor_amplitude_variances(s, &reading, quantum, 0.0, out.as_mut_ptr())
+    };
+    assert_eq!(code, FLEXKIN_STATUS_INVALID_ARGUMENT);
+    assert!(last_error().contains("observe"), "{}", last_error());
+    // SAFETY: live handle, freed once.
+    unsafe { flexkin_loop_sensor_free(s) };
+}
