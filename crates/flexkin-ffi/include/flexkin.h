@@ -127,9 +127,8 @@ typedef struct FlexkinReadings {
   double tip_slope[3];
   /*
    The platform's rotation vector `ρ` (rad, world frame) from the platform IMU's attitude
-   (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate:
-   `ρ̇ = J_l(ρ)⁻¹ R(ρ) ω_body` with `J_l` the left Jacobian of `exp([ρ]×)` (the Rust
-   function `flexkin::imu::rotation_vector_rates` does this; the C ABI has no counterpart).
+   (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate
+   (`flexkin_rotation_vector_rates` converts).
    */
   double platform_rotation[3];
 } FlexkinReadings;
@@ -287,6 +286,25 @@ typedef struct FlexkinPaperOutput {
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+/*
+ The rotation vector's rate and acceleration `ρ̇`, `ρ̈` (rad/s, rad/s², world frame) of a
+ platform at `rho` (rad, the IMU attitude as a rotation vector) turning at the body rate
+ `omega_body` (rad/s, platform frame: what a gyroscope fixed to it reads) with body angular
+ acceleration `omega_body_rate` (rad/s²): `ρ̇ = J_r(ρ)⁻¹ ω_b` and its exact time derivative
+ (`flexkin::imu::rotation_vector_rates`). They are the `platform_rotation` fields of the rate
+ and acceleration readings of the D and E arrangements. Writes `rho_dot[3]`, `rho_ddot[3]`.
+ Errors: a null pointer, a non-finite argument, `|ρ| ≥ 3` rad (near π the rotation vector is
+ not smooth). Allocation-free.
+
+ # Safety
+ Each pointer null or valid for 3 doubles (read for the inputs, written for the outputs).
+ */
+FlexkinStatus flexkin_rotation_vector_rates(const double (*rho)[3],
+                                            const double (*omega_body)[3],
+                                            const double (*omega_body_rate)[3],
+                                            double (*rho_dot)[3],
+                                            double (*rho_ddot)[3]);
 
 /*
  Creates a closed-loop sensor for the robot `params` with `arrangement`

@@ -11,11 +11,13 @@
 //! Units are SI (m, rad, s); frames and signs are those of the Rust API (docs/design.md).
 #![warn(missing_docs)]
 
+mod imu;
 mod loop_sensor;
 mod paper;
 mod params;
 mod status;
 
+pub use imu::flexkin_rotation_vector_rates;
 pub use loop_sensor::{
     FlexkinLoopOutput, FlexkinLoopSensor, flexkin_loop_sensor_amplitude_variances,
     flexkin_loop_sensor_cycle, flexkin_loop_sensor_free, flexkin_loop_sensor_new,

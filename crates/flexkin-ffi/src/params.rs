@@ -51,9 +51,8 @@ pub struct FlexkinReadings {
     /// Root-tangent tip slopes `θ_i` (arrangement C).
     pub tip_slope: [f64; 3],
     /// The platform's rotation vector `ρ` (rad, world frame) from the platform IMU's attitude
-    /// (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate:
-    /// `ρ̇ = J_l(ρ)⁻¹ R(ρ) ω_body` with `J_l` the left Jacobian of `exp([ρ]×)` (the Rust
-    /// function `flexkin::imu::rotation_vector_rates` does this; the C ABI has no counterpart).
+    /// (arrangements D, E); its rate and acceleration are `ρ̇`, `ρ̈`, not the gyro's body rate
+    /// (`flexkin_rotation_vector_rates` converts).
     pub platform_rotation: [f64; 3],
 }
 

@@ -433,3 +433,31 @@ fn amplitude_variances_are_the_cores_and_refuse_bad_arguments() {
     // SAFETY: live handle, freed once.
     unsafe { flexkin_loop_sensor_free(s) };
 }
+
+/// The header sent C users of the IMU arrangements to the Rust-only `rotation_vector_rates`
+/// (found by a probe of the C ABI); the C ABI has it now: the core's values bit for bit, and
+/// nulls, NaN and `|ρ| ≥ 3` refused by name.
+#[test]
+fn rotation_vector_rates_are_the_cores() {
+    let (rho, w, wd) = ([0.02, -0.01, 0.3], [0.5, -1.0, 2.0], [10.0, 3.0, -4.0]);
+    let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+    // SAFETY: valid pointers.
+    let code = unsafe { flexkin_rotation_vector_rates(&rho, &w, &wd, &mut a, &mut b) };
+    assert_eq!(code, FLEXKIN_STATUS_OK);
+    assert_eq!(
+        (a, b),
+        flexkin::imu::rotation_vector_rates(rho, w, wd).unwrap()
+    );
+    // SAFETY: a null input.
+    let code =
+        unsafe { flexkin_rotation_vector_rates(&rho, std::ptr::null(), &wd, &mut a, &mut b) };
+    assert_eq!(code, FLEXKIN_STATUS_NULL_POINTER);
+    assert!(last_error().contains("omega_body"), "{}", last_error());
+    // SAFETY: valid pointers.
+    let code =
+        unsafe { flexkin_rotation_vector_rates(&[f64::NAN, 0.0, 0.0], &w, &wd, &mut a, &mut b) };
+    assert_eq!(code, FLEXKIN_STATUS_NON_FINITE);
+    // SAFETY: valid pointers.
+    let code = unsafe { flexkin_rotation_vector_rates(&[3.1, 0.0, 0.0], &w, &wd, &mut a, &mut b) };
+    assert_eq!(code, FLEXKIN_STATUS_INVALID_ARGUMENT, "{}", last_error());
+}
