@@ -286,3 +286,20 @@ def test_saved_metadata_holds_the_csv_check(tmp_path: Path) -> None:
 def test_virtual_sensor_mode_count_is_checked_first(modes: int) -> None:
     with pytest.raises(fk.InvalidParameterError, match="modes"):
         fk.VirtualSensor(fk.LinkModel(*PLATEN, 12), modes=modes)
+
+
+# Found by probes of the CLI and the C ABI (2026-12-25): the core now refuses these, and the
+# bindings raise from the package's tree, naming what is wrong.
+def test_a_deflection_of_the_link_length_is_unreachable() -> None:
+    delta = fk.Delta.paper()
+    q = np.array([0.1, -0.05, 0.2])
+    delta.forward_flexible(q, np.array([0.0, 0.01, 0.0]))
+    with pytest.raises(fk.UnreachableError, match="link 1"):
+        delta.forward_flexible(q, np.array([0.0, 0.4, 0.0]))
+
+
+def test_a_free_free_rigid_mode_has_no_unique_gain() -> None:
+    model = fk.LinkModel(0.4, 71e9, 2740.0, 0.015, 0.003, n_elements=4, bc="free-free")
+    with pytest.raises(fk.InvalidParameterError, match="shares its natural frequency"):
+        fk.VirtualSensor(model, modes=[0])
+    fk.VirtualSensor(model, modes=[2])

@@ -310,7 +310,9 @@ impl VirtualSensor {
                 }
             }
         }
-        let needed = modes.iter().copied().max().unwrap_or(0) + 1;
+        // One mode beyond the highest retained (where the link has it), so that the design can
+        // see a retained mode whose frequency the next one shares (GainError::DegenerateMode).
+        let needed = modes.iter().copied().max().unwrap_or(0) + 2;
         let mm = lm
             .modes(py, needed.min(lm.link.free_dofs().len()).max(1), "modes")?
             .relative_to(line);

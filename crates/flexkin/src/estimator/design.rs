@@ -67,7 +67,8 @@ pub enum GainError {
     /// (`|ω_mode² − ω_other²| ≤` [`DEGENERACY_TOLERANCE`] `· max ω²`; e.g. the two rigid-body
     /// modes of a free-free link, both ω = 0). Its shape is then any combination of the two
     /// (whichever the eigensolver returned), so no gain from it alone is defined: retain both or
-    /// neither.
+    /// neither. Only the model's modes are compared: compute at least one mode beyond the
+    /// highest retained.
     DegenerateMode {
         /// The retained mode (index into the model).
         mode: usize,
