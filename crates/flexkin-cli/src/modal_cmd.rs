@@ -63,21 +63,26 @@ pub fn run(args: &ModalArgs) -> Result<(), Box<dyn Error>> {
     link.add_point_mass(tip, args.tip_mass, args.tip_inertia)?;
     let n_free = link.free_dofs().len();
     let k = args.modes.clamp(1, n_free);
+    // One mode more than printed (where the link has it): the gain design must see whether
+    // mode 1 shares its frequency with mode 2 (a free-free link's rigid modes).
+    let solved = (k + 1).min(n_free);
     // Dense for small meshes (every mode exact), banded O(n k²) beyond.
     let model = if args.elements <= 200 {
-        solve_dense(&link, Some(k))?
+        solve_dense(&link, Some(solved))?
     } else {
-        solve_banded(&link, k)?
+        solve_banded(&link, solved)?
     };
-    print!("{}", report(args, &link, &model, &bc)?);
+    print!("{}", report(args, &link, &model, &bc, k)?);
     Ok(())
 }
 
+/// The report of the first `shown` modes of `m` and the gain designed on all of `m`.
 fn report(
     args: &ModalArgs,
     link: &Link,
     m: &ModalModel,
     bc: &Boundary,
+    shown: usize,
 ) -> Result<String, Box<dyn Error>> {
     use std::fmt::Write;
     let mut s = String::new();
@@ -107,7 +112,13 @@ fn report(
     )?;
     writeln!(s, "\nNatural frequencies")?;
     writeln!(s, "  mode     f [Hz]        omega [rad/s]")?;
-    for (i, (f, w)) in m.frequencies_hz().iter().zip(&m.omega).enumerate() {
+    for (i, (f, w)) in m
+        .frequencies_hz()
+        .iter()
+        .zip(&m.omega)
+        .take(shown)
+        .enumerate()
+    {
         writeln!(s, "  {:>4}  {:>12.6}  {:>14.6}", i + 1, f, w)?;
     }
     writeln!(
@@ -115,13 +126,13 @@ fn report(
         "\nMode shapes (mass-normalised, X^T M X = I): w in m/sqrt(kg), theta in rad/sqrt(kg)"
     )?;
     write!(s, "  node    x [m]  ")?;
-    for i in 0..m.n_modes() {
+    for i in 0..shown.min(m.n_modes()) {
         write!(s, "   mode {:<2} w      mode {:<2} theta ", i + 1, i + 1)?;
     }
     writeln!(s)?;
     for (j, x) in m.node_x.iter().enumerate() {
         write!(s, "  {:>4}  {:>8.5}  ", j, x)?;
-        for i in 0..m.n_modes() {
+        for i in 0..shown.min(m.n_modes()) {
             write!(s, " {:>14.6e} {:>14.6e}", m.deflection(i, j), m.slope(i, j))?;
         }
         writeln!(s)?;

@@ -184,12 +184,30 @@ fn modal_prints_no_gain_for_a_sensor_at_a_node_or_a_mode_without_a_unique_shape(
             "{bc}: {gain}"
         );
     }
-    let s = text(&flexkin(&["modal", "--bc", "free-free", "-n", "4"]));
-    let gain = s.split("Virtual-sensor gain").nth(1).unwrap();
-    assert!(
-        gain.contains("no gain") && gain.contains("mode 2"),
-        "{gain}"
-    );
+    for k in ["1", "3"] {
+        let s = text(&flexkin(&[
+            "modal",
+            "--bc",
+            "free-free",
+            "-n",
+            "4",
+            "--modes",
+            k,
+        ]));
+        let gain = s.split("Virtual-sensor gain").nth(1).unwrap();
+        assert!(
+            gain.contains("no gain") && gain.contains("mode 2"),
+            "--modes {k}: {gain}"
+        );
+        // Only the requested modes are printed.
+        let table = s.split("Natural frequencies").nth(1).unwrap();
+        let rows = table.split("Mode shapes").next().unwrap().lines().count();
+        assert_eq!(
+            rows,
+            3 + k.parse::<usize>().unwrap(),
+            "--modes {k}: {table}"
+        );
+    }
     // The paper's link: the tip-slope gains, tip deflection / tip slope 0.7265 L
     // (docs/design.md §2; 3 elements give 0.72648 L).
     let s = text(&flexkin(&["modal"]));
