@@ -150,7 +150,8 @@ class Delta:
 
         Raises:
             UnreachableError: no assembly exists, or a ``|δ_i| ≥ l_T`` (no inextensible link
-            bends that far; the message names the link). SingularError: direct singularity.
+            bends that far; the message names the arm, 0-based). SingularError: direct
+            singularity.
         """
 
     def forward_flexible_newton(

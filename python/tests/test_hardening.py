@@ -294,7 +294,7 @@ def test_a_deflection_of_the_link_length_is_unreachable() -> None:
     delta = fk.Delta.paper()
     q = np.array([0.1, -0.05, 0.2])
     delta.forward_flexible(q, np.array([0.0, 0.01, 0.0]))
-    with pytest.raises(fk.UnreachableError, match="link 1"):
+    with pytest.raises(fk.UnreachableError, match="arm 1"):
         delta.forward_flexible(q, np.array([0.0, 0.4, 0.0]))
 
 

@@ -98,7 +98,7 @@ impl fmt::Display for DeltaError {
                 limit,
             } => write!(
                 f,
-                "tip deflection of link {arm} is {deflection} m, not below the link length \
+                "tip deflection on arm {arm} is {deflection} m, not below the link length \
                  {limit} m: no inextensible link bends that far"
             ),
             DeltaError::NoSuchArm { arm } => write!(f, "no arm {arm}: arms are 0, 1, 2"),

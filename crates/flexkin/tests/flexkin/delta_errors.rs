@@ -295,7 +295,7 @@ fn overflowing_inputs_give_errors_not_nan() {
 /// An inextensible link's tip cannot move its own length or more off the root tangent, but
 /// eq. 42's sphere radius `√(l_T² + δ²)` takes any `δ`: found by a probe of the C ABI, whose
 /// paper sensor (`δ = g θ`, g = 0.2 m/rad) turned tip slopes of ±20 rad into δ = 4 m on a
-/// 0.4 m link and returned OK with a TCP 4 m below the base. Refused now, naming the link,
+/// 0.4 m link and returned OK with a TCP 4 m below the base. Refused now, naming the arm,
 /// by the position and the velocity forms alike.
 #[test]
 fn a_deflection_of_the_link_length_or_more_is_refused() {
@@ -324,5 +324,5 @@ fn a_deflection_of_the_link_length_or_more_is_refused() {
         }
     }
     let e = g.forward_flex(q, [0.0, 0.0, 4.0]).unwrap_err().to_string();
-    assert!(e.contains("link 2") && e.contains("4"), "{e}");
+    assert!(e.contains("arm 2") && e.contains("4"), "{e}");
 }
