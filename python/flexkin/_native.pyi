@@ -746,6 +746,8 @@ class ModeObserver:
 
         Raises:
             ShapeError, DtypeError, NonFiniteError: a bad ``y`` (the message names it).
+            InvalidParameterError: a finite ``y`` so large the observer's state would overflow
+                (never an inf or NaN estimate).
         """
 
 class ModalObserver:

@@ -303,3 +303,27 @@ def test_a_free_free_rigid_mode_has_no_unique_gain() -> None:
     with pytest.raises(fk.InvalidParameterError, match="shares its natural frequency"):
         fk.VirtualSensor(model, modes=[0])
     fk.VirtualSensor(model, modes=[2])
+
+
+# Found by a probe of the Python API (2026-12-25).
+def test_a_broadcast_view_too_large_to_copy_raises_instead_of_aborting() -> None:
+    x = np.broadcast_to(np.float64(0.01), (10**12,))
+    model = fk.LinkModel(0.4, 71e9, 2740.0, 0.015, 0.003, 3)
+    with pytest.raises(fk.InvalidParameterError, match="non-contiguous view"):
+        fk.VirtualSensor(model).estimate_batch(x)
+    # A broadcast view that fits is copied and used as its C-order values.
+    y = np.broadcast_to(np.float64(0.01), (5,))
+    got = fk.VirtualSensor(model).estimate_batch(y)["tip_deflection"]
+    want = fk.VirtualSensor(model).estimate_batch(np.full(5, 0.01))["tip_deflection"]
+    assert np.array_equal(got, want)
+
+
+def test_a_link_whose_frequencies_would_underflow_is_refused_not_nan() -> None:
+    with pytest.raises(fk.InvalidParameterError, match="stiffness-to-mass scale"):
+        fk.LinkModel(0.4, 1e-300, 1e300, 0.015, 0.003, 3).frequencies_hz(2)
+
+
+def test_a_mode_observer_never_returns_inf_or_nan() -> None:
+    o = fk.ModeObserver(272.0, 0.014, 1000.0, 1.6e-15, 3.16e8)
+    with pytest.raises(fk.InvalidParameterError, match="overflow"):
+        o.run(np.array([0.0, 1e308, -1e308, 1e308]))

@@ -21,6 +21,9 @@ use crate::errors::{Kind, err};
 /// A validated float64 array argument.
 pub struct F64Arg<'py> {
     arr: PyReadonlyArrayDyn<'py, f64>,
+    /// The data in C order when the array is not C-contiguous: copied once, at construction,
+    /// with a fallible allocation (a broadcast view can claim 10¹² elements with no memory).
+    owned: Option<Vec<f64>>,
     /// Argument name, for messages.
     pub name: &'static str,
 }
@@ -74,7 +77,26 @@ impl<'py> F64Arg<'py> {
                 format!("argument '{name}' is being written elsewhere: {e}"),
             )
         })?;
-        Ok(Self { arr, name })
+        let owned = if arr.is_c_contiguous() {
+            None
+        } else {
+            let n = arr.len();
+            let mut v = Vec::new();
+            v.try_reserve_exact(n).map_err(|_| {
+                err(
+                    Kind::InvalidParameter,
+                    format!(
+                        "argument '{name}' is a non-contiguous view of {n} elements whose copy in \
+                         C order ({} bytes) cannot be allocated",
+                        n.checked_mul(8)
+                            .map_or("more than 2^64".to_string(), |b| b.to_string())
+                    ),
+                )
+            })?;
+            v.extend(arr.as_array().iter().copied());
+            Some(v)
+        };
+        Ok(Self { arr, owned, name })
     }
 
     /// The shape.
@@ -82,13 +104,15 @@ impl<'py> F64Arg<'py> {
         self.arr.shape()
     }
 
-    /// The data in C order, borrowed when contiguous, copied otherwise.
+    /// The data in C order: the array's own memory when C-contiguous, else the copy made at
+    /// construction.
     pub fn data(&self) -> Cow<'_, [f64]> {
         // `as_slice` also succeeds for Fortran-contiguous arrays, whose memory order is not the
-        // logical C order the callers index by.
-        match self.arr.as_slice() {
-            Ok(s) if self.arr.is_c_contiguous() => Cow::Borrowed(s),
-            _ => Cow::Owned(self.arr.as_array().iter().copied().collect()),
+        // logical C order the callers index by: those have `owned`.
+        match (&self.owned, self.arr.as_slice()) {
+            (Some(v), _) => Cow::Borrowed(v),
+            (None, Ok(s)) => Cow::Borrowed(s),
+            (None, Err(_)) => Cow::Owned(self.arr.as_array().iter().copied().collect()),
         }
     }
 

@@ -189,12 +189,14 @@ impl ModeObserver {
 
     /// Corrects with the newest measurement `y` (m) and returns the estimate at that sample.
     /// The first measurement sets `a = y`, the rest of the state zero (a start-up transient
-    /// follows). A non-finite measurement is refused ([`EncoderError::NonFiniteAngle`]) and the
-    /// state kept.
+    /// follows). A non-finite measurement is refused ([`EncoderError::NonFiniteAngle`]), and so
+    /// is one whose update would overflow the state ([`EncoderError::InvalidRange`]); the state
+    /// is then kept.
     pub fn update(&mut self, y: f64) -> Result<ModeEstimate, EncoderError> {
         if !y.is_finite() {
             return Err(EncoderError::NonFiniteAngle);
         }
+        let kept = (self.x, self.started);
         let innovation = if self.started {
             let mut xp = [0.0; N];
             for (v, row) in xp.iter_mut().zip(self.phi.iter()) {
@@ -210,7 +212,15 @@ impl ModeObserver {
             self.started = true;
             0.0
         };
-        Ok(self.estimate(innovation))
+        let e = self.estimate(innovation);
+        if !(e.value + e.rate + e.acceleration + e.force + e.innovation).is_finite() {
+            (self.x, self.started) = kept;
+            return Err(EncoderError::InvalidRange(
+                "measurement: the observer's state would overflow (a reading far beyond any \
+                 deflection); refused, the state kept",
+            ));
+        }
+        Ok(e)
     }
 }
 

@@ -30,6 +30,13 @@ pub enum ModalError {
         /// Free DOFs (the number of modes that exist).
         available: usize,
     },
+    /// The link's stiffness-to-mass scale `σ = min EI / (m L³)` (s⁻², the solvers' shift and
+    /// the size of ω₁²) is outside `[1e-200, 1e200]`: its eigenvalues would underflow or
+    /// overflow `f64` (every physical link is within 1e-12..1e18).
+    Unscalable {
+        /// The scale found, s⁻².
+        shift: f64,
+    },
     /// faer's dense symmetric eigensolver did not converge.
     EigenSolver,
     /// The banded solver did not converge within its iteration limit.
@@ -52,6 +59,12 @@ impl fmt::Display for ModalError {
                     "shifted stiffness not positive definite at nodal DOF {dof}"
                 )
             }
+            ModalError::Unscalable { shift } => write!(
+                f,
+                "the link's stiffness-to-mass scale EI / (m L^3) = {shift:e} s^-2 is outside \
+                 [1e-200, 1e200]: its natural frequencies would underflow or overflow f64 \
+                 (check the units of E, rho and the section)"
+            ),
             ModalError::NoFreeDofs => write!(f, "every DOF is constrained"),
             ModalError::BadModeCount {
                 requested,

@@ -57,6 +57,9 @@ pub(super) fn prepare_with(
         return Err(ModalError::SingularMass { dof: free[i] });
     }
     let mut sigma = base_shift(link);
+    if !(1e-200..=1e200).contains(&sigma) {
+        return Err(ModalError::Unscalable { shift: sigma });
+    }
     // The factor of M (only to check it is positive definite, kept as a streaming elimination)
     // and the Sturm count run in the loop of the first factor of K + σM: independent
     // elimination chains that overlap.

@@ -184,3 +184,32 @@ fn refusals_say_the_range_that_holds_and_name_only_this_observers_parameters() {
         "{e}"
     );
 }
+
+/// Found by a probe of the Python API: finite but absurd measurements (±1e308 m) drove the
+/// observer's state to infinity and its estimates to inf/NaN, returned as numbers. The update
+/// that would overflow is refused and the state kept, so the next sane measurement continues.
+#[test]
+fn an_update_that_would_overflow_is_refused_and_the_state_kept() {
+    let new = || ModeObserver::new(272.0, 0.014, 1000.0, 1.6e-15, 3.16e8).unwrap();
+    let mut o = new();
+    o.update(0.0).unwrap();
+    o.update(1e-4).unwrap();
+    for y in [1e308, 1e308] {
+        match o.update(y) {
+            Err(EncoderError::InvalidRange(what)) => assert!(what.contains("overflow"), "{what}"),
+            other => panic!("{other:?}"),
+        }
+    }
+    // Kept: the next sane sample continues as if the refused ones had not come.
+    let mut fresh = new();
+    fresh.update(0.0).unwrap();
+    fresh.update(1e-4).unwrap();
+    assert_eq!(o.update(2e-4).unwrap(), fresh.update(2e-4).unwrap());
+    // Whatever an update returns is finite.
+    for y in [-1e308, 1e308, 3e307] {
+        if let Ok(e) = o.update(y) {
+            let v = [e.value, e.rate, e.acceleration, e.force, e.innovation];
+            assert!(v.iter().all(|x| x.is_finite()), "{e:?}");
+        }
+    }
+}

@@ -108,3 +108,32 @@ fn custom_dof_lists_and_springs_give_finite_modes() {
     .unwrap();
     assert_eq!(a, b);
 }
+
+/// Found by a probe of the Python API: `EI / ρA` near 1e-310 (E = 1e-300 Pa with ρ = 1e300
+/// kg/m³, or a section of EI 1e-300 and ρA 1e20) was accepted and every frequency and shape
+/// came out NaN: the solver's shift `EI / (m L³)` underflowed. Both solvers refuse now, saying
+/// why; the same link scaled into range solves.
+#[test]
+fn a_stiffness_to_mass_scale_outside_the_floats_range_is_refused_not_nan() {
+    for (ei, rho_a) in [(1e-300, 1e20), (1e-300, 1e10), (1e300, 1e-20)] {
+        let s = Section::new(ei, rho_a).unwrap();
+        let l = Link::uniform(0.4, s, 3, Boundary::ClampedFree).unwrap();
+        for r in [solve_dense(&l, Some(2)), solve_banded(&l, 2)] {
+            match r {
+                Err(ModalError::Unscalable { .. }) => {}
+                other => panic!("EI {ei:e}, ρA {rho_a:e}: {other:?}"),
+            }
+        }
+    }
+    // Far beyond any real link but within range: solved, ω₁ = 1.875² √(EI/(ρA L⁴)).
+    let (ei, rho_a) = (1e-150, 1e10);
+    let s = Section::new(ei, rho_a).unwrap();
+    let l = Link::uniform(0.4, s, 3, Boundary::ClampedFree).unwrap();
+    let m = solve_dense(&l, Some(2)).unwrap();
+    let w1 = 1.8751040687f64.powi(2) * (ei / (rho_a * 0.4f64.powi(4))).sqrt();
+    assert!(
+        (m.omega[0] / w1 - 1.0).abs() < 1e-2,
+        "{:?} vs {w1:e}",
+        m.omega
+    );
+}
