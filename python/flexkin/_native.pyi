@@ -1202,8 +1202,8 @@ def imu_readings(
         omega: gyro samples, the platform's angular velocity in its own frame (what the
             simulator records as ``imu_gyro_x|y|z``), rad/s, shape (n, 3), finite.
         sample_rate: Hz, > 0.
-        initial: the platform's rotation vector at the first sample, rad, (3,) (default zero:
-            the rigid start).
+        initial: the platform's rotation vector at the first sample, rad, (3,), ``|initial| <
+            3`` (default zero: the rigid start).
         bias: the gyro bias to remove, rad/s, (3,) (default zero).
 
     Returns:
@@ -1211,7 +1211,8 @@ def imu_readings(
 
     Raises:
         ShapeError, DtypeError, NonFiniteError: a bad array (named).
-        InvalidParameterError: ``sample_rate`` not > 0, or an attitude beyond 3 rad.
+        InvalidParameterError: ``sample_rate`` not > 0, or an attitude (``initial`` included)
+            beyond 3 rad.
     """
 
 def required_resolution(

@@ -327,3 +327,11 @@ def test_a_mode_observer_never_returns_inf_or_nan() -> None:
     o = fk.ModeObserver(272.0, 0.014, 1000.0, 1.6e-15, 3.16e8)
     with pytest.raises(fk.InvalidParameterError, match="overflow"):
         o.run(np.array([0.0, 1e308, -1e308, 1e308]))
+
+
+def test_imu_readings_refuse_a_start_beyond_3_rad() -> None:
+    w = np.zeros((4, 3))
+    with pytest.raises(fk.InvalidParameterError, match="initial"):
+        fk.imu_readings(w, 1000.0, initial=[3.5, 0.0, 0.0])
+    r = fk.imu_readings(w, 1000.0, initial=[2.9, 0.0, 0.0])
+    assert abs(r["rotation"][0, 0] - 2.9) < 1e-12

@@ -33,10 +33,18 @@ pub struct GyroAttitude {
 }
 
 impl GyroAttitude {
-    /// An attitude starting at the rotation vector `initial` (rad, world frame) for samples at
+    /// An attitude starting at the rotation vector `initial` (rad, world frame, `|initial| <
+    /// 3`: the range the readings allow, where the rotation vector is smooth) for samples at
     /// `sample_rate` (Hz, > 0), no bias removed.
     pub fn new(initial: [f64; 3], sample_rate: f64) -> Result<Self, ImuError> {
         finite(&initial, "initial")?;
+        let norm2 = initial.iter().map(|v| v * v).sum::<f64>();
+        if !(norm2 < 9.0) {
+            return Err(ImuError::InvalidParameter {
+                parameter: "initial (|initial| < 3 rad)",
+                value: crate::math::sqrt(norm2),
+            });
+        }
         if !(sample_rate > 0.0 && sample_rate.is_finite()) {
             return Err(ImuError::InvalidParameter {
                 parameter: "sample_rate (Hz, > 0)",
@@ -221,5 +229,18 @@ mod tests {
             Err(ImuError::NonFinite { argument: "omega" })
         );
         assert!(a.calibrate_at_rest(&[]).is_err());
+        // Found by a probe of the Python API: a start beyond the 3 rad the readings allow was
+        // silently rewritten (3.5 rad read back as −2.78 rad, 100 rad as −0.53 rad).
+        for rho in [[3.5, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 2.2, 2.2]] {
+            assert!(
+                matches!(
+                    GyroAttitude::new(rho, 100.0),
+                    Err(ImuError::InvalidParameter { .. })
+                ),
+                "{rho:?}"
+            );
+        }
+        let a = GyroAttitude::new([2.9, 0.0, 0.0], 100.0).unwrap();
+        assert!((a.rotation_vector()[0] - 2.9).abs() < 1e-12);
     }
 }
