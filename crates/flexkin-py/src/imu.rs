@@ -50,26 +50,32 @@ pub fn imu_readings<'py>(
     let mut att = GyroAttitude::new(start, sample_rate).map_err(|e| imu_err(&e))?;
     att.calibrate_at_rest(&[b]).map_err(|e| imu_err(&e))?;
     let mut ch = ImuChannel::new(att);
-    let mut out: [Vec<f64>; 3] = Default::default();
-    for v in &mut out {
-        v.reserve(3 * n);
-    }
-    for k in 0..n {
-        let s = ch
-            .read([data[3 * k], data[3 * k + 1], data[3 * k + 2]])
-            .map_err(|e| {
-                err(
-                    Kind::InvalidParameter,
-                    format!("imu_readings: sample {k}: {e}"),
-                )
-            })?;
-        for (v, x) in out
-            .iter_mut()
-            .zip([s.rotation, s.rotation_rate, s.rotation_acc])
-        {
-            v.extend_from_slice(&x);
-        }
-    }
+    // The loop runs without the GIL (as estimate_batch's).
+    let out = py
+        .detach(|| {
+            let mut out: [Vec<f64>; 3] = Default::default();
+            for v in &mut out {
+                v.reserve(3 * n);
+            }
+            for k in 0..n {
+                let s = ch
+                    .read([data[3 * k], data[3 * k + 1], data[3 * k + 2]])
+                    .map_err(|e| (k, e))?;
+                for (v, x) in out
+                    .iter_mut()
+                    .zip([s.rotation, s.rotation_rate, s.rotation_acc])
+                {
+                    v.extend_from_slice(&x);
+                }
+            }
+            Ok(out)
+        })
+        .map_err(|(k, e): (usize, _)| {
+            err(
+                Kind::InvalidParameter,
+                format!("imu_readings: sample {k}: {e}"),
+            )
+        })?;
     let d = PyDict::new(py);
     for (key, v) in ["rotation", "rotation_rate", "rotation_acc"]
         .into_iter()

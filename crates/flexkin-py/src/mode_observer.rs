@@ -96,23 +96,34 @@ impl ModeObserver {
             return Err(arg.shape_err("(n,)"));
         }
         arg.check_finite()?;
-        let data = arg.data().into_owned();
+        let data = arg.data();
         let n = data.len();
         let mut obs = self.core;
-        let mut out: [Vec<f64>; 5] = Default::default();
-        for v in &mut out {
-            v.reserve(n);
-        }
-        // Finite input checked above: no update can fail.
-        for &yk in &data {
-            let e = obs.update(yk).map_err(|e| obs_err(&e))?;
-            for (v, x) in
-                out.iter_mut()
-                    .zip([e.value, e.rate, e.acceleration, e.force, e.innovation])
-            {
-                v.push(x);
-            }
-        }
+        // The loop runs without the GIL (as estimate_batch's); an update fails only when it
+        // would overflow the state.
+        let out = py
+            .detach(|| -> Result<[Vec<f64>; 5], (usize, EncoderError)> {
+                let mut out: [Vec<f64>; 5] = Default::default();
+                for v in &mut out {
+                    v.reserve(n);
+                }
+                for (k, &yk) in data.iter().enumerate() {
+                    let e = obs.update(yk).map_err(|e| (k, e))?;
+                    for (v, x) in
+                        out.iter_mut()
+                            .zip([e.value, e.rate, e.acceleration, e.force, e.innovation])
+                    {
+                        v.push(x);
+                    }
+                }
+                Ok(out)
+            })
+            .map_err(|(k, e)| {
+                crate::encoder::enc_err(
+                    &format!("ModeObserver.run: argument 'y' at sample {k}"),
+                    &e,
+                )
+            })?;
         let d = PyDict::new(py);
         for (key, v) in ["value", "rate", "acceleration", "force", "innovation"]
             .into_iter()

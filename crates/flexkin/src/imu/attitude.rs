@@ -39,7 +39,8 @@ impl GyroAttitude {
     pub fn new(initial: [f64; 3], sample_rate: f64) -> Result<Self, ImuError> {
         finite(&initial, "initial")?;
         let norm2 = initial.iter().map(|v| v * v).sum::<f64>();
-        if !(norm2 < 9.0) {
+        // Finite by the check above, so the comparison is the whole test.
+        if norm2 >= 9.0 {
             return Err(ImuError::InvalidParameter {
                 parameter: "initial (|initial| < 3 rad)",
                 value: crate::math::sqrt(norm2),
