@@ -939,7 +939,7 @@ class LoopRun(TypedDict):
     joints: FloatArray
     iterations: IntArray
     residual: FloatArray
-    status: IntArray
+    status: npt.NDArray[np.int8]
     condition: FloatArray
     innovation: FloatArray
     refreshes: IntArray
