@@ -117,22 +117,23 @@ fn estimate(dir: &Path, log: &str, extra: &[&str]) -> Output {
 fn estimate_with(robot: &Path, dir: &Path, log: &str, extra: &[&str]) -> Output {
     let path = dir.join("log.csv");
     std::fs::write(&path, log).unwrap();
+    estimate_files(robot, &path, dir, extra)
+}
+
+/// `flexkin estimate --robot <robot> --log <log> --out <out> --quiet <extra…>`.
+fn estimate_files(robot: &Path, log: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "estimate",
         "--robot",
         robot.to_str().unwrap(),
         "--log",
-        path.to_str().unwrap(),
+        log.to_str().unwrap(),
         "--out",
-        dir.to_str().unwrap(),
+        out.to_str().unwrap(),
         "--quiet",
-    ]
-    .into_iter()
-    .map(str::to_string)
-    .collect::<Vec<_>>();
-    args.extend(extra.iter().map(|s| s.to_string()));
-    let a: Vec<&str> = args.iter().map(String::as_str).collect();
-    flexkin(&a)
+    ];
+    args.extend_from_slice(extra);
+    flexkin(&args)
 }
 
 #[test]
@@ -452,16 +453,7 @@ fn zero_offset_and_direction_are_applied_to_the_counts() {
     let log = dir.join("log.csv");
     std::fs::write(&log, shifted).unwrap();
     let out = dir.join("shifted");
-    let o = flexkin(&[
-        "estimate",
-        "--robot",
-        robot.to_str().unwrap(),
-        "--log",
-        log.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = estimate_files(&robot, &log, &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (_, b) = read_csv(&out.join("estimates.csv"));
     for i in 1..=3 {
@@ -484,16 +476,7 @@ fn zero_offset_and_direction_are_applied_to_the_counts() {
     // The test can fail: the shifted log read with the plain robot file (offsets 0, direction
     // 1) is another robot — refused, or far from the plain estimates.
     let wrong = dir.join("wrong");
-    let o = flexkin(&[
-        "estimate",
-        "--robot",
-        paper_toml().to_str().unwrap(),
-        "--log",
-        log.to_str().unwrap(),
-        "--out",
-        wrong.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = estimate_files(&paper_toml(), &log, &wrong, &[]);
     if o.status.success() {
         let (_, w) = read_csv(&wrong.join("estimates.csv"));
         let c = names
@@ -536,16 +519,7 @@ fn a_modal_kalman_robot_estimates_every_sample_without_delay() {
     let n = rec.len();
     let log = dir.join("log.csv");
     std::fs::write(&log, log_text(&standard_columns(), 0..n, false)).unwrap();
-    let o = flexkin(&[
-        "estimate",
-        "--robot",
-        robot.to_str().unwrap(),
-        "--log",
-        log.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = estimate_files(&robot, &log, &dir, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (names, cols) = read_csv(&dir.join("estimates.csv"));
     let col = |name: &str| &cols[names.iter().position(|c| c == name).unwrap()];
@@ -673,18 +647,7 @@ fn outputs_never_overwrite_the_inputs_and_a_failed_run_leaves_no_old_result() {
         } else {
             "estimates"
         };
-        let o = flexkin(&[
-            "estimate",
-            "--robot",
-            paper_toml().to_str().unwrap(),
-            "--log",
-            log.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--stem",
-            stem,
-            "--quiet",
-        ]);
+        let o = estimate_files(&paper_toml(), &log, &dir, &["--stem", stem]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{name}: {err}");
         assert!(err.contains("--log"), "{name}: {err}");
@@ -760,16 +723,7 @@ fn a_log_at_another_rate_counts_beyond_f64_and_bad_bytes_name_their_line() {
     let dir = temp_dir("utf8");
     let path = dir.join("log.csv");
     std::fs::write(&path, &bytes).unwrap();
-    let o = flexkin(&[
-        "estimate",
-        "--robot",
-        paper_toml().to_str().unwrap(),
-        "--log",
-        path.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = estimate_files(&paper_toml(), &path, &dir, &[]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("log.csv:31"), "{e}");
